@@ -136,6 +136,9 @@ class Homotopy:
         max_backtracks: on a failed step, retry from the last success with a larger δ
             (geometric midpoint towards the last successful δ) at most this many times in all.
         penalty_weight: for the penalty form the cost weight is ``penalty_weight / δ``.
+        delta_floor: when the residual is still above ``tol`` after ``delta_min`` (degenerate
+            pairs where both sides vanish give ``min(a, b) ≈ sqrt(δ)``), keep multiplying δ by
+            ``factor`` down to this value; set it equal to ``delta_min`` to switch this off.
     """
 
     delta0: float = 1.0
@@ -145,23 +148,34 @@ class Homotopy:
     stop_early: bool = True
     max_backtracks: int = 3
     penalty_weight: float = 1.0
+    delta_floor: float = 1e-12
 
     def __post_init__(self):
         if not (self.delta0 > 0 and self.delta_min > 0 and self.delta_min <= self.delta0):
             raise SolverOptionError("homotopy: need 0 < delta_min <= delta0")
         if not 0 < self.factor < 1:
             raise SolverOptionError(f"homotopy: factor must be in (0, 1), got {self.factor}")
+        if not 0 < self.delta_floor <= self.delta_min:
+            raise SolverOptionError("homotopy: need 0 < delta_floor <= delta_min")
         if self.tol <= 0 or self.max_backtracks < 0 or self.penalty_weight <= 0:
             raise SolverOptionError("homotopy: tol and penalty_weight > 0, max_backtracks >= 0")
 
     def deltas(self) -> list[float]:
         """The nominal δ sequence δ0, δ0·f, ... down to delta_min (inclusive)."""
-        out = [self.delta0]
-        while out[-1] * self.factor >= self.delta_min * (1 - 1e-9):
-            out.append(out[-1] * self.factor)
-        if out[-1] > self.delta_min * (1 + 1e-9):
-            out.append(self.delta_min)
-        return out
+        return _geometric(self.delta0, self.factor, self.delta_min)
+
+    def extension(self) -> list[float]:
+        """δ values below delta_min tried while the residual is above tol."""
+        return _geometric(self.delta_min, self.factor, self.delta_floor)[1:]
+
+
+def _geometric(start: float, factor: float, stop: float) -> list[float]:
+    out = [start]
+    while out[-1] * factor >= stop * (1 - 1e-9):
+        out.append(out[-1] * factor)
+    if out[-1] > stop * (1 + 1e-9):
+        out.append(stop)
+    return out
 
 
 def residuals(a: np.ndarray, b: np.ndarray) -> dict[str, float]:

@@ -129,6 +129,10 @@ class Solver:
             "sb": "yes",
             "linear_solver": "mumps",
         }
+        if self.tr.n_pairs:
+            # a·b <= δ with δ down to 1e-12 needs a tighter feasibility tolerance than
+            # Ipopt's default (1e-4) or "solved" iterates violate the relaxation.
+            ip["constr_viol_tol"] = 1e-10
         ip.update(self.options.ipopt)
         if warm:
             ip.setdefault("warm_start_init_point", "yes")
@@ -180,6 +184,7 @@ class Solver:
         last_ok_delta = None
         backtracks = 0
         queue = list(deltas)
+        extension = hom.extension() if pairs else []
         final_status = "error: no solve"
         while queue:
             delta = queue.pop(0)
@@ -226,13 +231,11 @@ class Solver:
                 best = (w, lam_x, lam_g, delta, res, float(sol["f"]))
                 last_ok_delta = delta
                 final_status = "solved"
-                if (
-                    pairs
-                    and hom.stop_early
-                    and res["max_min"] <= hom.tol
-                    and (res["max_abs_product"] <= hom.tol)
-                ):
+                converged = res["max_min"] <= hom.tol and res["max_abs_product"] <= hom.tol
+                if pairs and hom.stop_early and converged:
                     break
+                if pairs and not queue and not converged and extension:
+                    queue.append(extension.pop(0))
                 continue
             final_status = status
             if best is None and sol is not None:
@@ -258,6 +261,9 @@ class Solver:
             final_status = "complementarity_not_reached"
         pv = self._step_data(delta, constants, signals)[0]
         stats = self._diagnostics(w, pv, lbx, ubx)
+        if tr.reformulation == "penalty" and tr.n_pairs and np.isfinite(fval):
+            a, b = tr.comp_fun(w, pv)
+            fval -= float(pv[tr.p_index["penalty"]] * np.sum(np.array(a) * np.array(b)))
         stats.update(
             objective=fval,
             iterations=iters,
