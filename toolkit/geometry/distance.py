@@ -36,7 +36,7 @@ class DistanceQuery:
     normal: np.ndarray
 
 
-def distance_request(tolerance: float = 1e-9) -> coal.DistanceRequest:
+def distance_request(tolerance: float = 1e-12) -> coal.DistanceRequest:
     """Coal request for signed distance with tight GJK/EPA tolerances."""
     req = coal.DistanceRequest()
     req.enable_signed_distance = True
@@ -191,7 +191,7 @@ class SignedDistanceCallback(ca.Callback):
     """
 
     def __init__(self, shape1, shape2, name="signed_distance", hessian="fd",
-                 tolerance: float = 1e-9, fd_step: float = 1e-6, opts=None):  # fmt: skip
+                 tolerance: float = 1e-12, fd_step: float = 1e-6, opts=None):  # fmt: skip
         if hessian not in HESSIAN_MODES:
             raise GeometryError(f"hessian must be one of {HESSIAN_MODES}, got {hessian!r}")
         for s in (shape1, shape2):
@@ -275,6 +275,10 @@ def distance_function(body: CollisionBody, other, name: str | None = None, **kwa
     """
     if not isinstance(body, CollisionBody):
         raise GeometryError(f"distance_function: body must be a CollisionBody, got {type(body)}")
+    if not isinstance(other, Obstacle | CollisionBody):
+        raise GeometryError(
+            f"distance_function: other must be an Obstacle or CollisionBody, got {type(other)}"
+        )
     name = name or f"d_{body.name}_{other.name}"
     q = ca.MX.sym("q", body.nq)
     p1, R1 = body.pose_function()(q)
@@ -284,7 +288,7 @@ def distance_function(body: CollisionBody, other, name: str | None = None, **kwa
         if other.nq != body.nq:
             raise GeometryError(f"{name}: bodies have different nq ({body.nq}, {other.nq})")
         p2, R2 = other.pose_function()(q)
-    else:
+    else:  # pragma: no cover - checked above
         raise GeometryError(f"{name}: other must be an Obstacle or CollisionBody")
     d = signed_distance(body.shape, (p1, R1), other.shape, (p2, R2), name=f"cb_{name}", **kwargs)
     return ca.Function(name, [q], [d], ["q"], ["d"])

@@ -100,11 +100,13 @@ def convex_hull(vertices) -> coal.Convex:
     """
     v = as_points(vertices, 3)
     try:
-        hull = trimesh.convex.convex_hull(v)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            hull = trimesh.convex.convex_hull(v)
+            volume = float(hull.volume)
     except Exception as exc:  # qhull raises on coplanar / degenerate input
         raise GeometryError(f"convex hull of {len(v)} points failed (degenerate?): {exc}") from exc
-    if hull.volume <= 1e-15 or len(hull.faces) < 4:
-        raise GeometryError(f"convex hull of {len(v)} points is flat (volume {hull.volume:.3g})")
+    if not volume > 1e-15 or len(hull.faces) < 4:
+        raise GeometryError(f"convex hull of {len(v)} points is flat (volume {volume:.3g})")
     return _convex_from_mesh(hull)
 
 

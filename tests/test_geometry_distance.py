@@ -1,0 +1,162 @@
+import casadi as ca
+import numpy as np
+import pytest
+
+from toolkit.errors import GeometryError
+from toolkit.geometry import (
+    CollisionBody,
+    Obstacle,
+    SignedDistanceCallback,
+    box,
+    capsule,
+    convex_hull,
+    cylinder,
+    distance_function,
+    query,
+    sphere,
+)
+
+RNG = np.random.default_rng(3)
+CONVEX = convex_hull(RNG.normal(size=(14, 3)) * 0.15)
+
+
+def _rot(rx, ry, rz):
+    def r(a, i, j):
+        R = np.eye(3)
+        c, s = np.cos(a), np.sin(a)
+        R[i, i], R[i, j], R[j, i], R[j, j] = c, -s, s, c
+        return R
+
+    return r(rz, 0, 1) @ r(ry, 2, 0) @ r(rx, 1, 2)
+
+
+def _free_body(shape, name="body"):
+    """Body with q = (x, y, z, rx, ry, rz): translation plus XYZ Euler angles."""
+
+    def pose(q):
+        def r(a, i, j):
+            R = ca.SX.eye(3) if isinstance(q, ca.SX) else ca.MX.eye(3)
+            c, s = ca.cos(a), ca.sin(a)
+            R[i, i], R[i, j], R[j, i], R[j, j] = c, -s, s, c
+            return R
+
+        return q[:3], r(q[5], 0, 1) @ r(q[4], 2, 0) @ r(q[3], 1, 2)
+
+    return CollisionBody(name, shape, pose, nq=6)
+
+
+PAIRS = {
+    "box-sphere": (box([0.3, 0.2, 0.4]), sphere(0.12)),
+    "sphere-box": (sphere(0.1), box([0.3, 0.2, 0.4])),
+    "capsule-box": (capsule(0.05, 0.3), box([0.3, 0.25, 0.2])),
+    "cylinder-convex": (cylinder(0.08, 0.3), CONVEX),
+    "convex-convex": (CONVEX, convex_hull(RNG.normal(size=(10, 3)) * 0.12)),
+    "sphere-capsule": (sphere(0.1), capsule(0.06, 0.4)),
+}
+OBSTACLE_POSE = (np.array([0.05, -0.02, 0.03]), _rot(0.2, -0.3, 0.4))
+# separated (far) and penetrating (centres close) configurations of the body
+CONFIGS = {
+    "separated": np.array([0.55, 0.12, -0.08, 0.3, -0.2, 0.5]),
+    "penetrating": np.array([0.09, 0.04, 0.05, 0.3, -0.2, 0.5]),
+}
+
+
+def _fd_gradient(f, q, h=1e-6):
+    return np.array([(float(f(q + h * e)) - float(f(q - h * e))) / (2 * h) for e in np.eye(len(q))])
+
+
+@pytest.mark.parametrize("pair", list(PAIRS))
+@pytest.mark.parametrize("where", list(CONFIGS))
+def test_distance_gradient_matches_finite_differences(pair, where):
+    s1, s2 = PAIRS[pair]
+    body = _free_body(s1)
+    obstacle = Obstacle("obs", s2, *OBSTACLE_POSE)
+    f = distance_function(body, obstacle)
+    q = ca.MX.sym("q", 6)
+    grad = ca.Function("g", [q], [ca.gradient(f(q), q)])
+    q0 = CONFIGS[where]
+    d0 = float(f(q0))
+    assert (d0 > 0.02) if where == "separated" else (d0 < -0.02)
+    g = np.asarray(grad(q0)).ravel()
+    fd = _fd_gradient(f, q0)
+    assert np.linalg.norm(g) > 0.5
+    np.testing.assert_allclose(g, fd, atol=2e-7)
+
+
+@pytest.mark.parametrize("where", list(CONFIGS))
+def test_fd_hessian_of_sphere_sphere_callback_matches_analytic_curvature(where):
+    body = _free_body(sphere(0.1))
+    obstacle = Obstacle("ball", sphere(0.15), [0.0, 0.0, 0.0])
+    f = distance_function(body, obstacle, hessian="fd")
+    q = ca.MX.sym("q", 6)
+    H = ca.Function("H", [q], [ca.hessian(f(q), q)[0]])
+    q0 = CONFIGS[where]
+    c = q0[:3]
+    r = np.linalg.norm(c)
+    exact = (np.eye(3) - np.outer(c, c) / r**2) / r  # Hessian of |c| - r1 - r2
+    Hq = np.asarray(H(q0))
+    np.testing.assert_allclose(Hq[:3, :3], exact, atol=1e-5)
+    np.testing.assert_allclose(Hq[3:, :], 0.0, atol=1e-5)  # rotating a sphere changes nothing
+
+
+def test_fd_hessian_matches_finite_differences_of_the_exact_gradient():
+    s1, s2 = PAIRS["capsule-box"]
+    body = _free_body(s1)
+    obstacle = Obstacle("obs", s2, *OBSTACLE_POSE)
+    q = ca.MX.sym("q", 6)
+    f = distance_function(body, obstacle, hessian="fd")
+    gH = ca.Function("gH", [q], [ca.gradient(f(q), q), ca.hessian(f(q), q)[0]])
+    for q0 in CONFIGS.values():
+        H = np.asarray(gH(q0)[1])
+        h = 1e-5
+        fd = np.column_stack(
+            [
+                (np.asarray(gH(q0 + h * e)[0]) - np.asarray(gH(q0 - h * e)[0])).ravel() / (2 * h)
+                for e in np.eye(6)
+            ]
+        )
+        np.testing.assert_allclose(H, 0.5 * (fd + fd.T), atol=1e-4)
+
+
+def test_penetration_gives_negative_distance_equal_to_overlap_depth():
+    r = query(sphere(0.2), [0, 0, 0], np.eye(3), box([1.0, 1.0, 1.0]), [0.6, 0, 0], np.eye(3))
+    assert r.distance == pytest.approx(-(0.2 - 0.1))
+    np.testing.assert_allclose(r.point2 - r.point1, r.distance * r.normal, atol=1e-12)
+    body = CollisionBody.planar_point("ball", sphere(0.2), nq=2)
+    f = distance_function(body, Obstacle("wall", box([1.0, 1.0, 1.0]), [0.6, 0.0, 0.0]))
+    assert float(f([0.0, 0.0])) == pytest.approx(-0.1)
+    assert float(f([-0.5, 0.0])) == pytest.approx(0.4)
+
+
+def test_body_to_body_distance_gradient_matches_finite_differences():
+    b1 = CollisionBody.planar_point("a", box([0.2, 0.1, 0.5]), (0, 1), 2, nq=6)
+    b2 = CollisionBody.planar_point("b", capsule(0.05, 0.3), (3, 4), 5, nq=6)
+    f = distance_function(b1, b2)
+    q = ca.MX.sym("q", 6)
+    grad = ca.Function("g", [q], [ca.gradient(f(q), q)])
+    for q0 in ([0, 0, 0.3, 0.3, 0.1, 0.2], [0, 0, 0.3, 0.08, 0.02, 0.2]):
+        q0 = np.array(q0, dtype=float)
+        np.testing.assert_allclose(np.asarray(grad(q0)).ravel(), _fd_gradient(f, q0), atol=2e-7)
+    assert float(f([0, 0, 0.3, 0.08, 0.02, 0.2])) < 0
+
+
+def test_callback_drives_ipopt_to_a_contact_on_the_obstacle_surface():
+    body = CollisionBody.planar_point("p", sphere(0.05), nq=2)
+    obstacle = Obstacle.planar_box("sq", [0.0, 0.0], [0.4, 0.4])
+    f = distance_function(body, obstacle)
+    q = ca.MX.sym("q", 2)
+    target = np.array([0.1, 0.05])  # inside the obstacle: the nearest admissible point is outside
+    nlp = {"x": q, "f": ca.sumsqr(q - target), "g": f(q)}
+    solver = ca.nlpsol("s", "ipopt", nlp, {"print_time": False, "ipopt.print_level": 0})
+    sol = solver(x0=[0.5, 0.3], lbg=0.0, ubg=np.inf)
+    assert solver.stats()["success"]
+    np.testing.assert_allclose(np.asarray(sol["x"]).ravel(), [0.25, 0.05], atol=1e-6)
+
+
+def test_callback_rejects_meshes_bad_modes_and_non_coal_shapes():
+    with pytest.raises(GeometryError, match="hessian"):
+        SignedDistanceCallback(sphere(1.0), sphere(1.0), hessian="exact")
+    with pytest.raises(GeometryError, match="not a Coal geometry"):
+        SignedDistanceCallback(sphere(1.0), "box")
+    with pytest.raises(GeometryError, match="Obstacle or CollisionBody"):
+        distance_function(CollisionBody.planar_point("p", sphere(0.1)), sphere(1.0))
