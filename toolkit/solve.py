@@ -179,6 +179,10 @@ class Solver:
         w0 = np.clip(w0, lbx, ubx)
         pairs = tr.n_pairs > 0
         deltas = hom.deltas() if pairs else [hom.delta_min]
+        if pairs and isinstance(guess, Plan) and guess.signature == self.signature:
+            # resume the homotopy where the warm-start plan ended instead of relaxing it again
+            d_end = float(guess.stats.get("final_delta", hom.delta0))
+            deltas = [d for d in deltas if d <= d_end * (1 + 1e-9)] or [d_end]
         log, t_total, t_eval, iters = [], 0.0, 0.0, 0
         best = None  # (w, lam_x, lam_g, delta, res)
         last_ok_delta = None
