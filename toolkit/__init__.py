@@ -1,5 +1,6 @@
 """Toolkit for planning contact-rich robot manipulation with complementarity constraints."""
 
+from toolkit.complementarity import Homotopy, Pair, Side
 from toolkit.errors import (
     DataError,
     FrameError,
@@ -14,8 +15,22 @@ from toolkit.errors import (
     SolverOptionError,
     ToolkitError,
 )
+from toolkit.plan import Plan
+from toolkit.problem import Phase, Problem
+from toolkit.solve import SolveOptions, Solver, solve
+from toolkit.transcription import Transcription
 
 __all__ = [
+    "Homotopy",
+    "Pair",
+    "Phase",
+    "Plan",
+    "Problem",
+    "Side",
+    "SolveOptions",
+    "Solver",
+    "Transcription",
+    "solve",
     "DataError",
     "FrameError",
     "GeometryError",
