@@ -1,0 +1,1 @@
+"""Simulation in MuJoCo: scenes, open- and closed-loop rollouts of plans, and their reports."""
