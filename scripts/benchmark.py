@@ -1,0 +1,234 @@
+"""Benchmark of the toolkit (not a test): per-task solve figures, the hand-written floor, scaling.
+
+Writes ``out/benchmark.json`` with ``tasks``, ``floor``, ``scaling`` and, where the other
+benchmark sections exist (scripts/benchmark_*.py with a ``run() -> dict``), one key per section.
+
+Usage:
+    python scripts/benchmark.py [--repeats 5] [--quick] [--sections rbd pushing ...]
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import os
+import platform
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from tasks import acrobot, cartpole, pendulum  # noqa: E402
+from toolkit.solve import Solver  # noqa: E402
+
+TASKS = {
+    "pendulum_swing_up": pendulum.swing_up,
+    "pendulum_min_time": pendulum.swing_up_min_time,
+    "pendulum_soft_walls": pendulum.soft_walls,
+    "acrobot_swing_up": acrobot.swing_up,
+    "cartpole_swing_up": cartpole.swing_up,
+    "cartpole_min_time": cartpole.swing_up_min_time,
+    "cartpole_soft_walls_lcs": lambda: cartpole.soft_walls("lcs"),
+    "cartpole_soft_walls_light": lambda: cartpole.soft_walls("light"),
+}
+IPOPT = {"print_level": 0, "sb": "yes", "linear_solver": "mumps"}
+
+
+def timed(fn, repeats: int):
+    """Median wall time [s] of fn() over repeats, and the last result."""
+    times, out = [], None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times), out
+
+
+def task_rows(repeats: int) -> list[dict]:
+    """One row per task: sizes, iterations, build and solve time (medians)."""
+    rows = []
+    for name, build in TASKS.items():
+        build_s, solver = timed(lambda b=build: Solver(b()), repeats)
+        solve_s, plan = timed(solver.solve, repeats)
+        st = plan.stats
+        rows.append(
+            {
+                "task": name,
+                "N": sum(plan.grid.values()),
+                "variables": st["n_variables"],
+                "constraints": st["n_constraints"],
+                "pairs": st["n_pairs"],
+                "iterations": st["iterations"],
+                "homotopy_steps": st["homotopy_steps"],
+                "build_s": build_s,
+                "solve_s": solve_s,
+                "eval_share": st["eval_share"],
+                "status": plan.status,
+                "max_dynamics_defect": st["max_dynamics_defect"],
+                "max_complementarity_residual": st["max_complementarity_residual"],
+            }
+        )
+        print(
+            f"  {name:28s} N={rows[-1]['N']:4d} it={st['iterations']:5d} "
+            f"hom={st['homotopy_steps']:2d} build={build_s:.3f}s solve={solve_s:.3f}s "
+            f"eval={st['eval_share']:.0%} {plan.status}"
+        )
+    return rows
+
+
+def floor_solver(N: int = 100, dt: float = 0.033):
+    """Hand-written casadi implicit-Euler cart-pole swing-up (the same NLP, no toolkit)."""
+    par = cartpole.CartPoleParams()
+    X = ca.SX.sym("X", 4, N + 1)
+    U = ca.SX.sym("U", 1, N)
+    g, J = [], 0
+    for k in range(N):
+        q1, v0, v1 = X[:2, k + 1], X[2:, k], X[2:, k + 1]
+        M, rhs = cartpole.mass_matrix_rhs(q1, v1, U[0, k], par)
+        g.append(X[:2, k + 1] - X[:2, k] - dt * v1)
+        g.append(M @ (v1 - v0) - dt * rhs)
+        J += dt * U[0, k] ** 2
+    w = ca.vertcat(ca.vec(X), ca.vec(U))
+    nlp = {"x": w, "f": J, "g": ca.vertcat(*g)}
+    solver = ca.nlpsol("floor", "ipopt", nlp, {"ipopt": IPOPT, "print_time": False})
+    lbx = np.full(w.numel(), -np.inf)
+    ubx = np.full(w.numel(), np.inf)
+    Xlo = np.tile([[-par.x_max], [-np.inf], [-np.inf], [-np.inf]], N + 1)
+    Xhi = -Xlo
+    Xlo[:, 0] = Xhi[:, 0] = 0.0
+    Xlo[:, -1] = Xhi[:, -1] = [0.0, np.pi, 0.0, 0.0]
+    lbx[: 4 * (N + 1)] = Xlo.T.ravel()
+    ubx[: 4 * (N + 1)] = Xhi.T.ravel()
+    lbx[4 * (N + 1) :] = -par.u_max
+    ubx[4 * (N + 1) :] = par.u_max
+    x0 = np.zeros(w.numel())
+    frac = np.linspace(0, 1, N + 1)
+    x0[: 4 * (N + 1)] = np.column_stack([0 * frac, np.pi * frac, 0 * frac, 0 * frac]).ravel()
+    args = {"x0": x0, "lbx": lbx, "ubx": ubx, "lbg": 0, "ubg": 0}
+    return solver, args
+
+
+def floor_row(repeats: int) -> dict:
+    """Toolkit vs hand-written floor on cart-pole swing-up, N = 100 (solve times)."""
+    solver, args = floor_solver()
+    floor_s, sol = timed(lambda: solver(**args), repeats)
+    it_floor = solver.stats()["iter_count"]
+    tk = Solver(cartpole.swing_up())
+    tk_s, plan = timed(tk.solve, repeats)
+    row = {
+        "toolkit_s": tk_s,
+        "floor_s": floor_s,
+        "ratio": tk_s / floor_s,
+        "toolkit_iterations": plan.stats["iterations"],
+        "floor_iterations": it_floor,
+        "objective_toolkit": plan.stats["objective"],
+        "objective_floor": float(sol["f"]),
+    }
+    print(
+        f"  floor: toolkit {tk_s:.4f}s ({row['toolkit_iterations']} it) vs hand-written "
+        f"{floor_s:.4f}s ({it_floor} it): ratio {row['ratio']:.2f}"
+    )
+    return row
+
+
+def scaling_rows(repeats: int, sizes=(100, 200, 400, 800, 1600)) -> list[dict]:
+    """Cart-pole swing-up at growing N (same duration 3.3 s): build and solve time."""
+    rows = []
+    for N in sizes:
+        build_s, solver = timed(lambda n=N: Solver(cartpole.swing_up(N=n, dt=3.3 / n)), repeats)
+        solve_s, plan = timed(solver.solve, max(1, repeats // 2 if N > 400 else repeats))
+        rows.append(
+            {
+                "N": N,
+                "build_s": build_s,
+                "solve_s": solve_s,
+                "iterations": plan.stats["iterations"],
+                "status": plan.status,
+            }
+        )
+        print(
+            f"  N={N:5d} build={build_s:.3f}s solve={solve_s:.3f}s "
+            f"it={plan.stats['iterations']} {plan.status}"
+        )
+    t = {r["N"]: r["solve_s"] for r in rows}
+    if 100 in t and 1600 in t:
+        print(f"  time(1600)/time(100) = {t[1600] / t[100]:.1f}")
+    return rows
+
+
+def build_1000(repeats: int) -> float:
+    """Build time [s] of a cart-pole N = 1000 problem (transcription + Ipopt instance)."""
+    s, _ = timed(lambda: Solver(cartpole.swing_up(N=1000, dt=0.0033)), repeats)
+    print(f"  build N=1000: {s:.3f}s")
+    return s
+
+
+def extra_sections(names: list[str] | None) -> dict:
+    """Run scripts/benchmark_<name>.py:run() for each section present (all when names None)."""
+    out = {}
+    for path in sorted((ROOT / "scripts").glob("benchmark_*.py")):
+        name = path.stem[len("benchmark_") :]
+        if names is not None and name not in names:
+            continue
+        spec = importlib.util.spec_from_file_location(f"benchmark_{name}", path)
+        mod = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(mod)
+        if not hasattr(mod, "run"):
+            continue
+        print(f"section {name}:")
+        t0 = time.perf_counter()
+        out[name] = mod.run()
+        print(f"  ({time.perf_counter() - t0:.1f}s)")
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=5, help="runs per timing (median)")
+    ap.add_argument("--quick", action="store_true", help="repeats=1, no scaling beyond 400")
+    ap.add_argument(
+        "--sections",
+        nargs="*",
+        default=None,
+        help="extra sections to run (default all scripts/benchmark_*.py)",
+    )
+    ap.add_argument("--out", default=str(ROOT / "out" / "benchmark.json"))
+    args = ap.parse_args(argv)
+    reps = 1 if args.quick else args.repeats
+    machine = {
+        "python": platform.python_version(),
+        "machine": platform.machine(),
+        "cpus": os.cpu_count(),
+        "casadi": ca.__version__,
+        "date": time.strftime("%Y-%m-%d %H:%M:%S"),
+    }
+    print(f"machine: {machine}")
+    print("tasks:")
+    result = {"machine": machine, "tasks": task_rows(reps)}
+    print("floor:")
+    result["floor"] = floor_row(max(reps, 3))
+    print("scaling:")
+    sizes = (100, 200, 400) if args.quick else (100, 200, 400, 800, 1600)
+    result["scaling"] = scaling_rows(reps, sizes)
+    result["build_N1000_s"] = build_1000(reps)
+    result.update(extra_sections(args.sections))
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=out.parent, suffix=".json")
+    with os.fdopen(fd, "w") as fh:
+        json.dump(result, fh, indent=2, default=float)
+    os.replace(tmp, out)
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
