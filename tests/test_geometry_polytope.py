@@ -100,3 +100,29 @@ def test_overlapping_polytopes_have_zero_qp_distance():
 def test_wrong_vertex_arrays_raise_geometry_error(V1, V2, match):
     with pytest.raises(GeometryError, match=match):
         polytope_kkt(V1, V2)
+
+
+def test_add_polytope_separation_declares_the_counted_variables_rows_and_pairs_on_a_phase():
+    from toolkit.geometry import add_polytope_separation
+    from toolkit.problem import Problem
+
+    prob = Problem("sep")
+    pos = prob.state("pos", 2, initial=[0, 0])
+    ph = prob.phase("move", N=5, duration=1.0)
+    tri = np.array([[0.0, 0.0], [0.1, 0.0], [0.0, 0.1]])
+    V1 = ca.repmat(ca.reshape(pos, 1, 2), 3, 1) + ca.DM(tri)
+    V2 = np.array([[0.5, 0.0], [0.7, 0.0], [0.7, 0.2], [0.5, 0.2], [0.45, 0.1]])
+    kkt = add_polytope_separation(ph, V1, V2, d_min=0.05, name="s")
+    n1, n2 = 3, 5
+    assert sum(b.size for b in ph.local_blocks) == 2 * (n1 + n2) + 3
+    assert sum(e.numel() for e in ph.equations) == n1 + n2 + 3
+    assert len(ph.pair_list()) == n1 + n2
+    assert len(ph.constraints) == 1
+    # the scaled rows vanish at the closed-form KKT point computed with the same scale
+    names = ("a", "nu", "lam", "dsq")
+    res = ca.Function("r", [pos, *[kkt.variables[k] for k in names]], [kkt.equations])
+    p = np.array([0.1, 0.3])
+    point = kkt_point(tri + p, V2, kkt.scale)
+    assert np.abs(np.asarray(res(p, *[point[k] for k in names]))).max() < 1e-9
+    with pytest.raises(GeometryError, match="d_min must be > 0"):
+        add_polytope_separation(ph, V1, V2, d_min=0.0, name="t")

@@ -35,6 +35,7 @@ class PolytopeKKT:
         pairs: complementarity pairs (a_i, ν_i), n1+n2 of them, each ``0 <= a_i ⊥ ν_i >= 0``.
         bounds: name -> (lb, ub) arrays of the variables.
         n1, n2: vertex counts.
+        scale: length scale L [m] of the rows (``nu`` and ``lam`` are in units of L²).
     """
 
     variables: dict
@@ -43,6 +44,7 @@ class PolytopeKKT:
     bounds: dict
     n1: int
     n2: int
+    scale: float = 1.0
 
     @property
     def n_variables(self) -> int:
@@ -89,7 +91,9 @@ def transform_vertices(local_vertices, p, R):
     return ca.DM(V) @ R.T + ca.repmat(p, V.shape[0], 1)
 
 
-def polytope_kkt(V1, V2, name: str = "poly", symbols: dict | None = None) -> PolytopeKKT:
+def polytope_kkt(
+    V1, V2, name: str = "poly", symbols: dict | None = None, scale: float = 1.0
+) -> PolytopeKKT:
     """KKT system of the distance QP between two polytopes, as equations and pairs.
 
     Args:
@@ -98,6 +102,9 @@ def polytope_kkt(V1, V2, name: str = "poly", symbols: dict | None = None) -> Pol
         name: prefix of the created symbols.
         symbols: optional existing symbols ``a, nu, lam, dsq`` (e.g. Phase algebraic variables);
             new SX symbols are created when None.
+        scale: length scale L [m]; the stationarity and distance rows are divided by L², so
+            ``nu`` and ``lam`` are in units of L² (O(1) when L is the polytopes' size). ``dsq``
+            stays in m².
 
     Returns:
         The :class:`PolytopeKKT` (n1+n2+3 equations, n1+n2 pairs, 2(n1+n2)+3 variables).
@@ -118,13 +125,16 @@ def polytope_kkt(V1, V2, name: str = "poly", symbols: dict | None = None) -> Pol
             raise GeometryError(f"polytope_kkt: symbol '{k}' must have {s} entries")
     a, nu, lam, dsq = (symbols[k] for k in ("a", "nu", "lam", "dsq"))
     a1, a2, nu1, nu2 = a[:n1], a[n1:], nu[:n1], nu[n1:]
+    if not np.isfinite(scale) or scale <= 0:
+        raise GeometryError(f"polytope_kkt: scale must be > 0 [m], got {scale}")
     w = V1.T @ a1 - V2.T @ a2
+    s2 = 1.0 / float(scale) ** 2
     eqs = ca.vertcat(
-        V1 @ w + lam[0] - nu1,
-        -V2 @ w + lam[1] - nu2,
+        s2 * (V1 @ w) + lam[0] - nu1,
+        -s2 * (V2 @ w) + lam[1] - nu2,
         ca.sum1(a1) - 1,
         ca.sum1(a2) - 1,
-        dsq - ca.dot(w, w),
+        s2 * (dsq - ca.dot(w, w)),
     )
     bounds = {
         "a": (np.zeros(n), np.ones(n)),
@@ -133,10 +143,10 @@ def polytope_kkt(V1, V2, name: str = "poly", symbols: dict | None = None) -> Pol
         "dsq": (np.zeros(1), np.full(1, np.inf)),
     }
     pairs = [(a[i], nu[i]) for i in range(n)]
-    return PolytopeKKT(dict(symbols), eqs, pairs, bounds, n1, n2)
+    return PolytopeKKT(dict(symbols), eqs, pairs, bounds, n1, n2, float(scale))
 
 
-def kkt_point(V1, V2) -> dict:
+def kkt_point(V1, V2, scale: float = 1.0) -> dict:
     """Numeric KKT point (a, nu, lam, dsq) of the distance QP for fixed vertices (warm start).
 
     Solves the QP with casadi's ``qrqp`` and recovers the multipliers in closed form:
@@ -145,6 +155,7 @@ def kkt_point(V1, V2) -> dict:
     Args:
         V1: (n1, dim) numeric world vertices [m] of polytope 1.
         V2: (n2, dim) numeric world vertices [m] of polytope 2.
+        scale: length scale L [m] of :func:`polytope_kkt` (``nu``, ``lam`` are divided by L²).
     """
     V1 = np.asarray(_vertex_matrix(V1, "V1"))
     V2 = np.asarray(_vertex_matrix(V2, "V2"))
@@ -166,10 +177,24 @@ def kkt_point(V1, V2) -> dict:
     g1, g2 = V1 @ w, -V2 @ w
     lam = np.array([-g1.min(), -g2.min()])
     nu = np.r_[g1 + lam[0], g2 + lam[1]]
-    return {"a": a, "nu": nu, "lam": lam, "dsq": np.array([w @ w])}
+    s2 = 1.0 / float(scale) ** 2
+    return {"a": a, "nu": s2 * nu, "lam": s2 * lam, "dsq": np.array([w @ w])}
 
 
-def add_polytope_separation(phase, V1, V2, d_min: float, name: str = "sep", guess=None):
+def default_scale(V1, V2) -> float:
+    """Length scale [m]: bounding-box diagonal of the first numeric vertex set, else 1."""
+    for V in (V1, V2):
+        if isinstance(V, ca.DM) or not isinstance(V, ca.SX | ca.MX):
+            v = np.asarray(V, dtype=float)
+            size = float(np.linalg.norm(v.max(axis=0) - v.min(axis=0)))
+            if size > 0:
+                return size
+    return 1.0
+
+
+def add_polytope_separation(
+    phase, V1, V2, d_min: float, name: str = "sep", guess=None, scale: float | None = None
+):
     """Add polytope separation ``dist(P1, P2) >= d_min`` to a Phase as KKT + complementarity.
 
     Declares phase-local algebraic variables ``<phase>_<name>_{a,nu,lam,dsq}``, adds the
@@ -182,7 +207,10 @@ def add_polytope_separation(phase, V1, V2, d_min: float, name: str = "sep", gues
         V2: (n2, dim) world vertices [m] of polytope 2.
         d_min: minimum distance [m], > 0 (the QP distance is 0 in contact and in overlap).
         name: name of this separation constraint.
-        guess: optional dict of guesses for ``a, nu, lam, dsq`` (e.g. from :func:`kkt_point`).
+        guess: optional dict of guesses for ``a, nu, lam, dsq`` (e.g. from :func:`kkt_point`
+            with the same ``scale``).
+        scale: length scale [m] of the KKT rows (see :func:`polytope_kkt`); default: the size
+            (bounding-box diagonal) of whichever vertex set is numeric, else 1.
 
     Returns:
         The :class:`PolytopeKKT` with the phase's symbols.
@@ -190,6 +218,8 @@ def add_polytope_separation(phase, V1, V2, d_min: float, name: str = "sep", gues
     if not np.isfinite(d_min) or d_min <= 0:
         raise GeometryError(f"{name}: d_min must be > 0 [m] (got {d_min}); see module docs")
     V1, V2 = _vertex_matrix(V1, "V1"), _vertex_matrix(V2, "V2")
+    if scale is None:
+        scale = default_scale(V1, V2)
     n = V1.shape[0] + V2.shape[0]
     sizes = {"a": n, "nu": n, "lam": 2, "dsq": 1}
     dummy = polytope_kkt(ca.DM.zeros(*V1.shape), ca.DM.zeros(*V2.shape), name)
@@ -206,7 +236,7 @@ def add_polytope_separation(phase, V1, V2, d_min: float, name: str = "sep", gues
         lb, ub = dummy.bounds[k]
         g = guess.get(k, default[k])
         syms[k] = phase.algebraic(f"{base}_{k}", s, lb=lb, ub=ub, guess=np.asarray(g, float))
-    kkt = polytope_kkt(V1, V2, name, syms)
+    kkt = polytope_kkt(V1, V2, name, syms, scale)
     phase.equation(kkt.equations)
     phase.complementarity((f"{base}_a", "lower"), (f"{base}_nu", "lower"))
     phase.path(d_min**2 - kkt.distance_sq)
