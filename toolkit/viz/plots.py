@@ -1,0 +1,210 @@
+"""Matplotlib figures (Agg, no pyplot): time-series panels, homotopy residuals, re-plan times."""
+
+from __future__ import annotations
+
+import io
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from toolkit.errors import DataError
+from toolkit.viz.common import VizError, atomic_write_bytes
+
+ArrayLike = np.ndarray | Sequence[float]
+#: One curve: values on the common time grid, or an explicit (times, values) pair.
+Curve = ArrayLike | tuple[ArrayLike, ArrayLike]
+#: One panel: a curve (columns become separate lines), or label → curve to overlay.
+Panel = Curve | Mapping[str, Curve]
+
+_RESIDUAL_FLOOR = 1e-16
+_LINESTYLES = ("-", "--", ":", "-.")
+
+
+def _curve(name: str, value: Curve, t: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """Resolve a curve to (times (n,), values (n, k))."""
+    if isinstance(value, tuple) and len(value) == 2:
+        tt, y = np.asarray(value[0], dtype=float).ravel(), np.asarray(value[1], dtype=float)
+    else:
+        y = np.asarray(value, dtype=float)
+        if t is None:
+            tt = np.arange(len(y), dtype=float)
+        elif len(y) == len(t):
+            tt = t
+        elif len(y) == len(t) - 1:
+            tt = t[1:]  # controls / algebraic variables live at the interval ends t_1..t_N
+        else:
+            raise DataError(
+                f"series {name!r} has {len(y)} samples; the time grid has {len(t)} "
+                f"(give (times, values) for another grid)"
+            )
+    if y.ndim == 1:
+        y = y[:, None]
+    if y.ndim != 2 or len(y) != len(tt):
+        raise DataError(f"series {name!r}: values {y.shape} do not match times {tt.shape}")
+    return tt, y
+
+
+def plot_residuals(
+    ax: Axes,
+    residuals: ArrayLike | Mapping[str, ArrayLike],
+    deltas: ArrayLike | None = None,
+    tol: float | None = None,
+) -> None:
+    """Draw complementarity residuals per homotopy step on a log scale.
+
+    Args:
+        ax: Axes to draw on.
+        residuals: One value per homotopy step, or name → values (e.g. "max min(a, b)",
+            "max a·b"). Values at or below 0 are drawn at 1e-16.
+        deltas: Relaxation parameter δ per step (drawn dashed), optional.
+        tol: A target residual drawn as a horizontal line, optional.
+    """
+    series = residuals if isinstance(residuals, Mapping) else {"residual": residuals}
+    if not series:
+        raise DataError("no complementarity residuals to plot")
+    for label, vals in series.items():
+        v = np.asarray(vals, dtype=float).ravel()
+        if v.size == 0 or not np.all(np.isfinite(v)):
+            raise DataError(f"residuals {label!r} must be a non-empty finite sequence")
+        steps = np.arange(1, v.size + 1)
+        ax.semilogy(steps, np.maximum(v, _RESIDUAL_FLOOR), "o-", label=label)
+    if deltas is not None:
+        dv = np.asarray(deltas, dtype=float).ravel()
+        ax.semilogy(np.arange(1, dv.size + 1), np.maximum(dv, _RESIDUAL_FLOOR), "k--", label="δ")
+    if tol is not None:
+        ax.axhline(tol, color="tab:red", lw=0.8, ls=":", label=f"tol {tol:g}")
+    ax.set_xlabel("homotopy step")
+    ax.set_ylabel("complementarity residual")
+    ax.xaxis.get_major_locator().set_params(integer=True)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize="small")
+
+
+def time_series_figure(
+    series: Mapping[str, Panel],
+    t: ArrayLike | None = None,
+    *,
+    residuals: ArrayLike | Mapping[str, ArrayLike] | None = None,
+    deltas: ArrayLike | None = None,
+    residual_tol: float | None = None,
+    replan_times: ArrayLike | None = None,
+    replan_values: ArrayLike | None = None,
+    replan_label: str = "solve time [s]",
+    labels: Mapping[str, Sequence[str]] | None = None,
+    title: str | None = None,
+    steps: Sequence[str] = (),
+    panel_height: float = 1.8,
+    width: float = 8.0,
+) -> Figure:
+    """A figure with one time-series panel per name, plus optional residual / re-plan panels.
+
+    Args:
+        series: Panel name (put the unit in it, e.g. "f_n [N]") → values on ``t`` ((T,) or
+            (T, k); T = len(t) - 1 is drawn at the interval ends t[1:]), or a (times, values)
+            pair, or label → such a curve to overlay several (e.g. plan and sim).
+        t: Common time grid [s] (default: sample index).
+        residuals: Complementarity residual per homotopy step (one or name → values).
+        deltas: δ per homotopy step, drawn with the residuals.
+        residual_tol: Target residual line.
+        replan_times: Times of re-plans [s]: dotted lines on every time panel and a panel.
+        replan_values: A value per re-plan (e.g. its solve time) for the re-plan panel.
+        replan_label: Y label of the re-plan panel.
+        labels: Panel name → one label per column.
+        title: Figure title.
+        steps: Panel names drawn as step functions (values held over each interval).
+        panel_height: Height of each panel [in].
+        width: Figure width [in].
+
+    Returns:
+        The matplotlib Figure (Agg canvas attached; save with :func:`save_figure`).
+    """
+    if not series and residuals is None and replan_times is None:
+        raise DataError("nothing to plot: no series, residuals or re-plan times")
+    tg = None if t is None else np.asarray(t, dtype=float).ravel()
+    rp = None if replan_times is None else np.asarray(replan_times, dtype=float).ravel()
+    n_panels = len(series) + (residuals is not None) + (rp is not None)
+    fig = Figure(figsize=(width, panel_height * n_panels + (0.4 if title else 0.0)))
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(n_panels, 1, squeeze=False)[:, 0]
+    time_axes = list(axes[: len(series)])
+    for ax, (name, panel) in zip(time_axes, series.items(), strict=False):
+        curves = panel if isinstance(panel, Mapping) else {"": panel}
+        for li, (label, value) in enumerate(curves.items()):
+            tt, y = _curve(f"{name}/{label}" if label else name, value, tg)
+            style = {"ls": _LINESTYLES[li % len(_LINESTYLES)]}
+            cols = (labels or {}).get(name)
+            if cols is not None and len(cols) != y.shape[1]:
+                raise DataError(f"{len(cols)} labels for {y.shape[1]} columns of {name!r}")
+            for j in range(y.shape[1]):
+                col = cols[j] if cols is not None else (f"[{j}]" if y.shape[1] > 1 else "")
+                lab = " ".join(s for s in (label, col) if s) or None
+                style["color"] = f"C{j % 10}" if len(curves) > 1 else None
+                if name in steps:
+                    ax.step(tt, y[:, j], where="pre", label=lab, **style)
+                else:
+                    ax.plot(tt, y[:, j], label=lab, **style)
+        ax.set_ylabel(name)
+        ax.grid(True, alpha=0.3)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize="small", loc="best")
+    if rp is not None:
+        for ax in time_axes:
+            for tr in rp:
+                ax.axvline(tr, color="0.5", lw=0.6, ls=":")
+        ax = axes[len(series)]
+        if replan_values is not None:
+            v = np.asarray(replan_values, dtype=float).ravel()
+            if v.shape != rp.shape:
+                raise DataError(f"{v.size} re-plan values for {rp.size} re-plan times")
+            ax.stem(rp, v)
+            ax.set_ylabel(replan_label)
+        else:
+            ax.eventplot([rp], colors="tab:purple")
+            ax.set_yticks([])
+            ax.set_ylabel("re-plans")
+        ax.grid(True, alpha=0.3)
+        time_axes.append(ax)
+    if time_axes:
+        time_axes[-1].set_xlabel("t [s]" if tg is not None or rp is not None else "sample")
+        for ax in time_axes[1:]:
+            ax.sharex(time_axes[0])
+    if residuals is not None:
+        plot_residuals(axes[-1], residuals, deltas, residual_tol)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
+def save_figure(fig: Figure, path: str | os.PathLike, dpi: int = 120) -> Path:
+    """Save a figure as PNG atomically (rendered in memory first, then temp file + os.replace).
+
+    Args:
+        fig: The figure.
+        path: Destination ``.png``.
+        dpi: Resolution [1/in].
+
+    Returns:
+        The PNG path.
+    """
+    buf = io.BytesIO()
+    if fig.canvas is None or not isinstance(fig.canvas, FigureCanvasAgg):
+        FigureCanvasAgg(fig)
+    try:
+        fig.savefig(buf, format="png", dpi=dpi)
+    except (ValueError, RuntimeError) as exc:
+        raise VizError(f"cannot render the figure for {path}: {exc}") from exc
+    return atomic_write_bytes(path, buf.getvalue())
+
+
+def plot_time_series(
+    path: str | os.PathLike, series: Mapping[str, Panel], t: ArrayLike | None = None, **kwargs
+) -> Path:
+    """Write a :func:`time_series_figure` to a PNG file (atomically) and return its path."""
+    dpi = kwargs.pop("dpi", 120)
+    return save_figure(time_series_figure(series, t, **kwargs), path, dpi=dpi)
