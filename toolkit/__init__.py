@@ -15,6 +15,8 @@ from toolkit.errors import (
     SolverOptionError,
     ToolkitError,
 )
+from toolkit.feedback import LinearFeedback
+from toolkit.mpc import HorizonRequest, RecedingHorizon, ReplanRecord, plan_controls
 from toolkit.plan import Plan
 from toolkit.problem import Phase, Problem
 from toolkit.solve import SolveOptions, Solver, solve
@@ -22,6 +24,11 @@ from toolkit.transcription import Transcription
 
 __all__ = [
     "Homotopy",
+    "HorizonRequest",
+    "LinearFeedback",
+    "RecedingHorizon",
+    "ReplanRecord",
+    "plan_controls",
     "Pair",
     "Phase",
     "Plan",

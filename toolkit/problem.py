@@ -90,6 +90,8 @@ class Phase:
         duration_guess: initial guess [s] of a free duration.
         scheme: "implicit_euler" or "radau3".
         T: SX symbol standing for the duration [s] (usable in any expression).
+        duration_constant: name of the constant that sets the duration (changeable between
+            solves without rebuilding, e.g. a shrinking MPC horizon), else None.
     """
 
     problem: Problem
@@ -100,6 +102,7 @@ class Phase:
     duration_guess: float
     scheme: str
     T: ca.SX
+    duration_constant: str | None = None
     dae_rows: list = field(default_factory=list)
     equations: list = field(default_factory=list)
     constraints: list = field(default_factory=list)  # (expr, lb, ub)
@@ -328,7 +331,9 @@ class Problem:
         Args:
             name: phase name.
             N: number of grid intervals (>= 1).
-            duration: fixed duration [s] (float), or (lo, hi) bounds [s] for a free duration.
+            duration: fixed duration [s] (float); (lo, hi) bounds [s] for a free duration; or
+                a scalar constant (its name or symbol, see :meth:`constant`) whose value sets
+                the duration at each solve.
             duration_guess: initial guess of a free duration [s] (default: midpoint).
             scheme: "implicit_euler" (any phase) or "radau3" (phases without complementarity).
 
@@ -353,6 +358,18 @@ class Problem:
             if not lo <= guess <= hi:
                 raise ProblemError(f"phase '{name}': duration guess {guess} outside [{lo}, {hi}]")
             fixed = None
+        elif isinstance(duration, (str, ca.SX)):
+            blk = self.block_of(duration, kinds=("constant",))
+            if blk.size != 1:
+                raise ProblemError(f"phase '{name}': duration constant '{blk.name}' must be scalar")
+            fixed = float(blk.value[0])
+            if not fixed > 0:
+                raise ProblemError(f"phase '{name}': duration constant must be positive")
+            lo = hi = guess = fixed
+            ph = Phase(self, name, int(N), fixed, (lo, hi), guess, scheme, ca.SX.sym(f"T_{name}"))
+            ph.duration_constant = blk.name
+            self.phases.append(ph)
+            return ph
         else:
             fixed = float(duration)
             if not (np.isfinite(fixed) and fixed > 0):

@@ -287,7 +287,7 @@ class Solver:
             n_constraints=int(tr.lbg.size),
             reformulation=tr.reformulation,
         )
-        return self._plan(w, lx, lg, final_status, stats)
+        return self._plan(w, lx, lg, final_status, stats, pv)
 
     def _step_data(self, delta, constants, signals):
         tr, hom = self.tr, self.options.homotopy
@@ -382,7 +382,7 @@ class Solver:
             "max_constraint_violation": viol_g,
         }
 
-    def _plan(self, w, lam_x, lam_g, status, stats) -> Plan:
+    def _plan(self, w, lam_x, lam_g, status, stats, pv) -> Plan:
         tr, pr, lay = self.tr, self.problem, self.tr.layout
         arrays, kinds = {}, {}
         for ph in pr.phases:
@@ -397,7 +397,7 @@ class Solver:
             status=status,
             phases=[p.name for p in pr.phases],
             grid={p.name: p.N for p in pr.phases},
-            durations=tr.durations(w),
+            durations=tr.durations(w, pv),
             kinds=kinds,
             arrays=arrays,
             stats=stats,

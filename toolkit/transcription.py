@@ -176,15 +176,17 @@ class Transcription:
         self.p_index = {"c": slice(0, self.nc), "penalty": self.nc + nsig}
         P = self._mat(w, "", "P")[:, 0]
         Tfree = self._mat(w, "", "T")
+        C = pn[self.p_index["c"]]
         Ts, free_i = [], 0
         for ph in pr.phases:
             if ph.free_duration:
                 Ts.append(Tfree[free_i])
                 free_i += 1
+            elif ph.duration_constant is not None:
+                Ts.append(C[self._constant_row(ph.duration_constant)])
             else:
                 Ts.append(ca.MX(ph.duration))
         T = ca.vertcat(*Ts)
-        C = pn[self.p_index["c"]]
         g, lbg, ubg, groups = [], [], [], GroupIndex()
         f = 0
         a_all, b_all = [], []
@@ -271,6 +273,14 @@ class Transcription:
         self.comp_fun = ca.Function("comp_sides", [w, pn], [A, B])
         self.g_fun = ca.Function("g", [w, pn], [self.nlp["g"]])
         self.n_p = pn.numel()
+
+    def _constant_row(self, name: str) -> int:
+        k = 0
+        for n in self.problem.names("constant"):
+            if n == name:
+                return k
+            k += self.problem.blocks[n].size
+        raise ProblemError(f"unknown constant '{name}'")
 
     def _terminal_fun(self, ins, expr) -> ca.Function:
         try:
@@ -455,8 +465,8 @@ class Transcription:
             w[seg.offset + i] = ph.duration_guess
         return w
 
-    def durations(self, w: np.ndarray) -> dict[str, float]:
-        """Phase durations [s] at a decision vector."""
+    def durations(self, w: np.ndarray, pv: np.ndarray | None = None) -> dict[str, float]:
+        """Phase durations [s] at a decision vector (and NLP parameters for constant ones)."""
         seg = self.layout.segment("", "T")
         out = {}
         i = 0
@@ -464,6 +474,8 @@ class Transcription:
             if ph.free_duration:
                 out[ph.name] = float(w[seg.offset + i])
                 i += 1
+            elif ph.duration_constant is not None and pv is not None:
+                out[ph.name] = float(pv[self._constant_row(ph.duration_constant)])
             else:
                 out[ph.name] = float(ph.duration)
         return out

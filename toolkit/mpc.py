@@ -1,0 +1,209 @@
+"""Receding-horizon control: re-solve from the measured state, warm starts and fallback."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Hashable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from toolkit.errors import ProblemError
+from toolkit.plan import Plan
+from toolkit.problem import Problem
+from toolkit.solve import SolveOptions, Solver
+
+
+@dataclass
+class HorizonRequest:
+    """What to solve at one re-planning instant (returned by the user's builder).
+
+    Attributes:
+        key: identifies the problem structure; a Solver is built once per key and reused.
+        problem: callable returning the Problem for this key (called only for new keys).
+        initial: measured initial state per state block (overrides the declared initial).
+        constants: constant values (goal, remaining horizon, obstacle positions, ...).
+        signals: signal values, if the problem has signals.
+        guess: optional guess dict overriding the shifted previous plan.
+    """
+
+    key: Hashable
+    problem: Callable[[], Problem]
+    initial: dict
+    constants: dict = field(default_factory=dict)
+    signals: dict | None = None
+    guess: dict | None = None
+
+
+@dataclass
+class ReplanRecord:
+    """One re-planning event.
+
+    Attributes:
+        t: time of the re-plan [s].
+        status: the solve's status ("solved", "time_limit", ...).
+        solve_time_s: wall time of the solve [s].
+        iterations: Ipopt iterations (all homotopy steps).
+        fallback: True when the previous plan was kept (failed or over budget).
+        reason: why a fallback happened ("" otherwise).
+    """
+
+    t: float
+    status: str
+    solve_time_s: float
+    iterations: int
+    fallback: bool
+    reason: str = ""
+
+
+class RecedingHorizon:
+    """Re-plans every control period from the measured state; falls back to the last plan.
+
+    Each call to :meth:`replan` solves the problem given by ``builder(t, state)`` warm-started
+    from the previous plan shifted to the current time (primal; duals too with
+    ``SolveOptions(warm_start_duals=True)``). Controls between re-plans come from the current
+    plan (:meth:`control`), so the caller may re-plan every k simulation steps. When a solve
+    fails or takes longer than ``time_budget_s``, the previous plan is kept and its next
+    controls are applied; the event is recorded in :attr:`records`.
+
+    Args:
+        builder: ``builder(t, state) -> HorizonRequest``; ``state`` maps state-block names to
+            measured values.
+        options: solve options for every Solver built (the homotopy, Ipopt options, ...).
+        time_budget_s: wall-time budget per re-plan [s] (None: unlimited). It is also passed to
+            Ipopt as ``max_wall_time`` so a slow solve stops near the budget.
+        control_names: control blocks returned by :meth:`control` (default: all).
+    """
+
+    def __init__(
+        self,
+        builder: Callable[[float, dict], HorizonRequest],
+        options: SolveOptions | None = None,
+        time_budget_s: float | None = None,
+        control_names: list[str] | None = None,
+    ):
+        if time_budget_s is not None and not time_budget_s > 0:
+            raise ProblemError(f"time_budget_s must be positive, got {time_budget_s}")
+        self.builder = builder
+        self.options = options or SolveOptions()
+        self.time_budget_s = time_budget_s
+        self.control_names = control_names
+        self.solvers: dict[Hashable, Solver] = {}
+        self.plan: Plan | None = None
+        self.plan_t0 = 0.0
+        self.plan_key: Hashable | None = None
+        self.records: list[ReplanRecord] = []
+
+    # ------------------------------------------------------------------ solving
+    def _solver(self, req: HorizonRequest) -> Solver:
+        if req.key not in self.solvers:
+            opts = self.options
+            if self.time_budget_s is not None:
+                ip = dict(opts.ipopt)
+                ip.setdefault("max_wall_time", float(self.time_budget_s))
+                opts = SolveOptions(
+                    reformulation=opts.reformulation,
+                    homotopy=opts.homotopy,
+                    ipopt=ip,
+                    expand=opts.expand,
+                    warm_start_duals=opts.warm_start_duals,
+                )
+            self.solvers[req.key] = Solver(req.problem(), opts)
+        return self.solvers[req.key]
+
+    def set_plan(self, plan: Plan, t0: float = 0.0, key: Hashable | None = None) -> None:
+        """Install a plan (e.g. the nominal one) to follow and to warm start from."""
+        self.plan, self.plan_t0, self.plan_key = plan, float(t0), key
+
+    def replan(self, t: float, state: dict) -> ReplanRecord:
+        """Solve from the measured state at time t [s]; keep the old plan on failure."""
+        req = self.builder(float(t), state)
+        solver = self._solver(req)
+        guess = req.guess if req.guess is not None else self._shifted_guess(solver, req, t)
+        t0 = time.perf_counter()
+        plan = solver.solve(
+            guess=guess, initial=req.initial, constants=req.constants, signals=req.signals
+        )
+        wall = time.perf_counter() - t0
+        over = self.time_budget_s is not None and wall > self.time_budget_s
+        ok = plan.success and not over
+        reason = "" if ok else ("over budget" if plan.success else f"solve {plan.status}")
+        fallback = not ok and self.plan is not None
+        if ok or self.plan is None:
+            self.set_plan(plan, t, req.key)
+        rec = ReplanRecord(
+            float(t), plan.status, wall, int(plan.stats.get("iterations", 0)), fallback, reason
+        )
+        self.records.append(rec)
+        return rec
+
+    def _shifted_guess(self, solver: Solver, req: HorizonRequest, t: float):
+        """Previous plan moved to the new start time, on the new problem's grid."""
+        prev = self.plan
+        if prev is None:
+            return None
+        tau0 = t - self.plan_t0
+        pv = solver.tr.parameters(req.constants, req.signals)
+        dur = solver.tr.durations(solver.tr.default_guess(), pv)
+        for name in solver.tr.layout.free_T:
+            dur[name] = prev.durations.get(name, dur[name])
+        total = sum(dur.values())
+        n_total = sum(solver.tr.layout.grid.values())
+        t_new = tau0 + np.linspace(0.0, total, n_total + 1)
+        t_prev_nodes, t_prev_int = prev.t(), prev.t_intervals()
+        guess: dict = {"durations": dur}
+        lay = solver.tr.layout
+        for name, kind in prev.kinds.items():
+            if name.startswith("_") or kind not in ("state", "control", "algebraic"):
+                continue
+            try:
+                lay.kind_of(name)
+            except ProblemError:
+                continue
+            if kind == "algebraic" and not all(lay.has(name, p) for p in lay.phases):
+                continue
+            src_t = t_prev_nodes if kind == "state" else t_prev_int
+            vals = {"state": prev.x, "control": prev.u, "algebraic": prev.y}[kind](name)
+            at = t_new if kind == "state" else t_new[1:]
+            guess[name] = np.column_stack(
+                [np.interp(at, src_t, vals[:, j]) for j in range(vals.shape[1])]
+            )
+        for key, val in prev.arrays.items():
+            if key.startswith("p/"):
+                guess[key[2:]] = val
+        for name, val in req.initial.items():
+            if name in guess:
+                guess[name][0] = np.asarray(val, dtype=float).reshape(-1)
+        return guess
+
+    # ------------------------------------------------------------------ controls
+    def control(self, t: float) -> dict[str, np.ndarray]:
+        """Controls of the current plan at time t [s] (held piecewise constant; last held)."""
+        if self.plan is None:
+            raise ProblemError("no plan yet: call replan() or set_plan() first")
+        return plan_controls(self.plan, t - self.plan_t0, self.control_names)
+
+    # ------------------------------------------------------------------ report
+    def summary(self) -> dict:
+        """replans, replan_time_median_s, replan_time_max_s, fallbacks, statuses."""
+        times = [r.solve_time_s for r in self.records]
+        return {
+            "replans": len(self.records),
+            "replan_time_median_s": float(np.median(times)) if times else 0.0,
+            "replan_time_max_s": float(np.max(times)) if times else 0.0,
+            "fallbacks": sum(r.fallback for r in self.records),
+            "failed_solves": sum(r.status != "solved" for r in self.records),
+        }
+
+
+def plan_controls(plan: Plan, tau: float, names: list[str] | None = None) -> dict:
+    """Piecewise-constant controls of a plan at time tau [s] from its start.
+
+    Control sample k acts on the interval (t_k, t_{k+1}]; before the first node the first
+    sample holds and after the end the last one.
+    """
+    t_nodes = plan.t()
+    k = int(np.searchsorted(t_nodes, tau, side="right")) - 1
+    k = min(max(k, 0), t_nodes.size - 2)
+    names = names or [n for n, kind in plan.kinds.items() if kind == "control"]
+    return {n: plan.u(n)[k].copy() for n in names}
