@@ -205,6 +205,31 @@ def test_unsupported_joint_type_raises_model_error_naming_it():
         Robot(model)
 
 
+COMPOSITE_BALL_FREE = """
+<mujoco><compiler angle="radian"/><worldbody>
+  <body name="base" pos="0.1 0.2 0.3" quat="0.9 0.1 0.3 0.2"><freejoint name="root"/>
+    <geom type="box" size="0.1 0.2 0.05" mass="2"/>
+    <body name="multi" pos="0.2 0 0">
+      <joint name="m_hinge" type="hinge" axis="0 0.6 0.8" pos="0.05 0 0" range="-1 1"/>
+      <joint name="m_slide" type="slide" axis="1 1 0" range="-0.1 0.2" damping="0.4"/>
+      <joint name="m_x" type="hinge" axis="1 0 0" range="-2 2" armature="0.02"/>
+      <geom type="capsule" fromto="0 0 0 0.3 0 0" size="0.03" mass="0.7"/>
+      <body name="ball" pos="0.3 0 0"><joint name="b" type="ball" damping="0.1"/>
+        <geom type="ellipsoid" size="0.05 0.08 0.1" pos="0 0 0.1" mass="0.4"/>
+        <site name="tip" pos="0 0 0.2"/></body>
+    </body>
+  </body>
+</worldbody></mujoco>"""
+
+
+def test_mjcf_composite_ball_and_free_joints_match_pinocchio():
+    robot = Robot.from_mjcf(COMPOSITE_BALL_FREE)
+    kinds = [j.shortname() for j in robot.model.joints][1:]
+    assert kinds == ["JointModelFreeFlyer", "JointModelComposite", "JointModelSpherical"]
+    assert robot.model.damping.max() > 0 and robot.model.armature.max() > 0
+    assert_matches_pinocchio(robot, frames=["tip", "multi"])
+
+
 def panda_urdf() -> tuple[Path, Path]:
     try:
         dist = importlib.metadata.distribution("example-robot-data")

@@ -247,6 +247,11 @@ def _se2_ab(t: ca.SX) -> tuple[ca.SX, ca.SX]:
     return a, b
 
 
+def _same_hemisphere(q: ca.SX, ref: ca.SX) -> ca.SX:
+    """The sign Pinocchio's SE(3) integration returns: the quaternion closest to ref."""
+    return ca.if_else(ca.dot(q, ref) < 0, -q, q)
+
+
 def _rot2(c: ca.SX, s: ca.SX) -> ca.SX:
     return ca.vertcat(ca.horzcat(c, -s), ca.horzcat(s, c))
 
@@ -292,11 +297,11 @@ def joint_integrate(spec: JointSpec, qj: ca.SX, vj: ca.SX) -> ca.SX:
         c, s = ca.cos(vj[0]), ca.sin(vj[0])
         return ca.vertcat(qj[0] * c - qj[1] * s, qj[1] * c + qj[0] * s)
     if spec.kind == "spherical":
-        return quat_mul(qj, quat_exp(vj))
+        return quat_mul(qj, quat_exp(vj))  # Pinocchio keeps the raw product's sign here
     if spec.kind == "free":
         R = quat_to_rot(qj[3], qj[4], qj[5], qj[6])
         p = qj[:3] + ca.mtimes(R, ca.mtimes(_se3_V(vj[3:]), vj[:3]))
-        return ca.vertcat(p, quat_mul(qj[3:], quat_exp(vj[3:])))
+        return ca.vertcat(p, _same_hemisphere(quat_mul(qj[3:], quat_exp(vj[3:])), qj[3:]))
     if spec.kind == "planar":
         c, s, t = qj[2], qj[3], vj[2]
         a, b = _se2_ab(t)

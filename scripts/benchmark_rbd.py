@@ -1,0 +1,109 @@
+"""Mass matrix and RNEA of the 7-DoF panda: casadi Function.map vs a loop over Pinocchio."""
+
+from __future__ import annotations
+
+import argparse
+import importlib.metadata
+import json
+import shutil
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pinocchio as pin
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+from toolkit.robot import Robot  # noqa: E402
+
+FINGERS = ["panda_finger_joint1", "panda_finger_joint2"]
+
+
+def load_panda() -> Robot:
+    """The example-robot-data panda with its fingers locked (7 DoF)."""
+    share = Path(
+        importlib.metadata.distribution("example-robot-data").locate_file("cmeel.prefix/share")
+    )
+    urdf = share / "example-robot-data/robots/panda_description/urdf/panda.urdf"
+    return Robot.from_urdf(urdf, package_dirs=[share], lock_joints=FINGERS, geometry=False)
+
+
+def _median_ms(fn, repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return 1e3 * statistics.median(times)
+
+
+def _jit_map(f: ca.Function, n: int) -> ca.Function:
+    """The n-fold map of f compiled to C by casadi's jit (system compiler)."""
+    args = [ca.MX.sym(f.name_in(i), f.size1_in(i), n) for i in range(f.n_in())]
+    opts = {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O2"]}}
+    return ca.Function(f"{f.name()}_map{n}", args, [f.map(n)(*args)], opts)
+
+
+def run(n: int = 1000, repeats: int = 7, seed: int = 0) -> dict:
+    """Time M(q) and RNEA(q, v, a) over n random panda states.
+
+    Returns:
+        Medians over `repeats` runs in milliseconds for n evaluations: casadi's SX virtual
+        machine through Function.map ("casadi_*_ms"), the same map compiled by casadi's jit
+        when a C compiler is available ("casadi_jit_*_ms", else None), and a Python loop over
+        pin.crba / pin.rnea ("pinocchio_*_ms"), plus the largest deviation between them.
+    """
+    robot = load_panda()
+    model, data = robot.model, robot.model.createData()
+    pin.seed(seed)
+    rng = np.random.default_rng(seed)
+    Q = np.array([pin.randomConfiguration(model) for _ in range(n)])
+    V, A = rng.normal(size=(2, n, model.nv))
+    fm, fr = robot.function("mass_matrix"), robot.function("rnea")
+    Mmap, Rmap = fm.map(n), fr.map(n)
+    Qt, Vt, At = Q.T.copy(), V.T.copy(), A.T.copy()
+
+    def pin_crba() -> list:
+        return [pin.crba(model, data, q) for q in Q]
+
+    def pin_rnea() -> list:
+        return [pin.rnea(model, data, q, v, a) for q, v, a in zip(Q, V, A, strict=True)]
+
+    out: dict = {"robot": "panda (example-robot-data, fingers locked)", "nv": model.nv, "n": n}
+    out["casadi_mass_matrix_ms"] = _median_ms(lambda: Mmap(Qt), repeats)
+    out["casadi_rnea_ms"] = _median_ms(lambda: Rmap(Qt, Vt, At), repeats)
+    out["pinocchio_mass_matrix_ms"] = _median_ms(pin_crba, repeats)
+    out["pinocchio_rnea_ms"] = _median_ms(pin_rnea, repeats)
+    out["casadi_jit_mass_matrix_ms"] = out["casadi_jit_rnea_ms"] = None
+    if shutil.which("gcc") or shutil.which("cc"):
+        t = time.perf_counter()
+        Mjit, Rjit = _jit_map(fm, n), _jit_map(fr, n)
+        Mjit(Qt), Rjit(Qt, Vt, At)
+        out["jit_compile_s"] = time.perf_counter() - t
+        out["casadi_jit_mass_matrix_ms"] = _median_ms(lambda: Mjit(Qt), repeats)
+        out["casadi_jit_rnea_ms"] = _median_ms(lambda: Rjit(Qt, Vt, At), repeats)
+    Mc = np.array(Mmap(Qt)).reshape(model.nv, n, model.nv)
+    Mp = np.array([np.triu(M) + np.triu(M, 1).T for M in pin_crba()])
+    out["max_mass_matrix_deviation"] = float(np.abs(Mc.transpose(1, 0, 2) - Mp).max())
+    ref = np.array(pin_rnea()) + model.damping * V  # pin.rnea has no joint damping
+    out["max_rnea_deviation"] = float(np.abs(np.array(Rmap(Qt, Vt, At)).T - ref).max())
+    out["sx_instructions"] = {"mass_matrix": fm.n_instructions(), "rnea": fr.n_instructions()}
+    return out
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--n", type=int, default=1000, help="number of random configurations")
+    parser.add_argument("--repeats", type=int, default=7, help="runs per timing (median)")
+    args = parser.parse_args()
+    res = run(args.n, args.repeats)
+    out_dir = ROOT / "out" / "benchmark"
+    out_dir.mkdir(parents=True, exist_ok=True)
+    tmp = out_dir / "rbd.json.tmp"
+    tmp.write_text(json.dumps(res, indent=2))
+    tmp.replace(out_dir / "rbd.json")
+    for key, value in res.items():
+        print(f"{key:28s} {value:.3f}" if isinstance(value, float) else f"{key:28s} {value}")
