@@ -160,3 +160,24 @@ def test_callback_rejects_meshes_bad_modes_and_non_coal_shapes():
         SignedDistanceCallback(sphere(1.0), "box")
     with pytest.raises(GeometryError, match="Obstacle or CollisionBody"):
         distance_function(CollisionBody.planar_point("p", sphere(0.1)), sphere(1.0))
+
+
+def test_kinematic_hessian_is_the_pose_gradient_times_the_kinematic_curvature():
+    from toolkit.geometry import pose_gradient
+    from toolkit.geometry.distance import pose_vector
+
+    s1, s2 = PAIRS["capsule-box"]
+    body = _free_body(s1)
+    obstacle = Obstacle("obs", s2, *OBSTACLE_POSE)
+    q = ca.MX.sym("q", 6)
+    f = distance_function(body, obstacle, hessian="kinematic")
+    H = ca.Function("H", [q], [ca.hessian(f(q), q)[0]])
+    p, R = body.pose_function()(q)
+    for q0 in CONFIGS.values():
+        P, Rn = body.pose_numeric(q0)
+        r = query(s1, P, Rn, s2, *OBSTACLE_POSE)
+        g = pose_gradient(r, P, Rn, *OBSTACLE_POSE)[:12]  # the body's 12 pose entries
+        curv = ca.Function("c", [q], [ca.hessian(ca.dot(ca.DM(g), pose_vector(p, R)), q)[0]])
+        Hk = np.asarray(H(q0))
+        np.testing.assert_allclose(Hk, np.asarray(curv(q0)), atol=1e-10)
+        assert np.abs(Hk).max() > 1e-2  # rotations curve the pose: the term is not trivially 0

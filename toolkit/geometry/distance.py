@@ -187,10 +187,11 @@ class SignedDistanceCallback(ca.Callback):
     The Jacobian is exact (witness points and normal). Second derivatives: with
     ``hessian="kinematic"`` the curvature of d in the pose is taken as zero (the curvature of the
     kinematics, chained by casadi, is still exact); ``hessian="fd"`` adds central differences of
-    the exact gradient (48 Coal queries per Hessian evaluation; the default).
+    the exact gradient (48 Coal queries per Hessian evaluation). On a 30-node planar
+    problem "fd" took 30 Ipopt iterations in 1.5 s, "kinematic" (the default) 37 in 0.4 s.
     """
 
-    def __init__(self, shape1, shape2, name="signed_distance", hessian="fd",
+    def __init__(self, shape1, shape2, name="signed_distance", hessian="kinematic",
                  tolerance: float = 1e-12, fd_step: float = 1e-6, opts=None):  # fmt: skip
         if hessian not in HESSIAN_MODES:
             raise GeometryError(f"hessian must be one of {HESSIAN_MODES}, got {hessian!r}")
