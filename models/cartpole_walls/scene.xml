@@ -1,0 +1,34 @@
+<mujoco model="cartpole_walls">
+  <compiler angle="radian"/>
+
+  <option timestep="0.0002" integrator="RK4"/>
+
+  <worldbody>
+    <geom name="wall_right" size="1 0.3 0.05" pos="0.37 0 1" quat="0.707107 0 -0.707107 0" type="plane" contype="0" conaffinity="0" rgba="0.6 0.6 0.7 0.4"/>
+    <geom name="wall_left" size="1 0.3 0.05" pos="-0.37 0 1" quat="0.707107 0 0.707107 0" type="plane" contype="0" conaffinity="0" rgba="0.6 0.6 0.7 0.4"/>
+    <geom name="rail" size="0.005 1" pos="0 0 1" quat="0.707107 0 -0.707107 0" type="capsule" contype="0" conaffinity="0" density="0"/>
+    <body name="cartpole" pos="0 0 1">
+      <body name="cart">
+        <inertial pos="0 0 0" mass="0.978" diaginertia="0.01 0.01 0.01"/>
+        <joint name="slider" type="slide" axis="1 0 0"/>
+        <geom name="cart" size="0.1 0.05 0.04" type="box" contype="0" conaffinity="0" rgba="0.2 0.4 0.8 1" density="0"/>
+        <body name="pole">
+          <inertial pos="0 0 -0.4267" mass="0.411" diaginertia="1e-09 1e-09 1e-09"/>
+          <joint name="hinge" axis="0 -1 0"/>
+          <geom name="pole" size="0.01 0.3" pos="0 0 -0.3" type="capsule" contype="0" conaffinity="0" rgba="0.9 0.5 0.1 1" density="0"/>
+          <geom name="tip" size="0.02" pos="0 0 -0.6" contype="0" conaffinity="0" rgba="0.8 0.1 0.1 1" density="0"/>
+          <site name="tip" pos="0 0 -0.6"/>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+
+  <contact>
+    <pair geom1="wall_right" geom2="tip" name="tip_right" condim="1" solref="-81.103 0" solimp="0.0001 0.0001"/>
+    <pair geom1="wall_left" geom2="tip" name="tip_left" condim="1" solref="-81.103 0" solimp="0.0001 0.0001"/>
+  </contact>
+
+  <actuator>
+    <general name="push" joint="slider"/>
+  </actuator>
+</mujoco>
