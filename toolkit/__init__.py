@@ -16,9 +16,11 @@ from toolkit.errors import (
     ToolkitError,
 )
 from toolkit.feedback import LinearFeedback
+from toolkit.mjcf_check import compare_with_mujoco
 from toolkit.mpc import HorizonRequest, RecedingHorizon, ReplanRecord, plan_controls
 from toolkit.plan import Plan
 from toolkit.problem import Phase, Problem
+from toolkit.robot import Robot
 from toolkit.solve import SolveOptions, Solver, solve
 from toolkit.transcription import Transcription
 
@@ -33,10 +35,12 @@ __all__ = [
     "Phase",
     "Plan",
     "Problem",
+    "Robot",
     "Side",
     "SolveOptions",
     "Solver",
     "Transcription",
+    "compare_with_mujoco",
     "solve",
     "DataError",
     "FrameError",
