@@ -6,6 +6,7 @@ import importlib.metadata
 from pathlib import Path
 
 import casadi as ca
+import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -78,6 +79,10 @@ def test_models_directory_has_the_arm3_scene():
 
 @pytest.mark.parametrize("path", scene_paths(), ids=lambda p: p.parent.name)
 def test_every_scene_in_models_matches_pinocchio_on_random_configurations(path):
+    if mujoco.MjModel.from_xml_path(str(path)).nflex:
+        with pytest.raises(ModelError, match="flex"):
+            Robot.from_mjcf(path)
+        return
     robot = Robot.from_mjcf(path)
     if path.parent.name in SCENES_WITHOUT_JOINTS:
         assert robot.nq == 0 and robot.mj_model.nq == 0

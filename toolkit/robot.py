@@ -104,6 +104,16 @@ class Robot:
             raise ModelError(
                 f"MuJoCo cannot compile {src.path or 'the MJCF string'}: {exc}"
             ) from exc
+        if mj_model.nflex:
+            names = [
+                mujoco.mj_id2name(mj_model, mujoco.mjtObj.mjOBJ_FLEX, i) or f"#{i}"
+                for i in range(mj_model.nflex)
+            ]
+            raise ModelError(
+                f"{src.path or 'the MJCF string'} contains flex (deformable) objects "
+                f"{names}, which Pinocchio cannot represent; load the rigid parts from a "
+                "scene without them"
+            )
         text = pinocchio_text(src.xml) if repair else src.xml
         path, tmp = write_temp(text)
         with tmp:
