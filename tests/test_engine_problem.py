@@ -248,3 +248,32 @@ def test_homotopy_schedule_defaults():
     d = h.deltas()
     assert d[0] == 1.0 and d[-1] == pytest.approx(1e-8) and len(d) == 9
     assert h.extension()[-1] == pytest.approx(1e-12)
+
+
+def test_external_functions_such_as_coal_distances_constrain_every_node():
+    from toolkit.geometry import shapes
+    from toolkit.geometry.distance import SignedDistanceCallback
+
+    cb = SignedDistanceCallback(shapes.cylinder(0.05, 1.0), shapes.box([0.2, 0.2, 1.0]), name="d")
+    xy = ca.MX.sym("xy", 2)
+    pose_disk = ca.vertcat(xy, 0, ca.vec(ca.DM.eye(3)))
+    pose_box = ca.vertcat(0.5, 0.0, 0.0, ca.vec(ca.DM.eye(3)))
+    dist = ca.Function("dist", [xy], [cb(ca.vertcat(pose_disk, pose_box))])
+    prob = Problem("disk_past_box")
+    p = prob.state("p", 2, initial=[0.0, 0.01])
+    v = prob.state("v", 2, initial=[0.0, 0.0])
+    u = prob.control("u", 2, lb=-5, ub=5)
+    ph = prob.phase("go", N=30, duration=2.0)
+    ph.ode(p, v)
+    ph.ode(v, u)
+    ph.running_cost(ca.sumsqr(u))
+    ph.external(dist, [p], 0.0, np.inf)
+    prob.final_state(p, [1.0, 0.0])
+    prob.final_state(v, [0.0, 0.0])
+    plan = solve(prob)
+    assert plan.success, plan.summary()
+    d = np.array([float(dist(q)) for q in plan.x("p")[1:]])
+    assert d.min() >= -1e-7
+    assert d.min() <= 1e-4  # the obstacle is in the way: the constraint is active
+    with pytest.raises(ShapeError, match="arg 0"):
+        ph.external(dist, [v[0]], 0.0, np.inf)

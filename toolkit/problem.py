@@ -109,6 +109,7 @@ class Phase:
     pairs: list = field(default_factory=list)
     costs: list = field(default_factory=list)
     local_blocks: list = field(default_factory=list)
+    externals: list = field(default_factory=list)  # (Function, [SX args], lb, ub)
 
     @property
     def free_duration(self) -> bool:
@@ -154,6 +155,41 @@ class Phase:
         if np.any(lo > hi):
             raise ProblemError(f"constraint in phase '{self.name}': lb > ub")
         self.constraints.append((e, lo, hi))
+
+    def external(self, fun: ca.Function, args, lb, ub) -> None:
+        """Add ``lb <= fun(*args) <= ub`` at every interval end, for a casadi Function.
+
+        For functions that cannot be written as SX expressions, such as the Coal signed
+        distance (a casadi Callback with an exact Jacobian): ``args`` are SX expressions of
+        the problem's variables; ``fun`` is evaluated on the NLP's MX graph, mapped over the
+        grid (Radau phases: at the interval ends only). A problem with externals is solved
+        without SX expansion.
+
+        Args:
+            fun: casadi Function with one input per arg and one column output.
+            args: list of SX expressions matching fun's input sizes.
+            lb: lower bounds (scalar or sequence of the output size).
+            ub: upper bounds.
+        """
+        if not isinstance(fun, ca.Function):
+            raise ProblemError(f"external: expected a casadi Function, got {type(fun).__name__}")
+        args = list(args) if isinstance(args, (list, tuple)) else [args]
+        if fun.n_in() != len(args) or fun.n_out() < 1:
+            raise ShapeError(f"external '{fun.name()}': {fun.n_in()} inputs, {len(args)} args")
+        checked = []
+        for i, a in enumerate(args):
+            e = self.problem.check_expr(a, f"external '{fun.name()}' arg {i}", allow_der=False)
+            if e.numel() != fun.size1_in(i) * fun.size2_in(i):
+                raise ShapeError(
+                    f"external '{fun.name()}' arg {i}: {e.numel()} entries, "
+                    f"function expects {fun.size1_in(i)}x{fun.size2_in(i)}"
+                )
+            checked.append(e)
+        n = fun.size1_out(0) * fun.size2_out(0)
+        lo, hi = as_column(lb, n, "external lb"), as_column(ub, n, "external ub")
+        if np.any(lo > hi):
+            raise ProblemError(f"external '{fun.name()}': lb > ub")
+        self.externals.append((fun, checked, lo, hi))
 
     def running_cost(self, expr) -> None:
         """Add a running cost integrated over the phase, ``∫ expr dt``."""

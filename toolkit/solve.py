@@ -142,7 +142,8 @@ class Solver:
         opts = {
             "ipopt": ip,
             "print_time": False,
-            "expand": self.options.expand,
+            # casadi Callbacks (externals) cannot be expanded to SX
+            "expand": self.options.expand and not any(ph.externals for ph in self.problem.phases),
             "error_on_fail": False,
         }
         try:

@@ -231,6 +231,23 @@ class Transcription:
                 ubg.append(np.tile(hi, d * N))
                 groups.add("path", ng, ng + path.numel())
                 ng += path.numel()
+            for fun, args, lo, hi in ph.externals:
+                point = (
+                    [self.sym[k] for k in ("x",)]
+                    + [pr.vector("algebraic", ph)]
+                    + [self.sym[k] for k in ("u", "p", "c", "s", "T", "t")]
+                )
+                argfun = ca.Function("external_args", point, args)
+                y_end = Yc[-Y.shape[0] :, :] if d == 3 else Y
+                vals = argfun.map(N)(X[:, 1:], y_end, U, P, C, S[:, 1:], T, t0s + h)
+                vals = [vals] if isinstance(vals, ca.MX) else list(vals)
+                out_e = fun.map(N)(*vals)
+                out_e = out_e[0] if isinstance(out_e, (list, tuple)) else out_e
+                g.append(ca.vec(out_e))
+                lbg.append(np.tile(lo, N))
+                ubg.append(np.tile(hi, N))
+                groups.add("path", ng, ng + out_e.numel())
+                ng += out_e.numel()
             if a.numel():
                 prod = a * b
                 a_all.append(ca.vec(a))
