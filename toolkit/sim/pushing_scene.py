@@ -310,3 +310,36 @@ class PushingScene:
             fh.write(self.to_xml())
         os.replace(tmp, path)
         return path
+
+
+def polygon_distance(p: np.ndarray, q: np.ndarray) -> float:
+    """Signed distance between two convex polygons (negative: penetration depth) [m].
+
+    Args:
+        p: Vertices of the first polygon, (n, 2), in order.
+        q: Vertices of the second polygon, (m, 2), in order.
+    """
+    p, q = np.asarray(p, float), np.asarray(q, float)
+    depth = np.inf
+    for poly in (p, q):
+        edges = np.roll(poly, -1, axis=0) - poly
+        normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1)
+        normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+        for nrm in normals:
+            a, b = p @ nrm, q @ nrm
+            overlap = min(a.max() - b.min(), b.max() - a.min())
+            if overlap <= 0:
+                return _separated_distance(p, q)
+            depth = min(depth, overlap)
+    return -float(depth)
+
+
+def _separated_distance(p: np.ndarray, q: np.ndarray) -> float:
+    best = np.inf
+    for a, b in ((p, q), (q, p)):
+        seg0, seg1 = b, np.roll(b, -1, axis=0)
+        d = seg1 - seg0
+        for x in a:
+            lam = np.clip(np.einsum("ij,ij->i", x - seg0, d) / np.einsum("ij,ij->i", d, d), 0, 1)
+            best = min(best, float(np.min(np.linalg.norm(x - (seg0 + lam[:, None] * d), axis=1))))
+    return best

@@ -1,0 +1,375 @@
+"""Pusher-slider task: quasi-static pushing, sticking/sliding complementarity, obstacles."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import casadi as ca
+import numpy as np
+
+from toolkit.errors import InfeasibleError, ProblemError
+from toolkit.problem import Problem
+from toolkit.sim.pushing_scene import (
+    Obstacle,
+    PushingScene,
+    SliderParams,
+    box_vertices,
+    polygon_distance,
+)
+
+FACES = ("left", "right", "top", "bottom")
+V_REF = 0.1
+"""Slider speed [m/s] at which the planner's contact force equals f_max (force scale)."""
+
+
+@dataclass(frozen=True)
+class Face:
+    """A pushed face in the slider frame: inward normal n, tangent t = z x n, centre, half size."""
+
+    name: str
+    n: np.ndarray
+    t: np.ndarray
+    center: np.ndarray
+    half_length: float
+
+
+def face(name: str, params: SliderParams) -> Face:
+    """Return the geometry of a slider face ("left", "right", "top" or "bottom")."""
+    hx, hy = params.half_x, params.half_y
+    table = {
+        "left": ((1.0, 0.0), (-hx, 0.0), hy),
+        "right": ((-1.0, 0.0), (hx, 0.0), hy),
+        "bottom": ((0.0, 1.0), (0.0, -hy), hx),
+        "top": ((0.0, -1.0), (0.0, hy), hx),
+    }
+    if name not in table:
+        raise ProblemError(f"unknown face {name!r}; choose from {FACES}")
+    n, c, half = table[name]
+    n = np.array(n)
+    return Face(name, n, np.array([-n[1], n[0]]), np.array(c), half)
+
+
+@dataclass
+class PushTask:
+    """A pushing problem: where to go, around what, with which faces and limits.
+
+    Attributes:
+        name: Scenario name.
+        goal: Goal slider pose (x, y, theta) [m, m, rad]; the start is `start`.
+        start: Initial slider pose [m, m, rad].
+        obstacles: Square/box obstacles (also added to the MuJoCo scene).
+        faces: Pushed face per phase (one phase per face, in order).
+        N: Grid intervals per phase.
+        duration: Fixed duration [s] (one phase only), or None for free durations.
+        duration_bounds: Bounds [s] of each phase's free duration.
+        minimize_time: Objective = total duration (plus small regularisation).
+        v_max: Pusher speed bound [m/s].
+        force_limit: Bound on the normal force, in units of f_max [-].
+        margin: Minimum slider-obstacle distance in the plan [m].
+        contact_margin: Keep the contact point this far from the face ends [m].
+        c: Limit-surface ratio [m] (None: from the scene's support points).
+        mu_pusher: Pusher friction [-] (None: from the scene).
+        rolling: Model the contact point rolling along the face by r * dtheta.
+        turn_weight: Running cost weight on the slider's turn rate^2 [s^2/rad^2]: gentle
+            turns keep the open-loop replay close (pushing is open-loop unstable).
+        offset_weight: Running cost weight on (contact offset / half face length)^2.
+    """
+
+    name: str
+    goal: tuple[float, float, float]
+    start: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    obstacles: tuple[Obstacle, ...] = ()
+    faces: tuple[str, ...] = ("left",)
+    N: int = 100
+    duration: float | None = 10.0
+    duration_bounds: tuple[tuple[float, float], ...] = ((1.0, 60.0),)
+    minimize_time: bool = False
+    v_max: float = 0.08
+    force_limit: float = 2.0
+    margin: float = 0.005
+    contact_margin: float = 0.008
+    c: float | None = None
+    mu_pusher: float | None = None
+    rolling: bool = True
+    turn_weight: float = 10.0
+    offset_weight: float = 1.0
+    meta: dict = field(default_factory=dict)
+
+    def scene(self, **kwargs) -> PushingScene:
+        """Return the MuJoCo scene with this task's obstacles (kwargs go to PushingScene)."""
+        return PushingScene(obstacles=self.obstacles, **kwargs)
+
+
+SCENARIOS = {
+    "straight": PushTask("straight", goal=(0.3, 0.0, 0.0), N=60, duration=6.0),
+    "slipping": PushTask("slipping", goal=(0.35, 0.15, 0.0), N=100, duration=10.0),
+    "corridor": PushTask(
+        "corridor",
+        goal=(0.5, 0.5, 0.0),
+        obstacles=(Obstacle(0.5, 0.62, 0.05), Obstacle(0.5, 0.38, 0.05)),
+        N=100,
+        duration=10.0,
+    ),
+    "min_time": PushTask(
+        "min_time",
+        goal=(0.45, 0.4, 1.5 * np.pi),
+        obstacles=(Obstacle(0.30, 0.4, 0.03), Obstacle(0.55, 0.4, 0.03)),
+        N=200,
+        duration=None,
+        duration_bounds=((2.0, 60.0),),
+        minimize_time=True,
+    ),
+    "mode_sequence": PushTask(
+        "mode_sequence",
+        goal=(0.0, 0.0, np.pi),
+        faces=("left", "top"),
+        N=100,
+        duration=None,
+        duration_bounds=((0.01, 100.0), (0.01, 200.0)),
+        minimize_time=True,
+    ),
+}
+"""Built-in scenarios after REFERENCE.md's table (min_time obstacles: 6 cm squares, chosen)."""
+
+
+def scenario(name: str, **overrides) -> PushTask:
+    """Return a built-in scenario, optionally with fields replaced."""
+    if name not in SCENARIOS:
+        raise ProblemError(f"unknown scenario {name!r}; choose from {sorted(SCENARIOS)}")
+    return replace(SCENARIOS[name], **overrides)
+
+
+def _rot(th):
+    c, s = ca.cos(th), ca.sin(th)
+    return ca.vertcat(ca.horzcat(c, -s), ca.horzcat(s, c))
+
+
+def check_feasible(task: PushTask, params: SliderParams) -> None:
+    """Refuse a start or goal whose footprint overlaps an obstacle (InfeasibleError)."""
+    for what, pose in (("start", task.start), ("goal", task.goal)):
+        fp = box_vertices(pose, params.half_x, params.half_y)
+        for i, ob in enumerate(task.obstacles):
+            d = polygon_distance(fp, ob.vertices())
+            if d < task.margin:
+                raise InfeasibleError(
+                    f"the slider's {what} pose {tuple(np.round(pose, 3))} is {d:.3f} m from "
+                    f"obstacle {i} at ({ob.x}, {ob.y}) (needs >= {task.margin} m)"
+                )
+
+
+def build_problem(task: PushTask, params: SliderParams) -> tuple[Problem, dict]:
+    """Build the pushing Problem of a task for a slider described by `params`.
+
+    Returns:
+        The problem and a guess dict for :func:`toolkit.solve.solve`.
+
+    Raises:
+        ProblemError: On inconsistent settings.
+        InfeasibleError: If the start or goal footprint overlaps an obstacle.
+    """
+    if len(task.faces) < 1 or (task.duration is not None and len(task.faces) != 1):
+        raise ProblemError("a fixed duration needs exactly one face; mode sequences are free")
+    if task.duration is None and len(task.duration_bounds) != len(task.faces):
+        raise ProblemError("give one (lo, hi) duration bound per face")
+    check_feasible(task, params)
+    c = params.c if task.c is None else float(task.c)
+    mu = params.mu_pusher if task.mu_pusher is None else float(task.mu_pusher)
+    r, fmax = params.pusher_radius, params.f_max
+    k_ls = V_REF / fmax
+    faces = [face(f, params) for f in task.faces]
+    prob = Problem(f"pusher_slider_{task.name}")
+    # one state block [x, y, theta, s_face...]: the contact coordinate of each face used
+    used = list(dict.fromkeys(task.faces))
+    lims = [face(f, params).half_length - task.contact_margin for f in used]
+    nx = 3 + len(used)
+    xs = prob.state(
+        "x",
+        nx,
+        lb=[-np.inf] * 3 + [-m for m in lims],
+        ub=[np.inf] * 3 + lims,
+        initial=list(task.start) + [np.nan] * len(used),
+    )
+    q = xs[:3]
+    s_of = {f: xs[3 + i] for i, f in enumerate(used)}
+    fn = prob.control("fn", 1, lb=0.0, ub=task.force_limit * fmax, guess=0.5 * fmax)
+    ft = prob.control("ft", 1, lb=-task.force_limit * fmax, ub=task.force_limit * fmax, guess=0)
+    big = 10.0 * task.v_max
+    dsp = prob.algebraic("dsp", 1, lb=0.0, ub=big, guess=0.0)
+    dsm = prob.algebraic("dsm", 1, lb=0.0, ub=big, guess=0.0)
+    gp = prob.algebraic("gp", 1, lb=0.0, ub=np.inf, guess=mu * 0.5 * fmax)
+    gm = prob.algebraic("gm", 1, lb=0.0, ub=np.inf, guess=mu * 0.5 * fmax)
+    seps = [
+        prob.algebraic(f"sep_{j}", 2, guess=_sep_guess(task, ob))
+        for j, ob in enumerate(task.obstacles)
+    ]
+    n_ph = len(faces)
+    durations = []
+    for i, fc in enumerate(faces):
+        dur = task.duration if task.duration is not None else task.duration_bounds[i]
+        guess_T = None if task.duration is not None else float(np.mean(task.duration_bounds[i]))
+        if guess_T is not None:
+            guess_T = min(max(guess_T, 5.0 / n_ph), task.duration_bounds[i][1])
+            guess_T = max(guess_T, task.duration_bounds[i][0])
+        name = fc.name if n_ph > 1 else "push"
+        ph = prob.phase(name, N=task.N, duration=dur, duration_guess=guess_T)
+        durations.append(ph.T)
+        s = s_of[fc.name]
+        p = fc.center + s * fc.t
+        f = fn * fc.n + ft * fc.t
+        mom = p[0] * f[1] - p[1] * f[0]
+        v = k_ls * ca.vertcat(f[0], f[1], mom / c**2)
+        rot = _rot(q[2])
+        sdot = (r * v[2] if task.rolling else 0.0) + dsp - dsm
+        srates = [sdot if g == fc.name else ca.SX(0) for g in used]
+        ph.ode("x", ca.vertcat(rot @ v[:2], v[2], *srates))
+        arm = p - r * fc.n
+        cdot = rot @ (v[:2] + v[2] * ca.vertcat(-arm[1], arm[0]) + sdot * fc.t)
+        ph.constraint(ca.sumsqr(cdot), -np.inf, task.v_max**2)
+        ph.equation(ca.vertcat(gp - (mu * fn - ft), gm - (mu * fn + ft)))
+        ph.complementarity(("dsp", "lower"), ("gp", "lower"))
+        ph.complementarity(("dsm", "lower"), ("gm", "lower"))
+        ph.running_cost(
+            1e-2 * (fn**2 + ft**2) / fmax**2 + 1.0 * (dsp + dsm) / task.v_max
+            + 1e-1 * ca.sumsqr(cdot) / task.v_max**2
+            + task.turn_weight * v[2] ** 2 + task.offset_weight * (s / fc.half_length) ** 2
+        )  # fmt: skip
+        corners = _slider_corners(q, params)
+        for ob, sep in zip(task.obstacles, seps, strict=True):
+            nrm = ca.vertcat(ca.cos(sep[0]), ca.sin(sep[0]))
+            mine = ca.vertcat(*[ca.dot(nrm, v_) - sep[1] for v_ in corners])
+            theirs = ca.DM(ob.vertices()) @ nrm - sep[1]
+            ph.constraint(mine, -np.inf, -task.margin / 2)
+            ph.constraint(theirs, task.margin / 2, np.inf)
+    free = [np.inf] * len(used)
+    prob.terminal(xs, list(task.goal) + [-f for f in free], list(task.goal) + free)
+    if task.minimize_time:
+        prob.terminal_cost(sum(durations))
+    guess = _guess(task, fmax)
+    return prob, guess
+
+
+def _slider_corners(q, params: SliderParams) -> list:
+    hx, hy = params.half_x, params.half_y
+    rot = _rot(q[2])
+    return [
+        q[:2] + rot @ ca.DM([sx * hx, sy * hy]) for sx, sy in ((1, 1), (-1, 1), (-1, -1), (1, -1))
+    ]
+
+
+def _sep_guess(task: PushTask, ob: Obstacle) -> list[float]:
+    """Separating line guess: normal from the start-goal segment's nearest point to the obstacle."""
+    a, b = np.array(task.start[:2]), np.array(task.goal[:2])
+    o = np.array([ob.x, ob.y])
+    ab = b - a
+    lam = np.clip(np.dot(o - a, ab) / max(np.dot(ab, ab), 1e-12), 0, 1)
+    d = o - (a + lam * ab)
+    if np.linalg.norm(d) < 1e-9:
+        d = np.array([-ab[1], ab[0]])
+    phi = float(np.arctan2(d[1], d[0]))
+    mid = a + lam * ab + 0.5 * d
+    return [phi, float(np.dot([np.cos(phi), np.sin(phi)], mid))]
+
+
+def _guess(task: PushTask, fmax: float) -> dict:
+    K = task.N * len(task.faces) + 1
+    lam = np.linspace(0.0, 1.0, K)[:, None]
+    q = (1 - lam) * np.array(task.start) + lam * np.array(task.goal)
+    x = np.hstack([q, np.zeros((K, len(dict.fromkeys(task.faces))))])
+    guess = {"x": x, "fn": np.full((K - 1, 1), 0.5 * fmax)}
+    if task.duration is None:
+        names = list(task.faces) if len(task.faces) > 1 else ["push"]
+        guess["durations"] = {
+            n: float(np.clip(10.0 / len(names), *b))
+            for n, b in zip(names, task.duration_bounds, strict=True)
+        }
+    return guess
+
+
+def _phase_names(task: PushTask) -> list[str]:
+    return list(task.faces) if len(task.faces) > 1 else ["push"]
+
+
+def pusher_reference(
+    plan, task: PushTask, params: SliderParams, relocation_speed: float = 0.05, standoff=0.02
+):
+    """Turn a plan into the world-frame pusher path MuJoCo should follow.
+
+    The pusher centre is the planned contact point moved out by the pusher radius along the
+    face normal (the contact point already includes the rolling term of the plan). Between
+    phases on different faces, the pusher backs off by `standoff`, goes round the corner and
+    comes in on the next face while the slider rests (adjacent faces only).
+
+    Args:
+        plan: A solved plan of :func:`build_problem` for this task.
+        task: The task.
+        params: The slider parameters the plan was made with.
+        relocation_speed: Pusher speed during face changes [m/s].
+        standoff: Distance from the face while changing faces [m].
+
+    Returns:
+        A :class:`toolkit.sim.push_replay.PushReference`.
+    """
+    from toolkit.sim.push_replay import PushReference
+
+    used = list(dict.fromkeys(task.faces))
+    r = params.pusher_radius
+    thresh = 0.01 * params.f_max
+    ts, poses, pushers, normals, contacts = [], [], [], [], []
+    t0 = 0.0
+    prev = None
+    for ph, fname in zip(_phase_names(task), task.faces, strict=True):
+        fc = face(fname, params)
+        x = plan.x("x", ph)
+        t = plan.t(ph) - plan.t(ph)[0]
+        fn = plan.u("fn", ph)[:, 0]
+        s = x[:, 3 + used.index(fname)]
+        local = fc.center + s[:, None] * fc.t - r * fc.n
+        if prev is not None:
+            t0 = _relocate(prev, (x[0], local[0], fc), t0, relocation_speed, standoff,
+                           ts, poses, pushers, normals, contacts)  # fmt: skip
+        cth, sth = np.cos(x[:, 2]), np.sin(x[:, 2])
+        world = x[:, :2] + np.column_stack(
+            [cth * local[:, 0] - sth * local[:, 1], sth * local[:, 0] + cth * local[:, 1]]
+        )
+        nw = np.column_stack([cth * fc.n[0] - sth * fc.n[1], sth * fc.n[0] + cth * fc.n[1]])
+        con = np.r_[fn > thresh, fn[-1] > thresh]
+        start = 1 if ts else 0
+        ts.append(t0 + t[start:])
+        poses.append(x[start:, :3])
+        pushers.append(world[start:])
+        normals.append(nw[start:])
+        contacts.append(con[start:])
+        t0 += t[-1]
+        prev = (x[-1], local[-1], fc)
+    return PushReference(
+        np.concatenate(ts), np.vstack(poses), np.vstack(pushers), np.vstack(normals),
+        np.concatenate(contacts),
+    )  # fmt: skip
+
+
+def _relocate(prev, nxt, t0, speed, standoff, ts, poses, pushers, normals, contacts) -> float:
+    """Append a pusher move from one face to an adjacent one, slider at rest; return new t0."""
+    pose, a_local, fa = prev
+    _, b_local, fb = nxt
+    if abs(float(np.dot(fa.n, fb.n))) > 0.5:
+        raise ProblemError(f"face change {fa.name} -> {fb.name}: only adjacent faces supported")
+    a_out = a_local - standoff * fa.n
+    b_out = b_local - standoff * fb.n
+    corner = np.dot(a_out, fa.n) * fa.n + np.dot(b_out, fb.n) * fb.n
+    way = [a_local, a_out, corner, b_out, b_local]
+    c, s = np.cos(pose[2]), np.sin(pose[2])
+    rot = np.array([[c, -s], [s, c]])
+    t = t0
+    for p, q in zip(way[:-1], way[1:], strict=True):
+        n_sub = 5
+        dur = max(np.linalg.norm(q - p) / speed, 0.05)
+        for k in range(1, n_sub + 1):
+            t += dur / n_sub
+            pt = p + (q - p) * k / n_sub
+            ts.append(np.array([t]))
+            poses.append(pose[None, :3])
+            pushers.append((pose[:2] + rot @ pt)[None])
+            normals.append(np.zeros((1, 2)))
+            contacts.append(np.array([False]))
+    # the first node of the next phase starts right after the approach
+    return t

@@ -1,0 +1,92 @@
+"""Outputs of a pushing run: clearance audit (Coal), meshcat playback HTML and matplotlib plots."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from tasks.pusher_slider import PushTask
+from toolkit.geometry.audit import PoseTrack, audit_tracks
+from toolkit.geometry.shapes import Obstacle as CoalObstacle
+from toolkit.geometry.shapes import box
+from toolkit.sim.push_replay import PushReference
+from toolkit.sim.pushing_scene import OBSTACLE_HEIGHT, PushingScene, SliderParams
+from toolkit.sim.pushing_sim import Rollout
+
+
+def _rot_z(th: np.ndarray) -> np.ndarray:
+    c, s = np.cos(th), np.sin(th)
+    r = np.zeros((len(th), 3, 3))
+    r[:, 0, 0], r[:, 0, 1], r[:, 1, 0], r[:, 1, 1], r[:, 2, 2] = c, -s, s, c, 1.0
+    return r
+
+
+def clearance(ref: PushReference, task: PushTask, params: SliderParams, grid) -> float | None:
+    """Smallest planned slider-obstacle signed distance (Coal, 10x finer than the grid) [m]."""
+    if not task.obstacles:
+        return None
+    tall = 2 * OBSTACLE_HEIGHT
+    track = PoseTrack(
+        "slider",
+        box([2 * params.half_x, 2 * params.half_y, tall]),
+        times=ref.t,
+        positions=np.column_stack([ref.slider_pose[:, :2], np.zeros(len(ref.t))]),
+        rotations=_rot_z(ref.slider_pose[:, 2]),
+    )
+    obs = [
+        CoalObstacle(
+            f"obstacle_{i}",
+            box([2 * o.half_x, 2 * o.half_y, tall]),
+            np.array([o.x, o.y, 0.0]),
+            _rot_z(np.array([o.yaw]))[0],
+        )  # fmt: skip
+        for i, o in enumerate(task.obstacles)
+    ]
+    return float(audit_tracks([track], obs, ref.t).min_distance)
+
+
+def write_playback(path: Path, scene: PushingScene, ref: PushReference, rollout: Rollout | None):
+    """Write the MuJoCo rollout (opaque) with the plan as a translucent ghost to one HTML file."""
+    from toolkit.viz.animate import BodyTrajectory, Marker, write_animation_html
+
+    z_pusher = float(scene.model.body("pusher").pos[2])
+    plan = BodyTrajectory.from_planar(
+        ref.t, {"slider": ref.slider_pose, "pusher": ref.pusher_xy},
+        {"slider": 0.0, "pusher": z_pusher}, name="plan",
+    )  # fmt: skip
+    trajs = [plan]
+    if rollout is not None:
+        sim = BodyTrajectory.from_planar(
+            rollout.t, {"slider": rollout.slider_pose, "pusher": rollout.pusher_xy},
+            {"slider": 0.0, "pusher": z_pusher}, name="mujoco",
+        )  # fmt: skip
+        trajs = [sim, plan]
+    path_line = Marker("planned_path", np.column_stack([ref.slider_pose[:, :2],
+                       np.full(len(ref.t), 0.001)])[::5], kind="line", radius=0.002,
+                       color=(0.2, 0.6, 0.2))  # fmt: skip
+    return write_animation_html(path, scene.to_xml(), trajs, [path_line])
+
+
+def write_plots(path: Path, plan, task: PushTask, ref: PushReference, rollout: Rollout | None):
+    """Slider pose (plan vs MuJoCo), contact point, forces, slip rates, homotopy residuals."""
+    from toolkit.viz.plots import plot_time_series
+
+    t = plan.t()
+    x = plan.x("x")
+    series = {}
+    for i, lab in enumerate(("x [m]", "y [m]", "theta [rad]")):
+        curves = {"plan": (t, x[:, i])}
+        if rollout is not None:
+            curves["MuJoCo"] = (rollout.t, rollout.slider_pose[:, i])
+        series[lab] = curves
+    series["contact point s [m]"] = {f: (t, x[:, 3 + i]) for i, f in
+                                     enumerate(dict.fromkeys(task.faces))}  # fmt: skip
+    ti = plan.t_intervals()
+    series["force [N]"] = {"f_n": (ti, plan.u("fn")[:, 0]), "f_t": (ti, plan.u("ft")[:, 0])}
+    series["slip rate [m/s]"] = {"ds+": (ti, plan.y("dsp")[:, 0]), "ds-": (ti, plan.y("dsm")[:, 0])}
+    log = plan.stats.get("homotopy_log", [])
+    res = [e.get("residual", np.nan) for e in log]
+    deltas = [e["delta"] for e in log]
+    return plot_time_series(path, series, residuals=res or None, deltas=deltas or None,
+                            residual_tol=1e-6, title=f"pusher-slider: {task.name}")  # fmt: skip
