@@ -150,6 +150,7 @@ def main(argv=None) -> int:
         f"{task.name}: {plan.status} in {st.get('solve_time_s', 0):.2f} s, "
         f"{st.get('iterations')} it, {st.get('homotopy_steps')} homotopy steps"
     )
+    clear = report["min_clearance_m"] if report["min_clearance_m"] is not None else np.nan
     print(
         f"residuals: dynamics {st.get('max_dynamics_defect', np.nan):.1e}, complementarity "
         f"{st.get('max_complementarity_residual', np.nan):.1e}; min clearance "
