@@ -249,7 +249,12 @@ def _run(model: mujoco.MjModel, data: mujoco.MjData, duration: float, ctrl=None)
 
 
 def spread_routing_path(
-    layout: BeltLayout, k: int = 5, spread: float = 0.055, speed: float = 0.25, dt: float = 0.01
+    layout: BeltLayout,
+    k: int = 5,
+    spread: float = 0.055,
+    speed: float = 0.25,
+    dt: float = 0.01,
+    pull_back: float = 0.035,
 ) -> tuple[np.ndarray, np.ndarray, float, tuple[int, int]]:
     """Hand-scripted two-grasp routing over pulley 2.
 
@@ -301,3 +306,43 @@ def _waypoint_path(
     ts.append(release + 0.2)
     ps.append(ps[-1])
     return np.array(ts), np.array(ps), release
+
+
+def trace_vertices(
+    layout: BeltLayout,
+    times: np.ndarray,
+    positions: np.ndarray,
+    grasp_vertices: tuple[int, ...],
+    vertices: list[int],
+) -> np.ndarray:
+    """Positions [m] of some belt vertices at the given times while the hands hold the belt.
+
+    Args:
+        layout: Scene layout.
+        times: Increasing times [s] starting at 0, shape (T,).
+        positions: Hand positions (T, H, 3) [m], starting at the grasped vertices.
+        grasp_vertices: Vertex held by each hand.
+        vertices: Vertices to record.
+
+    Returns:
+        Array (T, len(vertices), 3).
+    """
+    times = np.asarray(times, dtype=float)
+    pos = np.asarray(positions, dtype=float).reshape(len(times), len(grasp_vertices), 3)
+    model = build_model(layout, tuple(grasp_vertices))
+    data = mujoco.MjData(model)
+    data.ctrl[model.actuator("tensioner").id] = -1.0
+    mujoco.mj_forward(model, data)
+    for h, v in enumerate(grasp_vertices):
+        data.mocap_pos[h] = data.flexvert_xpos[v]
+        data.eq_active[model.eq(f"{HANDS[h]}_{v}").id] = 1
+    out = [data.flexvert_xpos[vertices].copy()]
+    dt = model.opt.timestep
+    for t_next in times[1:]:
+        while data.time < t_next - 1e-9:
+            t = data.time + dt
+            for h in range(pos.shape[1]):
+                data.mocap_pos[h] = [np.interp(t, times, pos[:, h, j]) for j in range(3)]
+            mujoco.mj_step(model, data)
+        out.append(data.flexvert_xpos[vertices].copy())
+    return np.array(out)
