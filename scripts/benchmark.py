@@ -26,19 +26,11 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from tasks import acrobot, cartpole, pendulum  # noqa: E402
+from tasks import cartpole  # noqa: E402
+from tasks.benchmarks import BENCHMARK_TASKS  # noqa: E402
 from toolkit.solve import Solver  # noqa: E402
 
-TASKS = {
-    "pendulum_swing_up": pendulum.swing_up,
-    "pendulum_min_time": pendulum.swing_up_min_time,
-    "pendulum_soft_walls": pendulum.soft_walls,
-    "acrobot_swing_up": acrobot.swing_up,
-    "cartpole_swing_up": cartpole.swing_up,
-    "cartpole_min_time": cartpole.swing_up_min_time,
-    "cartpole_soft_walls_lcs": lambda: cartpole.soft_walls("lcs"),
-    "cartpole_soft_walls_light": lambda: cartpole.soft_walls("light"),
-}
+TASKS = BENCHMARK_TASKS
 IPOPT = {"print_level": 0, "sb": "yes", "linear_solver": "mumps"}
 
 

@@ -103,12 +103,18 @@ def swing_up(
     dt: float = 0.033,
     params: CartPoleParams | None = None,
     scheme: str = "implicit_euler",
+    horizon_constant: bool = False,
 ) -> Problem:
-    """Swing up from (0, 0) to (0, π) at rest in N·dt seconds, minimising ∫u² dt."""
+    """Swing up from (0, 0) to (0, π) at rest in N·dt seconds, minimising ∫u² dt.
+
+    With ``horizon_constant`` the duration is the constant "H" (default N·dt), which a
+    receding-horizon controller can shrink between solves without rebuilding.
+    """
     par = params or CartPoleParams()
     prob, q, v, u = _base("cartpole_swing_up", par)
     M, rhs = mass_matrix_rhs(q, v, u, par)
-    ph = prob.phase("swing", N=N, duration=N * dt, scheme=scheme)
+    duration = prob.constant("H", 1, value=N * dt) if horizon_constant else N * dt
+    ph = prob.phase("swing", N=N, duration=duration, scheme=scheme)
     ph.ode(q, v)
     ph.dae(M @ prob.der(v) - rhs)
     ph.running_cost(u**2)

@@ -3,19 +3,11 @@
 import numpy as np
 import pytest
 
-from tasks import acrobot, cartpole, pendulum
+from tasks import cartpole
+from tasks.benchmarks import BENCHMARK_TASKS
 from toolkit.solve import SolveOptions, solve
 
-TASKS = {
-    "pendulum_swing_up": pendulum.swing_up,
-    "pendulum_min_time": pendulum.swing_up_min_time,
-    "pendulum_soft_walls": pendulum.soft_walls,
-    "acrobot_swing_up": acrobot.swing_up,
-    "cartpole_swing_up": cartpole.swing_up,
-    "cartpole_min_time": cartpole.swing_up_min_time,
-    "cartpole_soft_walls_lcs": lambda: cartpole.soft_walls("lcs"),
-    "cartpole_soft_walls_light": lambda: cartpole.soft_walls("light"),
-}
+TASKS = BENCHMARK_TASKS
 
 
 @pytest.fixture(scope="module")

@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from tasks import cartpole
-from toolkit import Problem
 from toolkit.feedback import LinearFeedback
 from toolkit.mpc import HorizonRequest, RecedingHorizon, plan_controls
 from toolkit.solve import Solver
@@ -42,19 +41,7 @@ def simulate(policy, dt=0.002):
 
 
 def shrinking_problem(N=50):
-    prob = Problem("cartpole_mpc")
-    q = prob.state("q", 2, lb=[-PAR.x_max, -np.inf], ub=[PAR.x_max, np.inf], initial=[0, 0])
-    v = prob.state("v", 2, initial=[0, 0])
-    u = prob.control("u", 1, lb=-PAR.u_max, ub=PAR.u_max)
-    prob.constant("H", 1, value=T_END)
-    M, rhs = cartpole.mass_matrix_rhs(q, v, u, PAR)
-    ph = prob.phase("swing", N=N, duration="H")
-    ph.ode(q, v)
-    ph.dae(M @ prob.der(v) - rhs)
-    ph.running_cost(u**2)
-    prob.final_state(q, [0, np.pi])
-    prob.final_state(v, [0, 0])
-    return prob
+    return cartpole.swing_up(N=N, dt=T_END / N, params=PAR, horizon_constant=True)
 
 
 @pytest.fixture(scope="module")
