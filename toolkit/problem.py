@@ -467,7 +467,18 @@ class Problem:
         if isinstance(ref, str):
             blk = self.blocks.get(ref)
         else:
-            blk = next((b for b in self.blocks.values() if ca.is_equal(b.sym, ca.SX(ref))), None)
+            try:
+                sym = ca.SX(ref)
+            except (NotImplementedError, TypeError, RuntimeError):
+                raise ProblemError(f"expected a variable name or symbol, got {ref!r}") from None
+            blk = next(
+                (
+                    b
+                    for b in self.blocks.values()
+                    if b.sym.shape == sym.shape and ca.is_equal(b.sym, sym)
+                ),
+                None,
+            )
         if blk is None:
             known = ", ".join(self.blocks) or "none"
             raise ProblemError(f"unknown variable {ref!s}; declared: {known}")
