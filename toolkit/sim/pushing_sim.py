@@ -127,7 +127,8 @@ class PushingSim:
         self._tip = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, PUSHER_GEOM)
         self._box = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, SLIDER_GEOM)
         self._pair = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_PAIR, PUSHER_PAIR)
-        self._mu = float(m.pair_friction[self._pair, 0])
+        # the scene's value, not the model's: rollouts rewrite pair_friction as they go
+        self._mu = float(scene.params.mu_pusher)
         self._obstacles = scene.obstacle_geom_ids()
         self._last_normal: np.ndarray | None = None
 

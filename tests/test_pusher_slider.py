@@ -1,0 +1,139 @@
+import mujoco
+import numpy as np
+import pytest
+
+from tasks.pusher_slider import SCENARIOS, build_problem, pusher_reference, scenario
+from toolkit.errors import InfeasibleError
+from toolkit.plan import Plan
+from toolkit.sim.push_replay import replay
+from toolkit.sim.pushing_calibration import calibrate
+from toolkit.sim.pushing_scene import Obstacle, PushingScene
+from toolkit.sim.pushing_sim import PusherCommand, PushingSim
+from toolkit.sim.quasi_static import simulate_quasi_static
+from toolkit.solve import SolveOptions, solve
+
+OPTS = dict(ipopt={"max_iter": 3000, "print_level": 0, "sb": "yes"})
+
+
+def _solve(task, scene):
+    prob, guess = build_problem(task, scene.params)
+    return solve(prob, SolveOptions(**OPTS), guess=guess)
+
+
+def _stroke(scene, offset, angle_deg, duration=3.0, **kw):
+    par = scene.params
+    sim = PushingSim(scene, **kw)
+    start = np.array([-par.half_x - par.pusher_radius, offset])
+    vel = 0.05 * np.array([np.cos(np.radians(angle_deg)), np.sin(np.radians(angle_deg))])
+    sim.reset(np.zeros(3), start)
+    return sim.rollout(lambda st: PusherCommand(start + vel * st.t, vel), duration)
+
+
+def test_planner_numbers_equal_the_mujoco_model_it_replays_in():
+    scene = scenario("corridor").scene()
+    m, par = scene.model, scene.params
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    box = m.geom("slider_box")
+    assert (par.half_x, par.half_y) == tuple(box.size[:2])
+    assert par.mass == pytest.approx(m.body("slider").subtreemass[0])
+    assert par.mu_pusher == m.pair("pusher_slider").friction[0]
+    assert par.pusher_radius == m.geom("pusher_tip").size[0]
+    sup = [g for g in range(m.ngeom) if m.geom(g).name.startswith("support")]
+    assert par.mu_ground == max(m.geom_friction[sup[0], 0], m.geom("table").friction[0])
+    xy = d.geom_xpos[sup, :2] - d.xpos[m.body("slider").id, :2]
+    assert par.c == pytest.approx(np.mean(np.linalg.norm(xy, axis=1)), rel=1e-12)
+    task = scenario("corridor")
+    prob, _ = build_problem(task, par)
+    assert len(scene.obstacle_geom_ids()) == len(task.obstacles) == 2
+    assert np.allclose(m.geom("obstacle_0").pos[:2], [0.5, 0.62])
+
+
+def test_quasi_static_model_matches_mujoco_on_rotating_pushes():
+    scene = PushingScene()
+    par = scene.params
+    for off, ang in ((0.02, 25.0), (-0.03, -30.0)):
+        ro = _stroke(scene, off, ang)
+        qs, _ = simulate_quasi_static(
+            ro.pusher_xy, ro.slider_pose[0], par.half_x, par.half_y, par.c, par.mu_pusher,
+            par.pusher_radius,
+        )  # fmt: skip
+        assert abs(ro.slider_pose[-1, 2]) > 0.5  # the push really turns the slider
+        assert np.linalg.norm(qs[-1, :2] - ro.slider_pose[-1, :2]) < 0.005
+        assert abs(qs[-1, 2] - ro.slider_pose[-1, 2]) < np.radians(3)
+
+
+def test_vertical_friction_at_the_pusher_is_removed_by_the_anisotropic_pair():
+    scene = PushingScene()
+    plain = _stroke(scene, 0.0, 0.0, duration=1.0, frictionless_vertical=False)
+    fixed = _stroke(scene, 0.0, 0.0, duration=1.0)
+    assert plain.vertical_friction_ratio.max() > 0.1
+    assert fixed.vertical_friction_ratio.max() < 1e-3
+    assert fixed.in_contact[10:].all()
+
+
+def test_calibration_recovers_known_c_and_mu_within_ten_percent():
+    scene = PushingScene(mu_pusher=0.5, support_grid=4, support_extent=0.6)
+    cal = calibrate(scene, x0=(0.04, 0.25))
+    assert cal.c == pytest.approx(scene.params.c, rel=0.10)
+    assert cal.mu_pusher == pytest.approx(0.5, rel=0.10)
+    assert cal.rms_after_m <= cal.rms_before_m
+
+
+def test_straight_push_replays_in_mujoco_to_five_millimetres():
+    task = scenario("straight")
+    scene = task.scene()
+    plan = _solve(task, scene)
+    assert plan.success
+    assert plan.stats["max_complementarity_residual"] <= 1e-6
+    ref = pusher_reference(plan, task, scene.params)
+    _, rep = replay(scene, ref)
+    assert rep["final_position_error_m"] <= 0.005
+    assert rep["final_heading_error_rad"] <= np.radians(1)
+    assert rep["contact_agreement"] > 0.95
+
+
+def test_plan_save_load_replay_gives_the_same_rollout(tmp_path):
+    task = scenario("straight", goal=(0.1, 0.0, 0.0), N=20, duration=2.0)
+    scene = task.scene()
+    plan = _solve(task, scene)
+    plan.save(tmp_path / "plan.npz")
+    back = Plan.load(tmp_path / "plan.npz")
+    ro1, _ = replay(scene, pusher_reference(plan, task, scene.params))
+    ro2, _ = replay(scene, pusher_reference(back, task, scene.params))
+    assert np.array_equal(ro1.slider_pose, ro2.slider_pose)
+
+
+def test_goal_inside_an_obstacle_or_obstacle_on_the_start_is_refused():
+    scene = PushingScene()
+    with pytest.raises(InfeasibleError, match="goal"):
+        build_problem(scenario("corridor", goal=(0.5, 0.62, 0.0)), scene.params)
+    with pytest.raises(InfeasibleError, match="start"):
+        build_problem(scenario("straight", obstacles=(Obstacle(0.02, 0.0, 0.05),)), scene.params)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", sorted(SCENARIOS))
+def test_every_scenario_solves_with_small_residual_and_clearance(name):
+    from tasks.pusher_slider_outputs import clearance
+
+    task = scenario(name)
+    scene = task.scene()
+    plan = _solve(task, scene)
+    assert plan.success, plan.status
+    assert plan.stats["max_complementarity_residual"] <= 1e-6
+    ref = pusher_reference(plan, task, scene.params)
+    if task.obstacles:
+        assert clearance(ref, task, scene.params, plan.t()) >= 0.0
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="open-loop pushing is unstable: see issue 4 report")
+def test_corridor_push_replays_open_loop_within_3_cm_and_10_degrees():
+    task = scenario("corridor")
+    scene = task.scene()
+    plan = _solve(task, scene)
+    _, rep = replay(scene, pusher_reference(plan, task, scene.params))
+    assert rep["final_position_error_m"] <= 0.03
+    assert rep["final_heading_error_rad"] <= np.radians(10)
+    assert rep["max_penetration_m"] == 0.0
