@@ -277,3 +277,21 @@ def test_external_functions_such_as_coal_distances_constrain_every_node():
     assert d.min() <= 1e-4  # the obstacle is in the way: the constraint is active
     with pytest.raises(ShapeError, match="arg 0"):
         ph.external(dist, [v[0]], 0.0, np.inf)
+
+
+def test_final_states_of_several_sizes_and_terminal_expressions_mix():
+    prob = Problem("mixed_terminal")
+    x = prob.state("x", 2, initial=[0.0, 0.0])
+    z = prob.state("z", 1, initial=0.0)
+    u = prob.control("u", 3, lb=-5, ub=5)
+    ph = prob.phase("go", N=20, duration=1.0)
+    ph.ode(x, u[:2])
+    ph.ode(z, u[2])
+    ph.running_cost(ca.sumsqr(u))
+    prob.terminal(x[0] + z, 1.0)
+    prob.final_state(z, 0.5)
+    prob.final_state(x, [0.5, -0.5])
+    plan = solve(prob)
+    assert plan.success
+    np.testing.assert_allclose(plan.x("x")[-1], [0.5, -0.5], atol=1e-8)
+    np.testing.assert_allclose(plan.x("z")[-1], [0.5], atol=1e-8)

@@ -443,7 +443,8 @@ class Transcription:
         finals = {}
         for expr, lo, hi in pr.terminal_constraints:
             for n in pr.names("state"):
-                if ca.is_equal(expr, pr.blocks[n].sym) and np.allclose(lo, hi):
+                sym = pr.blocks[n].sym
+                if expr.shape == sym.shape and ca.is_equal(expr, sym) and np.allclose(lo, hi):
                     finals[n] = lo
         for ph in pr.phases:
             frac = (k0 + np.arange(ph.N + 1)) / total
