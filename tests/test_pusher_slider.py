@@ -137,3 +137,20 @@ def test_corridor_push_replays_open_loop_within_3_cm_and_10_degrees():
     assert rep["final_position_error_m"] <= 0.03
     assert rep["final_heading_error_rad"] <= np.radians(10)
     assert rep["max_penetration_m"] == 0.0
+
+
+def test_playback_html_contains_the_animated_slider_pusher_and_plan_ghost(tmp_path):
+    from tasks.pusher_slider_outputs import write_playback
+    from toolkit.viz.session import read_html_commands
+
+    task = scenario("straight", goal=(0.05, 0.0, 0.0), N=10, duration=1.0)
+    scene = task.scene()
+    plan = _solve(task, scene)
+    ref = pusher_reference(plan, task, scene.params)
+    rollout, _ = replay(scene, ref)
+    html = write_playback(tmp_path / "playback.html", scene, ref, rollout)
+    paths = " ".join(str(c.get("path", "")) for c in read_html_commands(html))
+    kinds = {c.get("type") for c in read_html_commands(html)}
+    assert "bodies/slider" in paths and "bodies/pusher" in paths
+    assert "ghosts/plan" in paths
+    assert "set_animation" in kinds
