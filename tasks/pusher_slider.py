@@ -70,6 +70,8 @@ class PushTask:
         c: Limit-surface ratio [m] (None: from the scene's support points).
         mu_pusher: Pusher friction [-] (None: from the scene).
         rolling: Model the contact point rolling along the face by r * dtheta.
+        friction_margin: The planner uses this fraction of mu [-], so that planned sticking
+            is not on the cone's edge (where MuJoCo's first error makes it slide).
         turn_weight: Running cost weight on the slider's turn rate^2 [s^2/rad^2]: gentle
             turns keep the open-loop replay close (pushing is open-loop unstable).
         offset_weight: Running cost weight on (contact offset / half face length)^2.
@@ -91,6 +93,7 @@ class PushTask:
     c: float | None = None
     mu_pusher: float | None = None
     rolling: bool = True
+    friction_margin: float = 1.0
     turn_weight: float = 10.0
     offset_weight: float = 1.0
     meta: dict = field(default_factory=dict)
@@ -174,6 +177,7 @@ def build_problem(task: PushTask, params: SliderParams) -> tuple[Problem, dict]:
     check_feasible(task, params)
     c = params.c if task.c is None else float(task.c)
     mu = params.mu_pusher if task.mu_pusher is None else float(task.mu_pusher)
+    mu = task.friction_margin * mu  # plan inside the cone: sticking that survives errors
     r, fmax = params.pusher_radius, params.f_max
     k_ls = V_REF / fmax
     faces = [face(f, params) for f in task.faces]
