@@ -14,9 +14,9 @@ from tasks.cartpole_walls_data import (
     excite_model,
     tip_x,
 )
-from toolkit.complementarity import Homotopy
-from toolkit.errors import DataError, ProblemError
-from toolkit.estimation import EstimationResult, Estimator, Experiment
+from toolkit.errors import DataError, ProblemError, ToolkitError
+from toolkit.estimation import EstimationResult, Estimator, Experiment, default_options
+from toolkit.montecarlo import run_parallel, run_seeds
 from toolkit.problem import Problem
 from toolkit.solve import SolveOptions
 
@@ -90,12 +90,11 @@ def estimation_model(
 
 
 def options(tol: float = 1e-10) -> SolveOptions:
-    """Solve options for estimation: per-pair relaxation, δ from 1e-2 to 1e-8."""
-    return SolveOptions(
-        homotopy=Homotopy(delta0=1e-2, factor=0.01, delta_min=1e-8, tol=1e-6),
-        ipopt={"tol": tol, "max_iter": 2000, "mu_strategy": "adaptive"},
-        warm_start_duals=True,
-    )
+    """Solve options: ``toolkit.estimation.default_options`` with complementarity tol 1e-4.
+
+    The residual is in N (wall force) and m (spring length): below the smallest noise level.
+    """
+    return default_options(tol, complementarity_tol=1e-4)
 
 
 def make_estimator(
@@ -201,6 +200,7 @@ def generate(spec: RunSpec, design: ExcitationDesign | None = None, min_contacts
 
 
 _ESTIMATORS: dict = {}
+SOURCES = ("model", "mujoco")
 
 
 def run(spec: RunSpec) -> dict:
@@ -253,3 +253,49 @@ def summarize(spec: RunSpec, true: WallCartPoleParams, res: EstimationResult, ex
         "iterations": int(res.plan.stats.get("iterations", 0)),
         "solve_time_s": float(res.plan.stats.get("solve_time_s", 0.0)),
     }
+
+
+def run_safe(spec: RunSpec) -> dict:
+    """:func:`run`, with a failure (bad data, solver error) recorded as an unsolved run."""
+    try:
+        return run(spec)
+    except ToolkitError as exc:
+        nan = {n: float("nan") for n in ESTIMATED}
+        return {
+            "seed": spec.seed, "sigma": spec.sigma, "source": spec.source,
+            "status": f"error: {exc}", "solved": False, "true": nan, "estimate": nan,
+            "rel_error": nan, "nrmse": float("nan"), "nrmse_noise_floor": float("nan"),
+            "iterations": 0, "solve_time_s": 0.0,
+        }  # fmt: skip
+
+
+def monte_carlo(
+    sigmas, runs: int, seed: int = 0, source: str = "model", backend: str = "process",
+    workers: int | None = None, progress: bool = True, **spec_kw,
+) -> list[dict]:  # fmt: skip
+    """Runs per noise level with seeds derived from ``(seed, source, level)``.
+
+    Every run draws its own true parameters (``TRUE_RANGE``), input signals and noise, so
+    the result is deterministic for a seed whatever the backend and the number of workers.
+
+    Args:
+        sigmas: Noise levels.
+        runs: Runs per level.
+        seed: Master seed.
+        source: "model" or "mujoco".
+        backend: "process", "serial" or "ray" (see ``toolkit.montecarlo.run_parallel``).
+        workers: Processes for the "process" backend.
+        progress: Show a progress bar.
+        **spec_kw: Further :class:`RunSpec` fields (n_experiments, n_samples, substeps, ...).
+
+    Returns:
+        The run summaries, level by level.
+    """
+    if source not in SOURCES:
+        raise DataError(f"unknown data source {source!r}; use one of {SOURCES}")
+    specs = [
+        RunSpec(seed=s, sigma=float(sig), source=source, **spec_kw)
+        for i, sig in enumerate(sigmas)
+        for s in run_seeds([seed, SOURCES.index(source), i], runs)
+    ]
+    return run_parallel(run_safe, specs, backend, workers, progress, desc=f"{source} data")

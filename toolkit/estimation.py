@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from toolkit.complementarity import Pair
+from toolkit.complementarity import Homotopy, Pair
 from toolkit.errors import DataError, ProblemError
 from toolkit.plan import Plan
 from toolkit.problem import Problem
@@ -40,7 +40,8 @@ class Experiment:
     Attributes:
         t: Uniform time stamps (K,) [s].
         observed: Observed states: a state block name (all its entries, (K, n) or (K,)) or
-            ``"name[i]"`` (one entry, (K,)) -> measured values at ``t``.
+            ``"name[i]"`` (one entry, (K,)) -> measured values at ``t``. Keys the estimator
+            does not select are ignored; keys that are not model states are an error.
         inputs: Applied inputs: control block name -> (K-1, m) (or (K-1,)) values held on
             each interval ``[t_k, t_k+1]``.
         name: Label used in messages and plan names.
@@ -118,6 +119,26 @@ def _as_2d(a, what: str) -> np.ndarray:
     return arr
 
 
+def default_options(tol: float = 1e-10, complementarity_tol: float = 1e-4) -> SolveOptions:
+    """Solve options suited to estimation.
+
+    Per-pair relaxation with δ = 1e-2, 1e-4, 1e-6, 1e-8 (warm-started, multipliers too, Ipopt's
+    adaptive barrier update). The homotopy stops once ``max |min(a, b)|`` and ``max |a b|`` are
+    below ``complementarity_tol``: a pair that touches (both sides ~0) leaves
+    ``min(a, b) ~ sqrt(δ)`` and Ipopt does not enforce products below ~1e-10, so a tighter
+    tolerance reports failures on fits that are converged; choose it below the noise of the data.
+
+    Args:
+        tol: Ipopt tolerance.
+        complementarity_tol: Complementarity residual accepted (units of the pair's sides).
+    """
+    return SolveOptions(
+        homotopy=Homotopy(delta0=1e-2, factor=0.01, delta_min=1e-8, tol=complementarity_tol),
+        ipopt={"tol": tol, "max_iter": 3000, "mu_strategy": "adaptive"},
+        warm_start_duals=True,
+    )
+
+
 class Estimator:
     """The estimation NLP of a model for a fixed experiment layout; build once, solve many.
 
@@ -159,7 +180,7 @@ class Estimator:
             raise ProblemError("no observed signal given")
         self.n_obs = sum(len(idx) for _, _, idx in self.keys)
         self.problem = self._build()
-        opts = options or SolveOptions(ipopt={"tol": 1e-10, "max_iter": 3000})
+        opts = options or default_options()
         self.solver = Solver(self.problem, opts)
 
     # ------------------------------------------------------------------ building
@@ -314,15 +335,23 @@ class Estimator:
         steps = np.diff(t)
         if np.any(np.abs(steps - self.dt) > 1e-9 * max(1.0, self.dt) + 1e-12):
             raise DataError(f"experiment {ex.name!r}: time stamps not uniform with dt={self.dt}")
-        unknown = set(ex.observed) - {k for k, _, _ in self.keys}
-        if unknown:
-            raise DataError(f"experiment {ex.name!r}: unexpected observed keys {sorted(unknown)}")
+        for key in set(ex.observed) - {k for k, _, _ in self.keys}:  # unselected: ignored
+            try:
+                self._parse_key(key)
+            except ProblemError as exc:
+                raise DataError(f"experiment {ex.name!r}: {exc}") from exc
         cols = []
-        for key, _, idx in self.keys:
-            if key not in ex.observed:
+        for key, blk, idx in self.keys:
+            if key in ex.observed:
+                a = np.asarray(ex.observed[key], dtype=float)
+                a = a[:, None] if a.ndim == 1 else a
+            elif blk in ex.observed and np.ndim(ex.observed[blk]) == 2:  # "v[1]" from "v"
+                a = np.asarray(ex.observed[blk], dtype=float)
+                if a.shape[1] != self.template.blocks[blk].size:
+                    raise DataError(f"experiment {ex.name!r}: {blk!r} has {a.shape[1]} columns")
+                a = a[:, idx]
+            else:
                 raise DataError(f"experiment {ex.name!r}: no data for observed key {key!r}")
-            a = np.asarray(ex.observed[key], dtype=float)
-            a = a[:, None] if a.ndim == 1 else a
             if a.shape != (self.K, len(idx)):
                 raise DataError(
                     f"experiment {ex.name!r}: {key!r} must be ({self.K}, {len(idx)}), got "
