@@ -189,8 +189,8 @@ class CameraView:
         target: Look-at point [m]; None uses the centre of the content.
     """
 
-    azimuth_deg: float = -60.0
-    elevation_deg: float = 35.0
+    azimuth_deg: float = -75.0
+    elevation_deg: float = 45.0
     distance: float | None = None
     target: tuple[float, float, float] | None = None
 
@@ -309,46 +309,40 @@ def _body_world_points(
     return out
 
 
-def _content_bounds(scene, trajectories, markers) -> np.ndarray:
-    moving = set(scene.moving_bodies())
-    pts = [scene.bounds]
-    for tr in trajectories:
-        for b, p in tr.positions.items():
-            if b in moving:
-                pts.append(np.stack([p.min(0), p.max(0)]))
-    for mk in markers:
-        p = mk.points.reshape(-1, 3)
-        p = p[np.isfinite(p).all(1)]
-        if p.size:
-            pts.append(np.stack([p.min(0), p.max(0)]))
-    allp = np.concatenate(pts)
-    return np.stack([allp.min(0), allp.max(0)])
-
-
 def _focus_bounds(scene, trajectories, markers) -> np.ndarray:
-    """Bounds of what moves (bodies with trajectories, markers), else of the whole scene."""
-    moving = set(scene.moving_bodies())
+    """Return the world AABB [m] to frame.
+
+    That is what moves (over the whole animation), the markers, and the static geoms not much
+    larger than those (so a table or a floor does not swamp the view).
+    """
     m, d = scene.model, mujoco.MjData(scene.model)
     mujoco.mj_kinematics(m, d)
-    pts = []
+    mujoco.mj_flex(m, d)
+    moving = set(scene.moving_bodies())
+    boxes, static = [], []
     for g in scene.geoms:
-        if g.body in moving and g.kind != "plane":
-            c = d.geom_xpos[g.geom_id]
-            r = float(m.geom_rbound[g.geom_id])
-            pts += [c - r, c + r]
+        if g.kind == "plane":
+            continue
+        c, r = d.geom_xpos[g.geom_id], float(m.geom_rbound[g.geom_id])
+        (boxes if g.body in moving else static).append(np.stack([c - r, c + r]))
+    for fl in scene.flexes:
+        pts = _body_world_points(scene, None, fl.vertex_bodies, fl.vertex_offsets)[0]
+        boxes.append(np.stack([pts.min(0) - fl.radius, pts.max(0) + fl.radius]))
     for tr in trajectories:
-        for b, p in tr.positions.items():
-            if b in moving:
-                pts += [p.min(0), p.max(0)]
+        for p in tr.positions.values():
+            boxes.append(np.stack([p.min(0), p.max(0)]))
     for mk in markers:
         p = mk.points.reshape(-1, 3)
         p = p[np.isfinite(p).all(1)]
         if p.size:
-            pts += [p.min(0), p.max(0)]
-    if not pts:
-        return _content_bounds(scene, trajectories, markers)
-    pts = np.array(pts)
-    return np.stack([pts.min(0), pts.max(0)])
+            boxes.append(np.stack([p.min(0), p.max(0)]))
+    if not boxes:
+        return scene.bounds
+    core = np.concatenate(boxes)
+    size = float(np.max(core.max(0) - core.min(0)))
+    boxes += [b for b in static if np.max(b[1] - b[0]) <= 2.0 * size]
+    allp = np.concatenate(boxes)
+    return np.stack([allp.min(0), allp.max(0)])
 
 
 def _set_camera(vis: meshcat.Visualizer, bounds: np.ndarray, view: CameraView, aspect: float):
@@ -358,7 +352,7 @@ def _set_camera(vis: meshcat.Visualizer, bounds: np.ndarray, view: CameraView, a
     radius = max(0.5 * float(np.linalg.norm(bounds[1] - bounds[0])), 0.05)
     fov = np.deg2rad(75.0)  # meshcat's default vertical field of view
     half = min(fov / 2, np.arctan(np.tan(fov / 2) * min(aspect, 1.0)))
-    dist = view.distance if view.distance is not None else 1.1 * radius / np.sin(half)
+    dist = view.distance if view.distance is not None else 0.9 * radius / np.sin(half)
     az, el = np.deg2rad(view.azimuth_deg), np.deg2rad(view.elevation_deg)
     off = dist * np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
     # The camera lives in "/Cameras/default/rotated", a frame turned so that y is up there.

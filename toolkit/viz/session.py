@@ -184,7 +184,7 @@ def render_html_to_png(
     width: int = 1280,
     height: int = 800,
     budget_ms: int = 5000,
-    timeout_s: float = 120.0,
+    timeout_s: float = 60.0,
 ) -> Path:
     """Render an HTML file to a PNG screenshot with headless Chromium (no GPU, no network).
 
@@ -197,7 +197,7 @@ def render_html_to_png(
         width: Window width [px].
         height: Window height [px].
         budget_ms: Virtual time the page runs before the screenshot [ms].
-        timeout_s: Wall-clock limit for Chromium [s].
+        timeout_s: Wall-clock limit for one Chromium run [s] (a stalled run is retried once).
 
     Returns:
         The PNG path.
@@ -217,6 +217,7 @@ def render_html_to_png(
             "--disable-gpu",
             "--disable-background-networking",
             "--hide-scrollbars",
+            "--run-all-compositor-stages-before-draw",
             "--no-first-run",
             f"--user-data-dir={tmp}/profile",
             f"--window-size={int(width)},{int(height)}",
@@ -224,21 +225,25 @@ def render_html_to_png(
             f"--screenshot={shot}",
             html.as_uri(),
         ]
-        proc = subprocess.Popen(
-            cmd,
-            stdin=subprocess.DEVNULL,
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.PIPE,
-            start_new_session=True,
-        )
-        try:
-            _, err = proc.communicate(timeout=timeout_s)
-        except subprocess.TimeoutExpired:
-            _stop(proc)
-            raise VizError(f"Chromium did not render {html} within {timeout_s} s") from None
-        finally:
-            if proc.poll() is None:
-                _stop(proc)
+        for attempt in range(2):  # headless Chromium rarely stalls in virtual time: retry once
+            proc = subprocess.Popen(
+                cmd,
+                stdin=subprocess.DEVNULL,
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.PIPE,
+                start_new_session=True,
+            )
+            try:
+                _, err = proc.communicate(timeout=timeout_s)
+                break
+            except subprocess.TimeoutExpired:
+                if attempt == 1:
+                    raise VizError(
+                        f"Chromium did not render {html} within {timeout_s} s (twice)"
+                    ) from None
+            finally:
+                if proc.poll() is None:
+                    _stop(proc)
         if not shot.is_file() or shot.stat().st_size == 0:
             tail = err.decode("utf-8", "replace").strip().splitlines()[-5:]
             raise VizError(
