@@ -75,6 +75,8 @@ class PushTask:
         turn_weight: Running cost weight on the slider's turn rate^2 [s^2/rad^2]: gentle
             turns keep the open-loop replay close (pushing is open-loop unstable).
         offset_weight: Running cost weight on (contact offset / half face length)^2.
+        horizon_constant: With a fixed duration, make it the problem constant "H" so a
+            receding-horizon controller can shrink it between solves without rebuilding.
     """
 
     name: str
@@ -96,6 +98,7 @@ class PushTask:
     friction_margin: float = 1.0
     turn_weight: float = 10.0
     offset_weight: float = 1.0
+    horizon_constant: bool = False
     meta: dict = field(default_factory=dict)
 
     def scene(self, **kwargs) -> PushingScene:
@@ -208,8 +211,12 @@ def build_problem(task: PushTask, params: SliderParams) -> tuple[Problem, dict]:
     ]
     n_ph = len(faces)
     durations = []
+    horizon = None
+    if task.horizon_constant and task.duration is not None:
+        horizon = prob.constant("H", 1, value=task.duration)
     for i, fc in enumerate(faces):
         dur = task.duration if task.duration is not None else task.duration_bounds[i]
+        dur = horizon if horizon is not None else dur
         guess_T = None if task.duration is not None else float(np.mean(task.duration_bounds[i]))
         if guess_T is not None:
             guess_T = min(max(guess_T, 5.0 / n_ph), task.duration_bounds[i][1])

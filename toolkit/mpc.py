@@ -121,8 +121,15 @@ class RecedingHorizon:
         solver = self._solver(req)
         guess = req.guess if req.guess is not None else self._shifted_guess(solver, req, t)
         t0 = time.perf_counter()
+        delta_start = None
+        if self.plan is not None and req.guess is None:
+            delta_start = self.plan.stats.get("final_delta")
         plan = solver.solve(
-            guess=guess, initial=req.initial, constants=req.constants, signals=req.signals
+            guess=guess,
+            initial=req.initial,
+            constants=req.constants,
+            signals=req.signals,
+            delta_start=delta_start,
         )
         wall = time.perf_counter() - t0
         over = self.time_budget_s is not None and wall > self.time_budget_s

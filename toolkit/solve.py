@@ -160,6 +160,7 @@ class Solver:
         initial: dict | None = None,
         constants: dict | None = None,
         signals: dict | None = None,
+        delta_start: float | None = None,
     ) -> Plan:
         """Solve through the δ homotopy and return a Plan (whatever happens).
 
@@ -170,6 +171,8 @@ class Solver:
             initial: per-state-block initial values overriding the declared ones.
             constants: values of constants overriding their defaults.
             signals: values of signals, (N+1, n) arrays (dict per phase if several phases).
+            delta_start: start the homotopy at this δ (skipping the larger ones), e.g. when
+                the guess is an already complementary solution of a nearby problem (MPC).
 
         Returns:
             The Plan; ``plan.success`` tells whether it solved.
@@ -184,6 +187,10 @@ class Solver:
             # resume the homotopy where the warm-start plan ended instead of relaxing it again
             d_end = float(guess.stats.get("final_delta", hom.delta0))
             deltas = [d for d in deltas if d <= d_end * (1 + 1e-9)] or [d_end]
+        if pairs and delta_start is not None:
+            if not delta_start > 0:
+                raise SolverOptionError(f"delta_start must be positive, got {delta_start}")
+            deltas = [d for d in deltas if d <= delta_start * (1 + 1e-9)] or [float(delta_start)]
         log, t_total, t_eval, iters = [], 0.0, 0.0, 0
         best = None  # (w, lam_x, lam_g, delta, res)
         last_ok_delta = None
