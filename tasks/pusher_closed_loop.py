@@ -1,0 +1,187 @@
+"""Closed-loop pushing in MuJoCo: re-plan the remaining push from the simulated slider pose.
+
+Every ``replan_period`` the controller measures the slider pose and the contact coordinate of
+the pusher on the pushed face in MuJoCo, re-solves the pushing MPCC from there with a
+shrinking horizon (the remaining plan time, ``N`` intervals, warm-started from the previous
+solution shifted in time and resumed at its final δ), and commands the pusher along the new
+plan's contact point. Between re-plans it follows the latest plan. When a solve fails or runs
+over its time budget it keeps following the previous plan (a "fallback").
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from tasks.pusher_slider import PushTask, build_problem, face, pusher_reference
+from toolkit.complementarity import Homotopy
+from toolkit.errors import ProblemError
+from toolkit.mpc import HorizonRequest, RecedingHorizon
+from toolkit.plan import Plan
+from toolkit.sim.push_replay import OpenLoopController, PushReference, replay_report
+from toolkit.sim.pushing_scene import PushingScene, SliderParams
+from toolkit.sim.pushing_sim import PusherCommand, PushingSim, Rollout, SimState
+from toolkit.solve import SolveOptions
+
+
+def mpc_solve_options() -> SolveOptions:
+    """Solve options for re-plans: warm duals, adaptive barrier, homotopy resumed per solve."""
+    return SolveOptions(
+        warm_start_duals=True,
+        ipopt={"mu_strategy": "adaptive", "max_iter": 200},
+        homotopy=Homotopy(),
+    )
+
+
+@dataclass
+class ClosedLoopOptions:
+    """Settings of the re-planning controller.
+
+    Attributes:
+        N: grid intervals of every re-planned horizon.
+        replan_period: time between re-plans [s] (0.1 s: 10 Hz).
+        min_horizon: below this remaining plan time [s] the controller stops re-planning and
+            finishes on the last plan.
+        time_budget_s: wall-time budget of one re-plan [s] (None: unlimited).
+        control_period: period of the pusher commands between re-plans [s].
+        press: extra pusher depth along the face normal while pushing [m].
+        settle_s: simulated time after the plan's end [s].
+        solve_options: options of the re-plan solves.
+    """
+
+    N: int = 20
+    replan_period: float = 0.1
+    min_horizon: float = 0.5
+    time_budget_s: float | None = 0.15
+    control_period: float = 0.01
+    press: float = 0.0005
+    settle_s: float = 0.3
+    solve_options: SolveOptions = field(default_factory=mpc_solve_options)
+
+
+def contact_coordinate(state_pose, pusher_xy, face_name: str, params: SliderParams) -> float:
+    """Contact coordinate s [m] along a face of a round pusher centred at ``pusher_xy``.
+
+    The pusher centre is the contact point moved out by its radius along the face normal.
+    """
+    fc = face(face_name, params)
+    c, s = np.cos(state_pose[2]), np.sin(state_pose[2])
+    local = np.array([[c, s], [-s, c]]) @ (np.asarray(pusher_xy) - np.asarray(state_pose[:2]))
+    contact = local + params.pusher_radius * fc.n
+    return float(np.dot(contact - fc.center, fc.t))
+
+
+class PushMPC:
+    """Receding-horizon pushing controller for :meth:`PushingSim.rollout`.
+
+    Args:
+        task: the pushing task (one face; fixed or free duration).
+        params: slider parameters of the planner's model.
+        nominal: the nominal plan of ``task`` (the first reference and warm start).
+        options: controller settings.
+    """
+
+    def __init__(
+        self,
+        task: PushTask,
+        params: SliderParams,
+        nominal: Plan,
+        options: ClosedLoopOptions | None = None,
+    ):
+        if len(task.faces) != 1:
+            raise ProblemError("closed-loop pushing supports single-face tasks (for now)")
+        self.task, self.params = task, params
+        self.opt = options or ClosedLoopOptions()
+        self.face = task.faces[0]
+        self.t_end = nominal.duration
+        self.nominal = nominal
+        self.mpc_task = self._mpc_task()
+        self.rh = RecedingHorizon(
+            self._request, self.opt.solve_options, time_budget_s=self.opt.time_budget_s
+        )
+        self.rh.set_plan(nominal, 0.0, key=None)
+        self._follow(pusher_reference(nominal, task, params), 0.0)
+        self._next_replan = self.opt.replan_period
+        self.replan_log: list[tuple[float, float]] = []
+
+    def _mpc_task(self) -> PushTask:
+        t = self.task
+        if t.duration is not None:
+            return replace(t, N=self.opt.N, horizon_constant=True)
+        lo, hi = t.duration_bounds[0]
+        return replace(t, N=self.opt.N, duration_bounds=((min(lo, 0.2), hi),))
+
+    def _request(self, t: float, state: dict) -> HorizonRequest:
+        constants = {}
+        if self.task.duration is not None:
+            constants["H"] = max(self.t_end - t, self.opt.min_horizon)
+        return HorizonRequest(
+            key="push",
+            problem=lambda: build_problem(self.mpc_task, self.params)[0],
+            initial=state,
+            constants=constants,
+        )
+
+    def _follow(self, reference: PushReference, t0: float) -> None:
+        self.reference, self.ref_t0 = reference, t0
+        self.ol = OpenLoopController(reference, press=self.opt.press)
+
+    def measured_state(self, st: SimState) -> np.ndarray:
+        """The planner's state (x, y, θ, s) from the simulator."""
+        s = contact_coordinate(st.slider_pose, st.pusher_xy, self.face, self.params)
+        return np.array([*st.slider_pose, s])
+
+    def __call__(self, st: SimState) -> PusherCommand:
+        """Pusher command at a control tick (re-planning when due)."""
+        t = st.t
+        remaining = self.t_end - t
+        if t >= self._next_replan - 1e-9 and remaining > self.opt.min_horizon:
+            self._next_replan += self.opt.replan_period
+            rec = self.rh.replan(t, {"x": self.measured_state(st)})
+            self.replan_log.append((t, rec.solve_time_s))
+            if not rec.fallback:
+                if self.task.duration is None:
+                    self.t_end = t + self.rh.plan.duration
+                self._follow(pusher_reference(self.rh.plan, self.mpc_task, self.params), t)
+        shifted = replace(st, t=t - self.ref_t0)
+        return self.ol(shifted)
+
+    def summary(self) -> dict:
+        """replans, replan_time_median_s, replan_time_max_s, fallbacks, failed_solves."""
+        return self.rh.summary()
+
+
+def run_closed_loop(
+    task: PushTask,
+    scene: PushingScene,
+    nominal: Plan,
+    options: ClosedLoopOptions | None = None,
+    params: SliderParams | None = None,
+) -> tuple[Rollout, dict, PushMPC]:
+    """Roll the push out in MuJoCo under the re-planning controller.
+
+    Args:
+        task: the pushing task.
+        scene: the MuJoCo scene (it may differ from the planner's model, e.g. perturbed).
+        nominal: the nominal plan of the task.
+        options: controller settings.
+        params: the planner's slider parameters (default: the scene's).
+
+    Returns:
+        The rollout, the report (the fields of the open-loop ``sim`` report against the nominal
+        plan's goal, plus replans, replan_time_median_s, replan_time_max_s, fallbacks) and the
+        controller.
+    """
+    params = params or scene.params
+    opt = options or ClosedLoopOptions()
+    ctrl = PushMPC(task, params, nominal, opt)
+    ref = pusher_reference(nominal, task, params)
+    sim = PushingSim(scene)
+    sim.reset(ref.slider_pose[0], ref.pusher_xy[0])
+    rollout = sim.rollout(ctrl, nominal.duration + opt.settle_s, control_period=opt.control_period)
+    report = replay_report(ref, rollout)
+    report.update(ctrl.summary())
+    report["control_rate_hz"] = 1.0 / opt.replan_period
+    report["horizon_intervals"] = opt.N
+    return rollout, report, ctrl
