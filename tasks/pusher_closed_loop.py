@@ -48,16 +48,20 @@ class ClosedLoopOptions:
         press: extra pusher depth along the face normal while pushing [m].
         settle_s: simulated time after the plan's end [s].
         solve_options: options of the re-plan solves.
+        goal_weight: weights of the squared final (x, y, θ) errors [1/m², 1/m², 1/rad²] that
+            replace the goal constraint in re-plans (a re-plan from a perturbed state must stay
+            feasible); None keeps the hard goal.
     """
 
     N: int = 20
     replan_period: float = 0.1
-    min_horizon: float = 0.5
-    time_budget_s: float | None = 0.15
+    min_horizon: float = 0.3
+    time_budget_s: float | None = 0.1
     control_period: float = 0.01
     press: float = 0.0005
     settle_s: float = 0.3
     solve_options: SolveOptions = field(default_factory=mpc_solve_options)
+    goal_weight: tuple[float, float, float] | None = (1e5, 1e5, 1e4)
 
 
 def contact_coordinate(state_pose, pusher_xy, face_name: str, params: SliderParams) -> float:
@@ -116,12 +120,15 @@ class PushMPC:
         constants = {}
         if self.task.duration is not None:
             constants["H"] = max(self.t_end - t, self.opt.min_horizon)
-        return HorizonRequest(
-            key="push",
-            problem=lambda: build_problem(self.mpc_task, self.params)[0],
-            initial=state,
-            constants=constants,
-        )
+        return HorizonRequest(key="push", problem=self._problem, initial=state, constants=constants)
+
+    def _problem(self):
+        prob, _ = build_problem(self.mpc_task, self.params)
+        if self.opt.goal_weight is not None:
+            w = np.zeros(sum(e.numel() for e, _, _ in prob.terminal_constraints))
+            w[:3] = self.opt.goal_weight
+            prob.soften_terminal(w)
+        return prob
 
     def _follow(self, reference: PushReference, t0: float) -> None:
         self.reference, self.ref_t0 = reference, t0

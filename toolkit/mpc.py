@@ -130,6 +130,7 @@ class RecedingHorizon:
             constants=req.constants,
             signals=req.signals,
             delta_start=delta_start,
+            time_budget_s=self.time_budget_s,
         )
         wall = time.perf_counter() - t0
         over = self.time_budget_s is not None and wall > self.time_budget_s

@@ -429,6 +429,36 @@ class Problem:
         blk = self.block_of(state, kinds=("state",))
         self.terminal(blk.sym, as_column(value, blk.size, f"final value of '{blk.name}'"))
 
+    def soften_terminal(self, weight) -> None:
+        """Turn the terminal constraints into quadratic penalties (always-feasible problems).
+
+        Each row ``lb <= e <= ub`` becomes the cost ``w·(max(0, lb − e)² + max(0, e − ub)²)``
+        (``w·(e − lb)²`` for equalities; rows with both bounds infinite are dropped). Useful for
+        receding-horizon re-plans from measured states, where a hard goal can be unreachable.
+
+        Args:
+            weight: scalar, or one weight per terminal row (all terminal constraints stacked).
+        """
+        rows = sum(e.numel() for e, _, _ in self.terminal_constraints)
+        w = as_column(weight, rows, "soften_terminal weight")
+        if np.any(w < 0):
+            raise ProblemError("soften_terminal: weights must be non-negative")
+        k = 0
+        for e, lo, hi in self.terminal_constraints:
+            for i in range(e.numel()):
+                if lo[i] == hi[i]:
+                    pen = (e[i] - lo[i]) ** 2
+                else:
+                    pen = 0
+                    if np.isfinite(lo[i]):
+                        pen += ca.fmax(0, lo[i] - e[i]) ** 2
+                    if np.isfinite(hi[i]):
+                        pen += ca.fmax(0, e[i] - hi[i]) ** 2
+                if not isinstance(pen, int):
+                    self.terminal_costs.append(w[k] * pen)
+                k += 1
+        self.terminal_constraints = []
+
     def terminal_cost(self, expr) -> None:
         """Add a terminal cost φ(x(tf), p, T...)."""
         e = self.check_expr(expr, "terminal cost", allow_der=False)

@@ -161,6 +161,7 @@ class Solver:
         constants: dict | None = None,
         signals: dict | None = None,
         delta_start: float | None = None,
+        time_budget_s: float | None = None,
     ) -> Plan:
         """Solve through the δ homotopy and return a Plan (whatever happens).
 
@@ -171,6 +172,9 @@ class Solver:
             initial: per-state-block initial values overriding the declared ones.
             constants: values of constants overriding their defaults.
             signals: values of signals, (N+1, n) arrays (dict per phase if several phases).
+            time_budget_s: stop the homotopy once this much wall time [s] is spent (the
+                plan then has status "time_limit" unless it already converged); combine with
+                Ipopt's ``max_wall_time`` to bound a single step.
             delta_start: start the homotopy at this δ (skipping the larger ones), e.g. when
                 the guess is an already complementary solution of a nearby problem (MPC).
 
@@ -199,6 +203,9 @@ class Solver:
         extension = hom.extension() if pairs else []
         final_status = "error: no solve"
         while queue:
+            if time_budget_s is not None and t_total > time_budget_s:
+                final_status = "time_limit"
+                break
             delta = queue.pop(0)
             pv, ubg = self._step_data(delta, constants, signals)
             warm = opts.warm_start_duals and lam_x is not None
