@@ -59,10 +59,15 @@ class BeltReplayReport:
     sim_time_s: float
     success: bool
     notes: list[str] = field(default_factory=list)
+    #: Recorded body poses when asked for (``record_dt``): times (S,), xpos (S, nbody, 3),
+    #: xquat (S, nbody, 4), body_names; not part of :meth:`to_dict`.
+    recording: dict | None = field(default=None, repr=False)
 
     def to_dict(self) -> dict:
-        """JSON-friendly dict."""
-        return asdict(self)
+        """JSON-friendly dict (without the recording)."""
+        out = asdict(self)
+        out.pop("recording", None)
+        return out
 
 
 def build_model(layout: BeltLayout, grasp_vertices: tuple[int, ...]) -> mujoco.MjModel:
@@ -128,6 +133,7 @@ def replay_gripper_path(
     grasp_vertices: tuple[int, ...] = (0,),
     settle_time: float = 1.0,
     revolutions: float = 1.0,
+    record_dt: float | None = None,
 ) -> BeltReplayReport:
     """Drive the hands along a path in MuJoCo, release, tension, turn pulley 1 and check the belt.
 
@@ -142,6 +148,7 @@ def replay_gripper_path(
         grasp_vertices: Belt vertex held by each hand.
         settle_time: Time with the tensioner pushing before the drive test [s].
         revolutions: Turns of pulley 1 in the drive test.
+        record_dt: If given, record all body poses every record_dt [s] (for playback).
 
     Returns:
         The replay report.
@@ -177,6 +184,8 @@ def replay_gripper_path(
         data.mocap_pos[h] = data.flexvert_xpos[v]
         data.eq_active[eq_ids[h]] = 1
     dt = model.opt.timestep
+    rec = _Recorder(model, record_dt)
+    rec(data)
     max_stretch, max_len, max_lag = 0.0, 0.0, 0.0
     t_end = times[-1]
     offset = [data.flexvert_xpos[v] - pos[0, h] for h, v in enumerate(grasp_vertices)]
@@ -188,6 +197,7 @@ def replay_gripper_path(
         if t > release_time and data.eq_active[eq_ids[0]]:
             data.eq_active[eq_ids] = 0
         mujoco.mj_step(model, data)
+        rec(data)
         es, ls = _stretch(layout, data)
         max_stretch, max_len = max(max_stretch, es), max(max_len, ls)
         if data.eq_active[eq_ids[0]]:
@@ -196,21 +206,21 @@ def replay_gripper_path(
                 max_lag = max(max_lag, float(lag))
     data.eq_active[eq_ids] = 0
     data.ctrl[tens] = layout.tensioner_force
-    _run(model, data, settle_time)
+    _run(model, data, settle_time, rec=rec)
     wrap0 = wrap_angles(layout, data, model)
     on_both = all(touches(layout, data, model))
     c1, c2 = data.xpos[model.body("pulley1").id], data.xpos[model.body("pulley2").id]
     center = float(np.linalg.norm(c2[:2] - c1[:2]))
     j1, j2 = model.joint("pulley1_hinge"), model.joint("pulley2_hinge")
     ramp = 0.3
-    _run(model, data, ramp, ctrl=(drive, layout.drive_speed))
+    _run(model, data, ramp, ctrl=(drive, layout.drive_speed), rec=rec)
     a1, a2 = data.qpos[j1.qposadr[0]], data.qpos[j2.qposadr[0]]
     turn = revolutions * 2 * math.pi / layout.drive_speed
-    _run(model, data, turn, ctrl=(drive, layout.drive_speed))
+    _run(model, data, turn, ctrl=(drive, layout.drive_speed), rec=rec)
     d1 = data.qpos[j1.qposadr[0]] - a1
     d2 = data.qpos[j2.qposadr[0]] - a2
     data.ctrl[drive] = 0.0
-    _run(model, data, 0.3)
+    _run(model, data, 0.3, rec=rec)
     ratio = float(d2 / d1) if abs(d1) > 1e-6 else 0.0
     if abs(d1) < 0.9 * revolutions * 2 * math.pi:
         notes.append(f"pulley 1 turned only {math.degrees(d1):.0f} deg")
@@ -236,14 +246,52 @@ def replay_gripper_path(
         sim_time_s=float(data.time),
         success=bool(ok),
         notes=notes,
+        recording=rec.result(),
     )
 
 
-def _run(model: mujoco.MjModel, data: mujoco.MjData, duration: float, ctrl=None) -> None:
+class _Recorder:
+    """Samples body poses every ``period`` seconds of simulated time (no-op without one)."""
+
+    def __init__(self, model: mujoco.MjModel, period: float | None):
+        if period is not None and not period > 0:
+            raise DataError(f"record_dt must be > 0 [s], got {period}")
+        self.model, self.period, self.next = model, period, 0.0
+        self.t, self.xpos, self.xquat = [], [], []
+
+    def __call__(self, data: mujoco.MjData) -> None:
+        if self.period is None or data.time < self.next - 1e-9:
+            return
+        self.t.append(float(data.time))
+        self.xpos.append(data.xpos.copy())
+        self.xquat.append(data.xquat.copy())
+        self.next = data.time + self.period
+
+    def result(self) -> dict | None:
+        if self.period is None:
+            return None
+        names = [self.model.body(i).name for i in range(self.model.nbody)]
+        return {
+            "times": np.array(self.t),
+            "xpos": np.array(self.xpos),
+            "xquat": np.array(self.xquat),
+            "body_names": names,
+        }
+
+
+def _run(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    duration: float,
+    ctrl=None,
+    rec: _Recorder | None = None,
+) -> None:
     if ctrl is not None:
         data.ctrl[ctrl[0]] = ctrl[1]
     for _ in range(int(round(duration / model.opt.timestep))):
         mujoco.mj_step(model, data)
+        if rec is not None:
+            rec(data)
     if not np.all(np.isfinite(data.qpos)):
         raise SimulationError("belt simulation diverged (non-finite state)")
 
