@@ -16,10 +16,9 @@ import numpy as np
 
 from tasks.pusher_slider import PushTask, build_problem, face, pusher_reference
 from toolkit.complementarity import Homotopy
-from toolkit.errors import ProblemError
 from toolkit.mpc import HorizonRequest, RecedingHorizon
 from toolkit.plan import Plan
-from toolkit.sim.push_replay import OpenLoopController, PushReference, replay_report
+from toolkit.sim.push_replay import OpenLoopController, replay_report
 from toolkit.sim.pushing_scene import PushingScene, SliderParams
 from toolkit.sim.pushing_sim import PusherCommand, PushingSim, Rollout, SimState
 from toolkit.solve import SolveOptions
@@ -79,8 +78,13 @@ def contact_coordinate(state_pose, pusher_xy, face_name: str, params: SliderPara
 class PushMPC:
     """Receding-horizon pushing controller for :meth:`PushingSim.rollout`.
 
+    A task with several faces (a mode sequence) runs in stages, one per face: during stage i
+    the re-plans cover faces i, i+1, ... (free durations); when the followed plan's phase i
+    ends the pusher relocates to the next face open loop, as planned, and stage i+1 starts
+    from the measured state. The mode sequence itself stays the plan's.
+
     Args:
-        task: the pushing task (one face; fixed or free duration).
+        task: the pushing task (one face with fixed or free duration, or a mode sequence).
         params: slider parameters of the planner's model.
         nominal: the nominal plan of ``task`` (the first reference and warm start).
         options: controller settings.
@@ -93,66 +97,102 @@ class PushMPC:
         nominal: Plan,
         options: ClosedLoopOptions | None = None,
     ):
-        if len(task.faces) != 1:
-            raise ProblemError("closed-loop pushing supports single-face tasks (for now)")
         self.task, self.params = task, params
         self.opt = options or ClosedLoopOptions()
-        self.face = task.faces[0]
-        self.t_end = nominal.duration
-        self.nominal = nominal
-        self.mpc_task = self._mpc_task()
+        self.stages = [self._stage_task(i) for i in range(len(task.faces))]
+        self.stage = 0
         self.rh = RecedingHorizon(
             self._request, self.opt.solve_options, time_budget_s=self.opt.time_budget_s
         )
-        self.rh.set_plan(nominal, 0.0, key=None)
-        self._follow(pusher_reference(nominal, task, params), 0.0)
+        self.rh.set_plan(nominal, 0.0, key=0)
+        self._follow(nominal, task, 0.0)
         self._next_replan = self.opt.replan_period
-        self.replan_log: list[tuple[float, float]] = []
+        self._switch_guess: tuple[dict, float] | None = None
 
-    def _mpc_task(self) -> PushTask:
+    # ------------------------------------------------------------------ problems
+    def _stage_task(self, i: int) -> PushTask:
         t = self.task
         if t.duration is not None:
             return replace(t, N=self.opt.N, horizon_constant=True)
-        lo, hi = t.duration_bounds[0]
-        return replace(t, N=self.opt.N, duration_bounds=((min(lo, 0.2), hi),))
+        bounds = tuple((min(lo, 0.2), hi) for lo, hi in t.duration_bounds[i:])
+        return replace(t, N=self.opt.N, faces=t.faces[i:], duration_bounds=bounds)
 
     def _request(self, t: float, state: dict) -> HorizonRequest:
         constants = {}
         if self.task.duration is not None:
             constants["H"] = max(self.t_end - t, self.opt.min_horizon)
-        return HorizonRequest(key="push", problem=self._problem, initial=state, constants=constants)
+        guess, delta = self._switch_guess or (None, None)
+        self._switch_guess = None
+        return HorizonRequest(
+            key=self.stage,
+            problem=self._problem,
+            initial=state,
+            constants=constants,
+            guess=guess,
+            delta_start=delta,
+        )
 
     def _problem(self):
-        prob, _ = build_problem(self.mpc_task, self.params)
+        prob, _ = build_problem(self.stages[self.stage], self.params)
         if self.opt.goal_weight is not None:
             w = np.zeros(sum(e.numel() for e, _, _ in prob.terminal_constraints))
             w[:3] = self.opt.goal_weight
             prob.soften_terminal(w)
         return prob
 
-    def _follow(self, reference: PushReference, t0: float) -> None:
-        self.reference, self.ref_t0 = reference, t0
-        self.ol = OpenLoopController(reference, press=self.opt.press)
+    # ------------------------------------------------------------------ following
+    def _follow(self, plan: Plan, task: PushTask, t0: float) -> None:
+        """Follow a plan of ``task`` that starts at sim time t0 [s]."""
+        self.reference = pusher_reference(plan, task, self.params)
+        self.ref_t0 = t0
+        self.ol = OpenLoopController(self.reference, press=self.opt.press)
+        self.followed, self.followed_task = plan, task
+        later = sum(plan.durations[p] for p in plan.phases[1:])
+        self.phase_end = t0 + plan.durations[plan.phases[0]]
+        self.next_stage_start = t0 + self.reference.t[-1] - later
+        self.t_end = t0 + self.reference.t[-1]
 
     def measured_state(self, st: SimState) -> np.ndarray:
-        """The planner's state (x, y, θ, s) from the simulator."""
-        s = contact_coordinate(st.slider_pose, st.pusher_xy, self.face, self.params)
-        return np.array([*st.slider_pose, s])
+        """The planner's state (x, y, θ, s_face, NaN for later faces) from the simulator."""
+        faces = list(dict.fromkeys(self.stages[self.stage].faces))
+        s = contact_coordinate(st.slider_pose, st.pusher_xy, faces[0], self.params)
+        return np.array([*st.slider_pose, s] + [np.nan] * (len(faces) - 1))
+
+    def _next_stage_guess(self) -> tuple[dict, float]:
+        """Warm start of stage i+1 from the followed plan's later phases (complementary)."""
+        plan = self.followed
+        old = list(dict.fromkeys(self.followed_task.faces))
+        new_task = self.stages[self.stage]
+        new = list(dict.fromkeys(new_task.faces))
+        cols = [0, 1, 2] + [3 + old.index(f) for f in new]
+        names = list(new_task.faces) if len(new_task.faces) > 1 else ["push"]
+        phases, durations = {}, {}
+        for old_ph, new_ph in zip(plan.phases[1:], names, strict=True):
+            vals = {"x": plan.x("x", old_ph)[:, cols]}
+            for name, kind in plan.kinds.items():
+                if kind in ("control", "algebraic") and not name.startswith("_"):
+                    vals[name] = (plan.u if kind == "control" else plan.y)(name, old_ph)
+            phases[new_ph] = vals
+            durations[new_ph] = plan.durations[old_ph]
+        return {"phases": phases, "durations": durations}, plan.stats.get("final_delta", 1e-8)
 
     def __call__(self, st: SimState) -> PusherCommand:
         """Pusher command at a control tick (re-planning when due)."""
         t = st.t
-        remaining = self.t_end - t
-        if t >= self._next_replan - 1e-9 and remaining > self.opt.min_horizon:
-            self._next_replan += self.opt.replan_period
+        last = self.stage == len(self.stages) - 1
+        if not last and t >= self.phase_end - 1e-9:
+            if t < self.next_stage_start - 1e-9:
+                return self.ol(replace(st, t=t - self.ref_t0))  # relocating to the next face
+            self.stage += 1
+            self._switch_guess = self._next_stage_guess()
+            self._next_replan = t  # re-plan right away on the new face
+        end = self.t_end if last else self.phase_end
+        if t >= self._next_replan - 1e-9 and end - t > self.opt.min_horizon:
+            self._next_replan = t + self.opt.replan_period
             rec = self.rh.replan(t, {"x": self.measured_state(st)})
-            self.replan_log.append((t, rec.solve_time_s))
-            if not rec.fallback:
-                if self.task.duration is None:
-                    self.t_end = t + self.rh.plan.duration
-                self._follow(pusher_reference(self.rh.plan, self.mpc_task, self.params), t)
-        shifted = replace(st, t=t - self.ref_t0)
-        return self.ol(shifted)
+            if not rec.fallback and self.rh.plan_key == self.stage:
+                self._follow(self.rh.plan, self.stages[self.stage], t)
+        return self.ol(replace(st, t=t - self.ref_t0))
 
     def summary(self) -> dict:
         """replans, replan_time_median_s, replan_time_max_s, fallbacks, failed_solves."""

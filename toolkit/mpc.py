@@ -25,6 +25,8 @@ class HorizonRequest:
         constants: constant values (goal, remaining horizon, obstacle positions, ...).
         signals: signal values, if the problem has signals.
         guess: optional guess dict overriding the shifted previous plan.
+        delta_start: with a guess, the δ to start the homotopy at (None: the full homotopy);
+            without one, the previous plan's final δ is used.
     """
 
     key: Hashable
@@ -33,6 +35,7 @@ class HorizonRequest:
     constants: dict = field(default_factory=dict)
     signals: dict | None = None
     guess: dict | None = None
+    delta_start: float | None = None
 
 
 @dataclass
@@ -121,7 +124,7 @@ class RecedingHorizon:
         solver = self._solver(req)
         guess = req.guess if req.guess is not None else self._shifted_guess(solver, req, t)
         t0 = time.perf_counter()
-        delta_start = None
+        delta_start = req.delta_start
         if self.plan is not None and req.guess is None:
             delta_start = self.plan.stats.get("final_delta")
         plan = solver.solve(
@@ -170,6 +173,12 @@ class RecedingHorizon:
                 continue
             if kind == "algebraic" and not all(lay.has(name, p) for p in lay.phases):
                 continue
+            rows = lay.rows[kind] if kind != "algebraic" else lay.rows[f"algebraic:{lay.phases[0]}"]
+            if (
+                rows[name].stop - rows[name].start
+                != prev.arrays[next(k for k in prev.arrays if k.endswith(f"/{name}"))].shape[1]
+            ):
+                continue  # same name, another size: a problem of another structure
             src_t = t_prev_nodes if kind == "state" else t_prev_int
             vals = {"state": prev.x, "control": prev.u, "algebraic": prev.y}[kind](name)
             at = t_new if kind == "state" else t_new[1:]
@@ -181,7 +190,9 @@ class RecedingHorizon:
                 guess[key[2:]] = val
         for name, val in req.initial.items():
             if name in guess:
-                guess[name][0] = np.asarray(val, dtype=float).reshape(-1)
+                val = np.asarray(val, dtype=float).reshape(-1)
+                known = np.isfinite(val)  # NaN marks a free initial entry
+                guess[name][0, known] = val[known]
         return guess
 
     # ------------------------------------------------------------------ controls

@@ -368,8 +368,8 @@ class Transcription:
                     val = np.full(blk.size, val[0])
                 if val.size != blk.size:
                     raise ProblemError(f"initial '{n}': expected {blk.size} values, got {val.size}")
-                if np.isnan(val).any() or np.isinf(val).any():
-                    raise ProblemError(f"initial '{n}': contains NaN or inf")
+                if np.isinf(val).any():
+                    raise ProblemError(f"initial '{n}': contains inf (NaN marks a free entry)")
                 parts.append(val)
             else:
                 parts.append(blk.initial if blk.initial is not None else np.full(blk.size, np.nan))
