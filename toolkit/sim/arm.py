@@ -1,0 +1,182 @@
+"""MuJoCo replay of a joint-torque plan: feed-forward torques plus PD on the planned states."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from toolkit.errors import SimulationError
+
+
+@dataclass
+class TorqueRollout:
+    """What happened in MuJoCo when a torque plan was replayed.
+
+    Attributes:
+        t: (K,) simulation times [s] (every physics step, from 0).
+        qpos: (K, nq) joint positions [rad].
+        qvel: (K, nv) joint velocities [rad/s].
+        q_ref: (K, nv) planned joint positions at those times [rad].
+        tau: (K, nv) joint torques applied [N m] (feed-forward + PD, after clipping).
+        tau_ff: (K, nv) planned feed-forward part [N m].
+        pair_distance: "geom1|geom2" -> (K,) MuJoCo signed distance [m] of each watched pair.
+        contacts: number of steps with a MuJoCo contact between a watched pair.
+        clipped_steps: number of steps where a torque hit its actuator limit.
+    """
+
+    t: np.ndarray
+    qpos: np.ndarray
+    qvel: np.ndarray
+    q_ref: np.ndarray
+    tau: np.ndarray
+    tau_ff: np.ndarray
+    pair_distance: dict[str, np.ndarray] = field(default_factory=dict)
+    contacts: int = 0
+    clipped_steps: int = 0
+
+    @property
+    def min_distance(self) -> float:
+        """Smallest MuJoCo distance over the watched pairs and the rollout [m]."""
+        return min((float(d.min()) for d in self.pair_distance.values()), default=float("inf"))
+
+    @property
+    def max_penetration(self) -> float:
+        """Deepest penetration of a watched pair [m] (0 when they never overlap)."""
+        return max(0.0, -self.min_distance)
+
+
+def _actuator_map(m: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
+    """Dof index and gear of each actuator; refuses actuators that are not joint motors."""
+    dofs, gears = np.zeros(m.nu, dtype=int), np.zeros(m.nu)
+    for a in range(m.nu):
+        name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, a) or f"actuator {a}"
+        if int(m.actuator_trntype[a]) != int(mujoco.mjtTrn.mjTRN_JOINT):
+            raise SimulationError(f"{name}: torque replay needs joint actuators")
+        if int(m.actuator_biastype[a]) != int(mujoco.mjtBias.mjBIAS_NONE) or m.actuator_dyntype[a]:
+            raise SimulationError(f"{name}: torque replay needs plain motors (no bias/dynamics)")
+        j = int(m.actuator_trnid[a, 0])
+        if int(m.jnt_type[j]) not in (
+            int(mujoco.mjtJoint.mjJNT_HINGE),
+            int(mujoco.mjtJoint.mjJNT_SLIDE),
+        ):
+            raise SimulationError(f"{name}: only hinge and slide joints are supported")
+        dofs[a], gears[a] = m.jnt_dofadr[j], m.actuator_gear[a, 0] * m.actuator_gainprm[a, 0]
+    if len(set(dofs.tolist())) != m.nu or m.nu != m.nv:
+        raise SimulationError(f"need one motor per dof (nu = {m.nu}, nv = {m.nv})")
+    return dofs, gears
+
+
+def _geom_ids(m: mujoco.MjModel, pairs: Sequence[tuple[str, str]]) -> list[tuple[int, int]]:
+    ids = []
+    for g1, g2 in pairs:
+        i1 = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, g1)
+        i2 = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, g2)
+        if i1 < 0 or i2 < 0:
+            raise SimulationError(f"unknown geom in watched pair ({g1!r}, {g2!r})")
+        ids.append((i1, i2))
+    return ids
+
+
+def replay_torques(
+    model: mujoco.MjModel,
+    times: np.ndarray,
+    q: np.ndarray,
+    v: np.ndarray,
+    tau: np.ndarray,
+    *,
+    kp: float | Sequence[float] = 400.0,
+    kd: float | Sequence[float] = 40.0,
+    settle: float = 0.0,
+    watch: Sequence[tuple[str, str]] = (),
+    distmax: float = 0.5,
+) -> TorqueRollout:
+    """Replay a plan of joint torques in MuJoCo with PD correction on the planned states.
+
+    The plan has states at its nodes ``times`` (K+1) and one torque per interval (K, held over
+    the interval, the toolkit's convention for controls). At each physics step the applied
+    torque is ``tau_k + M(q) (kp (q_ref − q) + kd (v_ref − v))``, with q_ref, v_ref interpolated
+    linearly between nodes and M(q) MuJoCo's joint-space mass matrix, clipped to the actuators'
+    control range. Scaling the PD by M(q) gives every joint the same error dynamics
+    (ω = √kp, ζ = kd / (2√kp)); fixed torque gains either do nothing on the heavy proximal
+    joint or make the light distal joint unstable with MuJoCo's explicit control at 2 ms. After the plan, the last
+    node is held for ``settle`` seconds with no feed-forward.
+
+    Args:
+        model: MuJoCo model (one motor per dof, e.g. models/arm3); q, v as its qpos, qvel.
+        times: (K+1,) node times [s].
+        q: (K+1, nv) planned joint positions [rad].
+        v: (K+1, nv) planned joint velocities [rad/s].
+        tau: (K, nv) planned joint torques [N m].
+        kp: PD stiffness [1/s²] (scalar or per joint), scaled by M(q).
+        kd: PD damping [1/s], scaled by M(q).
+        settle: hold time after the plan [s].
+        watch: geom name pairs whose distance (``mj_geomDistance``) and contacts are recorded.
+        distmax: distances beyond this are reported as this value [m].
+
+    Raises:
+        SimulationError: wrong shapes, unsupported actuators, unknown geoms, or divergence.
+    """
+    m = model
+    t = np.asarray(times, dtype=float).ravel()
+    Q, V, U = (np.asarray(a, dtype=float) for a in (q, v, tau))
+    K = t.size - 1
+    if K < 1 or np.any(np.diff(t) <= 0):
+        raise SimulationError("times must be increasing with at least 2 nodes")
+    if Q.shape != (K + 1, m.nv) or V.shape != (K + 1, m.nv) or U.shape != (K, m.nv):
+        raise SimulationError(
+            f"shapes q {Q.shape}, v {V.shape}, tau {U.shape} do not fit {K + 1} nodes, nv {m.nv}"
+        )
+    if m.nq != m.nv:
+        raise SimulationError("torque replay supports hinge/slide joints only (nq == nv)")
+    dofs, gears = _actuator_map(m)
+    kp_, kd_ = (
+        np.broadcast_to(kp, (m.nv,)).astype(float),
+        np.broadcast_to(kd, (m.nv,)).astype(float),
+    )
+    lo = np.where(m.actuator_ctrllimited, m.actuator_ctrlrange[:, 0], -np.inf)
+    hi = np.where(m.actuator_ctrllimited, m.actuator_ctrlrange[:, 1], np.inf)
+    ids = _geom_ids(m, watch)
+    keys = [f"{a}|{b}" for a, b in watch]
+    d = mujoco.MjData(m)
+    d.qpos[:], d.qvel[:] = Q[0], V[0]
+    mujoco.mj_forward(m, d)
+    dt, T = m.opt.timestep, t[-1] - t[0]
+    steps = int(round((T + settle) / dt)) + 1
+    rec = {k: np.zeros((steps, m.nv)) for k in ("qpos", "qvel", "q_ref", "tau", "tau_ff")}
+    dist = {k: np.zeros(steps) for k in keys}
+    fromto = np.zeros(6)
+    M = np.zeros((m.nv, m.nv))
+    contacts = clipped = 0
+    for s in range(steps):
+        ts = s * dt
+        tp = min(ts, T) + t[0]
+        qr = np.array([np.interp(tp, t, Q[:, j]) for j in range(m.nv)])
+        vr = np.array([np.interp(tp, t, V[:, j]) for j in range(m.nv)]) if ts < T else 0 * qr
+        k = min(int(np.searchsorted(t, tp, side="right")) - 1, K - 1)
+        ff = U[k] if ts < T else np.zeros(m.nv)
+        mujoco.mj_fullM(m, d, M)
+        cmd = ff + M @ (kp_ * (qr - d.qpos) + kd_ * (vr - d.qvel))
+        ctrl = cmd[dofs] / gears
+        clipped += bool(np.any((ctrl < lo) | (ctrl > hi)))
+        d.ctrl[:] = np.clip(ctrl, lo, hi)
+        for i, key in enumerate(keys):
+            dist[key][s] = mujoco.mj_geomDistance(m, d, ids[i][0], ids[i][1], distmax, fromto)
+        watched = {frozenset(p) for p in ids}
+        contacts += any(
+            frozenset((int(c.geom1), int(c.geom2))) in watched for c in d.contact[: d.ncon]
+        )
+        applied = np.zeros(m.nv)
+        applied[dofs] = d.ctrl * gears
+        for name, val in (("qpos", d.qpos), ("qvel", d.qvel), ("q_ref", qr), ("tau", applied),
+                          ("tau_ff", ff)):  # fmt: skip
+            rec[name][s] = val
+        mujoco.mj_step(m, d)
+        if not np.all(np.isfinite(d.qpos)):
+            raise SimulationError(f"MuJoCo diverged at t = {ts:.3f} s")
+    return TorqueRollout(
+        np.arange(steps) * dt, rec["qpos"], rec["qvel"], rec["q_ref"], rec["tau"], rec["tau_ff"],
+        dist, contacts, clipped,
+    )  # fmt: skip
