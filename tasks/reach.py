@@ -9,12 +9,24 @@ in z, so the problem is planar: the arm moves in z = 0.1 m and distances are in-
 Two obstacle formulations:
 
 * ``"signed_distance"``: the exact capsule–rectangle signed distance
-  (:func:`toolkit.geometry.capsule_box.capsule_box_2d`, pure casadi SX, matches Coal to ~1e-11),
-  ``d >= margin`` per link, obstacle and node. (The Coal callback is MX and cannot enter a
-  ``toolkit.Problem``, whose expressions are SX; the analytic form gives Ipopt exact Hessians.)
+  (:func:`toolkit.geometry.capsule_box.capsule_box_2d`, pure casadi SX, equal to Coal's to
+  ~1e-11 in separation and penetration), ``d >= margin`` per link, obstacle and node. SX keeps
+  the NLP expandable with exact Hessians; the Coal callback (``Phase.external``) would force an
+  MX graph and a zero-curvature Hessian for the same numbers.
 * ``"polytope"``: each link's core segment (2 vertices) against the box corners (4) through the
   KKT conditions of the distance QP, ``dist >= radius + margin`` (PyRoboCOP style; 6 pairs per
   link–obstacle–node, solved through the complementarity homotopy).
+
+Pairs that can never come within the margin (a box beyond a link's reach) are left out of the
+NLP; the Coal clearance audit checks every pair.
+
+Replay in MuJoCo: **planned torques fed forward plus a PD on the planned joint trajectory**,
+scaled by MuJoCo's mass matrix (``toolkit.sim.arm.replay_torques``). Torques, not position
+targets, because the torques are what the planner optimised: a position servo would ignore
+them and test only the kinematics. Pure open loop is not usable: the arm has no gravity or
+stiffness to hold it, so the O(h) error of implicit Euler (h = 50 ms) integrates into a drift
+(~14 cm at the end effector, measured). The PD term is small next to the feed-forward (< 1 N m
+of 10) and is reported, so the check remains a check of the planned torques.
 """
 
 from __future__ import annotations
@@ -42,7 +54,7 @@ LINKS = ("link1", "link2", "link3")
 EE = "ee"
 FORMULATIONS = ("signed_distance", "polytope")
 OBSTACLE_HEIGHT = 0.2  # full height [m] of the boxes (z from 0 to 0.2; the arm is at 0.1)
-KP, KD = 400.0, 40.0  # PD gains of the replay [1/s²], [1/s] (scaled by M(q): ω = 20 rad/s, ζ = 1)
+KP, KD = 900.0, 60.0  # replay PD gains [1/s²], [1/s], scaled by M(q): ω = 30 rad/s, ζ = 1
 
 
 @dataclass(frozen=True)

@@ -101,8 +101,8 @@ def replay_torques(
     linearly between nodes and M(q) MuJoCo's joint-space mass matrix, clipped to the actuators'
     control range. Scaling the PD by M(q) gives every joint the same error dynamics
     (ω = √kp, ζ = kd / (2√kp)); fixed torque gains either do nothing on the heavy proximal
-    joint or make the light distal joint unstable with MuJoCo's explicit control at 2 ms. After the plan, the last
-    node is held for ``settle`` seconds with no feed-forward.
+    joint or make the light distal joint unstable with MuJoCo's explicit control at 2 ms.
+    After the plan, the last node is held for ``settle`` seconds with no feed-forward.
 
     Args:
         model: MuJoCo model (one motor per dof, e.g. models/arm3); q, v as its qpos, qvel.
