@@ -13,7 +13,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from tasks.belt_drive import audit_hands, build, hand_path, keypoint_path
+from tasks.belt_drive import audit_hands, build, hand_path, keypoint_agreement, keypoint_path
 from toolkit.belt_scene import LAYOUTS, get_layout
 from toolkit.complementarity import Homotopy
 from toolkit.errors import InfeasibleError
@@ -37,7 +37,9 @@ def solve_options(max_iter: int = 400) -> SolveOptions:
     """The options the belt plan is solved with (δ 1e-2 → 1e-8, dual warm starts)."""
     return SolveOptions(
         homotopy=Homotopy(delta0=1e-2, factor=0.1, delta_min=1e-8, tol=TOL),
-        ipopt={"max_iter": max_iter, "print_level": 0},
+        # pinned: the plans were validated with Ipopt's monotone barrier update; "adaptive"
+        # solved the nominal and far layouts faster but stalled on the near one
+        ipopt={"max_iter": max_iter, "print_level": 0, "mu_strategy": "monotone"},
         warm_start_duals=True,
     )
 
@@ -129,6 +131,8 @@ def main(argv=None) -> int:
         rh = np.concatenate([r_hands, r_hands[-1:]], axis=0)
         rep = replay_gripper_path(lay, rt, rh, rel, task.grasp_vertices, record_dt=1 / 30)
         report["sim"] = rep.to_dict() | {"path_source": source, "release_time_s": rel}
+        if accepted:
+            report["model_vs_sim"] = keypoint_agreement(task, times, keys, rep.recording)
         label = "plan" if accepted else "scripted"
         write_belt_playback(
             out / "playback.html", lay, task.grasp_vertices, rep.recording,

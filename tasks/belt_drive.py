@@ -433,3 +433,39 @@ def audit_hands(layout: BeltLayout, times, hands, factor: int = 10) -> Clearance
         for h, name in enumerate(("hand_a", "hand_b"))
     ]
     return audit_tracks(tracks, pulley_obstacles(layout), times, factor)
+
+
+def keypoint_agreement(task: BeltTask, times, keypoints, recording: dict) -> dict:
+    """Distance [m] between the planned keypoints and their MuJoCo belt vertices over the plan.
+
+    Args:
+        task: The task (keypoint vertices).
+        times: (T,) plan node times [s].
+        keypoints: (T, K, 3) planned keypoints [m].
+        recording: ``BeltReplayReport.recording`` of the replay of the same hand path.
+
+    Returns:
+        max/final distance of the grasped strand's middle keypoint, max distance over the other
+        free keypoints (the slack long side), per-keypoint maxima [m].
+    """
+    names = recording["body_names"]
+    rt, xpos = recording["times"], recording["xpos"]
+    times = np.asarray(times, dtype=float)
+    sim = np.stack(
+        [
+            np.stack(
+                [np.interp(times, rt, xpos[:, names.index(f"belt_{v}"), j]) for j in range(3)], 1
+            )
+            for v in task.keypoint_vertices
+        ],
+        1,
+    )
+    err = np.linalg.norm(sim - keypoints, axis=2)
+    others = [j for j in task.free if j != len(task.keypoint_vertices) - 1]
+    return {
+        "strand_middle_max_m": float(err[:, -1].max()),
+        "strand_middle_final_m": float(err[-1, -1]),
+        "long_side_max_m": float(err[:, others].max()),
+        "per_keypoint_max_m": err.max(axis=0).tolist(),
+        "keypoint_vertices": list(task.keypoint_vertices),
+    }
