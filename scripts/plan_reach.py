@@ -88,7 +88,10 @@ def write_outputs(res: dict, out: Path) -> None:
     series = {
         "q [rad]": {"plan": (t, plan.x("q"))},
         "tau [N m]": {"plan": (t[1:], plan.u("tau"))},
-        "clearance [m]": (t, np.array([setup.clearances(q) for q in plan.x("q")])),
+        "planned clearance [m]": {
+            f"{lk.name}|{ob}": (t, np.array([setup.clearances(q) for q in plan.x("q")])[:, k])
+            for k, (lk, ob) in enumerate((lk, ob) for lk in setup.links for ob in setup.boxes)
+        },
     }
     if ro is not None:
         k = slice(None, None, 10)
@@ -99,7 +102,7 @@ def write_outputs(res: dict, out: Path) -> None:
     write_animation_html(out / "playback.html", scene, trajs, markers)
     hom = plan.stats.get("homotopy_log") or []
     kwargs = {}
-    if hom:
+    if hom and plan.stats.get("homotopy_steps"):  # no pairs: no residual panel
         kwargs = {"residuals": [h.get("residual", np.nan) for h in hom],
                   "deltas": [h["delta"] for h in hom], "residual_tol": 1e-6}  # fmt: skip
     plot_time_series(out / "plots.png", series, t, steps=("tau [N m]",),
