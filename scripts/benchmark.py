@@ -31,7 +31,8 @@ from tasks.benchmarks import BENCHMARK_TASKS  # noqa: E402
 from toolkit.solve import Solver  # noqa: E402
 
 TASKS = BENCHMARK_TASKS
-IPOPT = {"print_level": 0, "sb": "yes", "linear_solver": "mumps"}
+IPOPT = {"print_level": 0, "sb": "yes", "linear_solver": "mumps", "mu_strategy": "adaptive"}
+"""The toolkit's default Ipopt options, so that the floor solves the same NLP the same way."""
 
 
 def timed(fn, repeats: int):

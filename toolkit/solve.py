@@ -129,6 +129,10 @@ class Solver:
             "sb": "yes",
             "linear_solver": "mumps",
         }
+        if not any(ph.externals for ph in self.problem.phases):
+            # measured on the benchmark tasks: 1.2-4x fewer iterations than "monotone"; with
+            # external functions (inexact Hessians, e.g. Coal callbacks) it can stall.
+            ip["mu_strategy"] = "adaptive"
         if self.tr.n_pairs:
             # a·b <= δ with δ down to 1e-12 needs a tighter feasibility tolerance than
             # Ipopt's default (1e-4) or "solved" iterates violate the relaxation.
