@@ -275,3 +275,31 @@ def test_too_far_layout_gives_a_clear_infeasibility_report_from_the_script(tmp_p
     assert rep["status"] == "infeasible" and "too far" in rep["message"]
     assert rep["sim"] is None
     assert not (tmp_path / "plan.npz").exists()
+
+
+@pytest.mark.slow
+def test_script_writes_plan_report_playback_and_plots_for_the_planned_nominal_routing(tmp_path):
+    import json
+    import sys
+    from pathlib import Path
+
+    from toolkit.plan import Plan
+    from toolkit.viz import read_html_commands
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
+    from plan_belt_drive import main
+
+    assert main(["--layout", "nominal", "--out", str(tmp_path)]) == 0
+    rep = json.loads((tmp_path / "report.json").read_text())
+    assert rep["task"] == "belt_drive" and rep["scenario"] == "nominal"
+    assert rep["status"] == "solved" and rep["accepted"]
+    assert rep["max_complementarity_residual"] <= 1e-6 and rep["max_dynamics_defect"] <= 1e-6
+    assert rep["min_clearance_m"] > 0 and rep["homotopy_steps"] >= 1 and rep["iterations"] > 0
+    sim = rep["sim"]
+    assert sim["path_source"] == "plan" and sim["success"] and sim["on_both_pulleys"]
+    assert min(sim["wrap_angle_deg"]) >= 120
+    assert abs(sim["transmission_ratio"] / sim["expected_ratio"] - 1) <= 0.10
+    plan = Plan.load(tmp_path / "plan.npz")
+    assert plan.success and plan.x("hand_a").shape[1] == 3
+    assert len(read_html_commands(tmp_path / "playback.html")) > 10
+    assert (tmp_path / "plots.png").stat().st_size > 10_000
