@@ -1,5 +1,6 @@
 """Toolkit for planning contact-rich robot manipulation with complementarity constraints."""
 
+from toolkit import geometry, sim, viz
 from toolkit.complementarity import Homotopy, Pair, Side
 from toolkit.errors import (
     DataError,
@@ -15,7 +16,9 @@ from toolkit.errors import (
     SolverOptionError,
     ToolkitError,
 )
+from toolkit.estimation import EstimationResult, Estimator, Experiment, estimate, nrmse
 from toolkit.feedback import LinearFeedback
+from toolkit.geometry import CollisionBody, audit_plan, audit_trajectory, distance_function
 from toolkit.mjcf_check import compare_with_mujoco
 from toolkit.mpc import HorizonRequest, RecedingHorizon, ReplanRecord, plan_controls
 from toolkit.plan import Plan
@@ -25,6 +28,18 @@ from toolkit.solve import SolveOptions, Solver, solve
 from toolkit.transcription import Transcription
 
 __all__ = [
+    "CollisionBody",
+    "EstimationResult",
+    "Estimator",
+    "Experiment",
+    "audit_plan",
+    "audit_trajectory",
+    "distance_function",
+    "estimate",
+    "geometry",
+    "nrmse",
+    "sim",
+    "viz",
     "Homotopy",
     "HorizonRequest",
     "LinearFeedback",

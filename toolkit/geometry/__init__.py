@@ -22,6 +22,7 @@ from toolkit.geometry.audit import (
     audit_trajectory,
     sample_times,
 )
+from toolkit.geometry.capsule_box import capsule_box_2d, segment_box_2d
 from toolkit.geometry.distance import (
     DistanceQuery,
     SignedDistanceCallback,
@@ -53,6 +54,8 @@ from toolkit.geometry.shapes import (
 )
 
 __all__ = [
+    "capsule_box_2d",
+    "segment_box_2d",
     "ClearanceReport",
     "CollisionBody",
     "DistanceQuery",
