@@ -11,7 +11,6 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from tasks import reach  # noqa: E402
-from toolkit.solve import Solver  # noqa: E402
 
 REPEATS = 3
 
@@ -21,17 +20,15 @@ def run() -> dict:
     setup = reach.build("two_boxes")
     out = {"scenario": "two_boxes", "N": setup.scenario.N, "target_s": 2.0}
     for f in reach.FORMULATIONS:
-        prob, guess = reach.problem(setup, f)
-        solver = Solver(prob, reach.solve_options(f))
-        plans = [solver.solve(guess=guess) for _ in range(REPEATS)]
-        times = [p.stats["solve_time_s"] for p in plans]
-        p = plans[-1]
+        runs = [reach.solve(setup, f) for _ in range(REPEATS)]
+        times = [t for _, t in runs]
+        p = runs[-1][0]
         _, sim = reach.replay(setup, p)
         out[f] = {
             "status": p.status,
             "solve_time_s": statistics.median(times),
             "solve_times_s": times,
-            "build_time_s": solver.build_time_s,
+            "build_time_s": p.stats["build_time_s"],
             "iterations": p.stats["iterations"],
             "homotopy_steps": p.stats["homotopy_steps"],
             "objective": p.stats["objective"],

@@ -18,7 +18,6 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 from tasks import reach  # noqa: E402
 from toolkit.geometry.audit import audit_plan  # noqa: E402
-from toolkit.solve import Solver  # noqa: E402
 from toolkit.viz.animate import BodyTrajectory, Marker, write_animation_html  # noqa: E402
 from toolkit.viz.plots import plot_time_series  # noqa: E402
 from toolkit.viz.scene import load_scene  # noqa: E402
@@ -35,9 +34,7 @@ def write_json(path: Path, data: dict) -> None:
 def plan_and_check(formulation: str, scenario: str = "two_boxes", progress=None) -> dict:
     """Solve, audit and replay; return the pieces (setup, plan, audit, rollout, report)."""
     setup = reach.build(scenario)
-    prob, guess = reach.problem(setup, formulation)
-    solver = Solver(prob, reach.solve_options(formulation, progress))
-    plan = solver.solve(guess=guess)
+    plan, solve_time = reach.solve(setup, formulation, progress)
     st = plan.stats
     audit = audit_plan(plan, setup.bodies, setup.obstacles, factor=10)
     report = {
@@ -45,7 +42,7 @@ def plan_and_check(formulation: str, scenario: str = "two_boxes", progress=None)
         "scenario": scenario,
         "formulation": formulation,
         "status": plan.status,
-        "solve_time_s": st["solve_time_s"],
+        "solve_time_s": solve_time,
         "build_time_s": st["build_time_s"],
         "iterations": st["iterations"],
         "homotopy_steps": st["homotopy_steps"],

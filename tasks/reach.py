@@ -301,12 +301,20 @@ def guess_path(setup: ReachSetup) -> np.ndarray:
     return np.column_stack([np.interp(s, knots, P[:, j]) for j in range(P.shape[1])])
 
 
-def problem(setup: ReachSetup, formulation: str = "signed_distance") -> tuple[Problem, dict]:
+def problem(
+    setup: ReachSetup, formulation: str = "signed_distance", q_guess: np.ndarray | None = None
+) -> tuple[Problem, dict]:
     """The minimum-effort reach as a Problem, and an initial guess for it.
 
     States q [rad], v [rad/s]; controls tau [N m]; implicit dynamics rnea(q, v, v̇) = tau
     (damping and armature included, as in MuJoCo); cost ∫ |tau|² dt; end effector at the goal
     at rest at the final time; obstacle avoidance in the chosen formulation.
+
+    Args:
+        setup: the scene and robot.
+        formulation: "signed_distance" or "polytope".
+        q_guess: (N+1, 3) joint path of the guess (default: through hand-picked waypoints),
+            e.g. a signed-distance plan to start the polytope form from.
 
     Returns:
         (problem, guess) with guess a dict of trajectories for :func:`toolkit.solve.solve`.
@@ -329,7 +337,7 @@ def problem(setup: ReachSetup, formulation: str = "signed_distance") -> tuple[Pr
     goal = np.asarray(sc.goal, dtype=float)
     prob.terminal(ca.vertcat(ee[:2], q[2]), np.r_[goal, setup.q_lo[2]], np.r_[goal, setup.q_hi[2]])
     prob.final_state(v, np.zeros(3))
-    qg = guess_path(setup)
+    qg = guess_path(setup) if q_guess is None else np.asarray(q_guess, dtype=float)
     guess = {"q": qg, "v": np.gradient(qg, sc.duration / sc.N, axis=0)}
     segs = setup.segments(q)
     pairs = setup.pairs()
@@ -355,6 +363,35 @@ def problem(setup: ReachSetup, formulation: str = "signed_distance") -> tuple[Pr
         for k in ("a", "nu", "lam", "dsq"):
             guess[f"reach_{name}_{k}"] = np.array([p[k] for p in pts])
     return prob, guess
+
+
+def solve(
+    setup: ReachSetup, formulation: str = "signed_distance", progress=None, warm_start: bool = True
+):
+    """Solve the reach in a formulation; return (plan, total solve time [s]).
+
+    The polytope form is started from the signed-distance plan (its joint path, torques and
+    the KKT points of that path) at δ = 1e-2 when ``warm_start`` is set: the separating-QP
+    multipliers are then consistent from the first step and the homotopy needs ~100 Ipopt
+    iterations instead of ~400 from the waypoint guess. The reported time includes the
+    signed-distance solve.
+    """
+    from toolkit.solve import Solver
+
+    if formulation == "polytope" and warm_start:
+        sd_prob, sd_guess = problem(setup, "signed_distance")
+        sd = Solver(sd_prob, solve_options("signed_distance")).solve(guess=sd_guess)
+        if sd.success:
+            prob, guess = problem(setup, "polytope", q_guess=sd.x("q"))
+            guess["tau"] = sd.u("tau")
+            plan = Solver(prob, solve_options("polytope", progress)).solve(
+                guess=guess, delta_start=1e-2
+            )
+            plan.stats["warm_start_solve_time_s"] = sd.stats["solve_time_s"]
+            return plan, plan.stats["solve_time_s"] + sd.stats["solve_time_s"]
+    prob, guess = problem(setup, formulation)
+    plan = Solver(prob, solve_options(formulation, progress)).solve(guess=guess)
+    return plan, plan.stats["solve_time_s"]
 
 
 def solve_options(formulation: str, progress=None) -> SolveOptions:

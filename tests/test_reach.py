@@ -14,7 +14,6 @@ from toolkit.geometry.audit import audit_plan
 from toolkit.geometry.capsule_box import capsule_box_2d
 from toolkit.geometry.distance import query
 from toolkit.geometry.shapes import box, capsule, rot_z
-from toolkit.solve import solve
 from toolkit.viz.session import read_html_commands
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -27,8 +26,7 @@ def setup():
 
 
 def _solve(setup, formulation):
-    prob, guess = reach.problem(setup, formulation)
-    return solve(prob, reach.solve_options(formulation), guess=guess)
+    return reach.solve(setup, formulation)[0]
 
 
 @pytest.fixture(scope="module")
