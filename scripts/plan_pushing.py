@@ -21,16 +21,15 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from tasks.pusher_slider import (  # noqa: E402
     FACES,
     SCENARIOS,
-    build_problem,
     pusher_reference,
     scenario,
 )
 from tasks.pusher_slider_outputs import clearance, write_playback, write_plots  # noqa: E402
+from tasks.pusher_slider_solve import plan_push, solve_options  # noqa: E402
 from toolkit.errors import ToolkitError  # noqa: E402
 from toolkit.sim.push_replay import replay  # noqa: E402
 from toolkit.sim.pushing_calibration import Calibration, calibrate  # noqa: E402
 from toolkit.sim.pushing_scene import Obstacle  # noqa: E402
-from toolkit.solve import Homotopy, SolveOptions, solve  # noqa: E402
 
 
 def parse(argv=None) -> argparse.Namespace:
@@ -45,7 +44,7 @@ def parse(argv=None) -> argparse.Namespace:
     ap.add_argument("--face", choices=FACES, help="pushed face (single-phase scenarios)")
     ap.add_argument("--N", type=int, help="grid intervals per phase")
     ap.add_argument(
-        "--reformulation", default="per_pair", choices=["per_pair", "per_step", "penalty"]
+        "--reformulation", default="penalty", choices=["per_pair", "per_step", "penalty"]
     )
     ap.add_argument("--calibration", choices=["scene", "fit", "file"], default="scene",
                     help="planner c, mu: from the scene (default), fitted to MuJoCo now, or "
@@ -104,14 +103,8 @@ def main(argv=None) -> int:
             cal = Calibration.load(Path("out/pushing/calibration.json"))
         if cal is not None:
             task.c, task.mu_pusher = cal.c, cal.mu_pusher
-        prob, guess = build_problem(task, scene.params)
-        opts = SolveOptions(
-            reformulation=args.reformulation,
-            homotopy=Homotopy(),
-            ipopt={"max_iter": 3000, "print_level": 0, "sb": "yes"},
-            progress=progress,
-        )
-        plan = solve(prob, opts, guess=guess)
+        opts = solve_options(progress=progress, reformulation=args.reformulation)
+        plan = plan_push(task, scene.params, opts)
     except ToolkitError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -128,6 +121,7 @@ def main(argv=None) -> int:
         "solve_time_s": st.get("solve_time_s"),
         "iterations": st.get("iterations"),
         "homotopy_steps": st.get("homotopy_steps"),
+        "attempts": st.get("attempts"),
         "max_dynamics_defect": st.get("max_dynamics_defect"),
         "max_complementarity_residual": st.get("max_complementarity_residual"),
         "min_clearance_m": None,

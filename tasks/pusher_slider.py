@@ -77,6 +77,12 @@ class PushTask:
         offset_weight: Running cost weight on (contact offset / half face length)^2.
         horizon_constant: With a fixed duration, make it the problem constant "H" so a
             receding-horizon controller can shrink it between solves without rebuilding.
+        smoothing_scale: Factor on the whole running (smoothing) cost [-]; None: 1 for a
+            fixed duration, 0.01 when minimising time, so that the turn-rate and contact-speed
+            terms (which fall as 1/T) do not compete with the time and stretch T.
+        phase_turns: Bounds (lo, hi) [rad] on the slider's heading change within each phase
+            (one pair per face), or None; mode sequences use it to make every face do part of
+            the turn.
     """
 
     name: str
@@ -99,6 +105,8 @@ class PushTask:
     turn_weight: float = 10.0
     offset_weight: float = 1.0
     horizon_constant: bool = False
+    smoothing_scale: float | None = None
+    phase_turns: tuple[tuple[float, float], ...] | None = None
     meta: dict = field(default_factory=dict)
 
     def scene(self, **kwargs) -> PushingScene:
@@ -120,22 +128,39 @@ SCENARIOS = {
         "min_time",
         goal=(0.45, 0.4, 1.5 * np.pi),
         obstacles=(Obstacle(0.30, 0.4, 0.03), Obstacle(0.55, 0.4, 0.03)),
-        N=200,
+        N=100,
         duration=None,
         duration_bounds=((2.0, 60.0),),
         minimize_time=True,
     ),
     "mode_sequence": PushTask(
         "mode_sequence",
-        goal=(0.0, 0.0, np.pi),
+        goal=(0.0, 0.0, -np.pi),
         faces=("left", "top"),
         N=100,
         duration=None,
         duration_bounds=((0.01, 100.0), (0.01, 200.0)),
         minimize_time=True,
+        phase_turns=((-0.75 * np.pi, -0.25 * np.pi), (-0.75 * np.pi, -0.25 * np.pi)),
     ),
 }
-"""Built-in scenarios after REFERENCE.md's table (min_time obstacles: 6 cm squares, chosen)."""
+"""Built-in scenarios after REFERENCE.md's table (min_time obstacles: 6 cm squares, chosen).
+
+mode_sequence: the slider turns by 180 degrees back to its start position, pushed on the
+left face, then on the top face. The turn is clockwise (goal heading -pi, the same pose as
++pi): a quasi-static push moves the slider along the contact force, which lies within the
+friction cone (+-17 deg) about the face normal. Turning anticlockwise from 0 to pi, the left
+face (normal at the heading) and then the top face (normal at heading - 90 deg) push the
+slider only along directions within [-17, 107] deg in the world, a cone of 124 deg, so the
+displacements cannot add up to zero: the top face can only carry the slider away from its
+start, and the planner gives it the shortest allowed duration and turns 180 degrees with the
+left face alone. Turning clockwise, the left face pushes within [-107, 17] deg and the top face
+within [73, 197] deg, together more than a half plane, so both faces bring the slider back.
+`phase_turns` also requires each face to turn the slider by 45 to 135 degrees (clockwise),
+stating the intended split rather than leaving it to the optimiser; the optimum found turns 90
+degrees per face and these bounds are not active there. A minimum duration would not do: a
+phase can last long and do nothing.
+"""
 
 
 def scenario(name: str, **overrides) -> PushTask:
@@ -143,6 +168,62 @@ def scenario(name: str, **overrides) -> PushTask:
     if name not in SCENARIOS:
         raise ProblemError(f"unknown scenario {name!r}; choose from {sorted(SCENARIOS)}")
     return replace(SCENARIOS[name], **overrides)
+
+
+def random_tasks(
+    n: int = 20,
+    seed: int = 0,
+    half_size: float = 0.3,
+    n_obstacles: int = 2,
+    obstacle_half: tuple[float, float] = (0.03, 0.05),
+    clearance: float = 0.03,
+    duration: float = 10.0,
+) -> list[PushTask]:
+    """Seeded random pushing tasks: goals in a square around the start, random square obstacles.
+
+    The goal position is uniform in the square of side 2 * half_size centred on the start
+    (the origin), at least 0.1 m from it, and the goal heading uniform in [-pi, pi). Each
+    obstacle is a square with a half size uniform in `obstacle_half`, centred in the same
+    square and kept `clearance` away from the slider's footprint at the start and at the goal.
+
+    Args:
+        n: Number of tasks.
+        seed: Seed of numpy's default generator.
+        half_size: Half side of the goal square [m] (0.3: a 0.6 m square).
+        n_obstacles: Obstacles per task.
+        obstacle_half: Range of the obstacles' half sizes [m].
+        clearance: Minimum obstacle distance to the start and goal footprints [m].
+        duration: Fixed push duration [s].
+
+    The pushed face is the one whose inward normal points most towards the goal (a goal
+    behind the slider is pushed from its right face, not by turning it round).
+
+    Returns:
+        `n` single-face fixed-duration tasks named "random_<seed>_<i>".
+    """
+    par = PushingScene().params
+    hx, hy = par.half_x, par.half_y
+    rng = np.random.default_rng(seed)
+    start = (0.0, 0.0, 0.0)
+    tasks = []
+    for i in range(n):
+        while True:
+            g = rng.uniform(-half_size, half_size, 2)
+            if np.linalg.norm(g) >= 0.1:
+                break
+        goal = (float(g[0]), float(g[1]), float(rng.uniform(-np.pi, np.pi)))
+        feet = [box_vertices(p, hx, hy) for p in (start, goal)]
+        obs = []
+        while len(obs) < n_obstacles:
+            c = rng.uniform(-half_size, half_size, 2)
+            ob = Obstacle(float(c[0]), float(c[1]), float(rng.uniform(*obstacle_half)))
+            if all(polygon_distance(f, ob.vertices()) >= clearance for f in feet):
+                obs.append(ob)
+        # push on the face whose inward normal points most towards the goal (start frame)
+        best = max(FACES, key=lambda f: float(np.dot(face(f, par).n, g)))
+        tasks.append(PushTask(f"random_{seed}_{i}", goal=goal, start=start, faces=(best,),
+                              obstacles=tuple(obs), duration=duration))  # fmt: skip
+    return tasks
 
 
 def _rot(th):
@@ -163,8 +244,22 @@ def check_feasible(task: PushTask, params: SliderParams) -> None:
                 )
 
 
-def build_problem(task: PushTask, params: SliderParams) -> tuple[Problem, dict]:
+def build_problem(
+    task: PushTask, params: SliderParams, *, time_dilation: bool = False
+) -> tuple[Problem, dict]:
     """Build the pushing Problem of a task for a slider described by `params`.
+
+    Args:
+        task: The task.
+        params: Slider parameters of the planner.
+        time_dilation: Free durations only. Each phase runs in a pseudo time of duration 1
+            with a dilation dt/dtau = "sig" (a control, one value per interval) and the
+            phase's physical time in the state "clock": the quasi-static model has no
+            inertia, so only the rates scale. A uniform grid in physical time makes slow
+            stretches of a minimum-time plan costly to remove (the whole grid must move);
+            per-interval dilation removes that source of poor local optima. The plan's time
+            axis is then pseudo time: :func:`plan_push` uses it as a first stage and
+            resamples it onto the physical-time problem.
 
     Returns:
         The problem and a guess dict for :func:`toolkit.solve.solve`.
@@ -177,6 +272,8 @@ def build_problem(task: PushTask, params: SliderParams) -> tuple[Problem, dict]:
         raise ProblemError("a fixed duration needs exactly one face; mode sequences are free")
     if task.duration is None and len(task.duration_bounds) != len(task.faces):
         raise ProblemError("give one (lo, hi) duration bound per face")
+    if time_dilation and task.duration is not None:
+        raise ProblemError("time_dilation needs free durations (task.duration None)")
     check_feasible(task, params)
     c = params.c if task.c is None else float(task.c)
     mu = params.mu_pusher if task.mu_pusher is None else float(task.mu_pusher)
@@ -196,21 +293,33 @@ def build_problem(task: PushTask, params: SliderParams) -> tuple[Problem, dict]:
         ub=[np.inf] * 3 + lims,
         initial=list(task.start) + [np.nan] * len(used),
     )
+    turn = None
+    if task.phase_turns is not None:
+        if len(task.phase_turns) != len(task.faces):
+            raise ProblemError("give one (lo, hi) heading-change bound per phase")
+        turn = prob.state("turn", len(task.faces), initial=[0.0] * len(task.faces))
     q = xs[:3]
     s_of = {f: xs[3 + i] for i, f in enumerate(used)}
-    fn = prob.control("fn", 1, lb=0.0, ub=task.force_limit * fmax, guess=0.5 * fmax)
-    ft = prob.control("ft", 1, lb=-task.force_limit * fmax, ub=task.force_limit * fmax, guess=0)
-    big = 10.0 * task.v_max
+    flim = task.force_limit * fmax
+    if time_dilation:
+        flim *= max(hi for _, hi in task.duration_bounds)
+    fn = prob.control("fn", 1, lb=0.0, ub=flim, guess=0.5 * fmax)
+    ft = prob.control("ft", 1, lb=-flim, ub=flim, guess=0)
+    big = 10.0 * task.v_max * (flim / (task.force_limit * fmax))
     dsp = prob.algebraic("dsp", 1, lb=0.0, ub=big, guess=0.0)
     dsm = prob.algebraic("dsm", 1, lb=0.0, ub=big, guess=0.0)
     gp = prob.algebraic("gp", 1, lb=0.0, ub=np.inf, guess=mu * 0.5 * fmax)
     gm = prob.algebraic("gm", 1, lb=0.0, ub=np.inf, guess=mu * 0.5 * fmax)
-    seps = [
-        prob.algebraic(f"sep_{j}", 2, guess=_sep_guess(task, ob))
-        for j, ob in enumerate(task.obstacles)
-    ]
+    seps = [prob.algebraic(f"sep_{j}", 2) for j in range(len(task.obstacles))]
     n_ph = len(faces)
+    reg = task.smoothing_scale
+    if reg is None:
+        reg = 0.01 if task.minimize_time else 1.0
     durations = []
+    if time_dilation:
+        t_hi = max(hi for _, hi in task.duration_bounds)
+        sig = prob.control("sig", 1, lb=1e-3, ub=t_hi, guess=_guess_durations(task)[0])
+        clock = prob.state("clock", n_ph, initial=[0.0] * n_ph)
     horizon = None
     if task.horizon_constant and task.duration is not None:
         horizon = prob.constant("H", 1, value=task.duration)
@@ -222,6 +331,8 @@ def build_problem(task: PushTask, params: SliderParams) -> tuple[Problem, dict]:
             guess_T = min(max(guess_T, 5.0 / n_ph), task.duration_bounds[i][1])
             guess_T = max(guess_T, task.duration_bounds[i][0])
         name = fc.name if n_ph > 1 else "push"
+        if time_dilation:
+            dur, guess_T = 1.0, None
         ph = prob.phase(name, N=task.N, duration=dur, duration_guess=guess_T)
         durations.append(ph.T)
         s = s_of[fc.name]
@@ -233,17 +344,25 @@ def build_problem(task: PushTask, params: SliderParams) -> tuple[Problem, dict]:
         sdot = (r * v[2] if task.rolling else 0.0) + dsp - dsm
         srates = [sdot if g == fc.name else ca.SX(0) for g in used]
         ph.ode("x", ca.vertcat(rot @ v[:2], v[2], *srates))
+        if turn is not None:
+            ph.ode("turn", ca.vertcat(*[v[2] if j == i else 0 for j in range(n_ph)]))
+        dil = 1.0
+        if time_dilation:  # forces and rates are per pseudo time: physical ones times sig
+            dil = sig
+            ph.ode("clock", ca.vertcat(*[sig if j == i else 0 for j in range(n_ph)]))
+            lim = task.force_limit * fmax * sig
+            ph.constraint(ca.vertcat(fn - lim, ft - lim, -ft - lim), -np.inf, 0.0)
         arm = p - r * fc.n
         cdot = rot @ (v[:2] + v[2] * ca.vertcat(-arm[1], arm[0]) + sdot * fc.t)
-        ph.constraint(ca.sumsqr(cdot), -np.inf, task.v_max**2)
+        ph.constraint(ca.sumsqr(cdot) - (dil * task.v_max) ** 2, -np.inf, 0.0)
         ph.equation(ca.vertcat(gp - (mu * fn - ft), gm - (mu * fn + ft)))
         ph.complementarity(("dsp", "lower"), ("gp", "lower"))
         ph.complementarity(("dsm", "lower"), ("gm", "lower"))
-        ph.running_cost(
+        ph.running_cost(reg * (
             1e-2 * (fn**2 + ft**2) / fmax**2 + 1.0 * (dsp + dsm) / task.v_max
             + 1e-1 * ca.sumsqr(cdot) / task.v_max**2
             + task.turn_weight * v[2] ** 2 + task.offset_weight * (s / fc.half_length) ** 2
-        )  # fmt: skip
+        ))  # fmt: skip
         corners = _slider_corners(q, params)
         for ob, sep in zip(task.obstacles, seps, strict=True):
             nrm = ca.vertcat(ca.cos(sep[0]), ca.sin(sep[0]))
@@ -253,9 +372,24 @@ def build_problem(task: PushTask, params: SliderParams) -> tuple[Problem, dict]:
             ph.constraint(theirs, task.margin / 2, np.inf)
     free = [np.inf] * len(used)
     prob.terminal(xs, list(task.goal) + [-f for f in free], list(task.goal) + free)
+    if turn is not None:
+        lo, hi = np.array(task.phase_turns, dtype=float).T
+        prob.terminal(turn, lo, hi)
+    if time_dilation:
+        lo, hi = np.array(task.duration_bounds, dtype=float).T
+        prob.terminal(clock, lo, hi)
+        durations = [clock[i] for i in range(n_ph)]
     if task.minimize_time:
         prob.terminal_cost(sum(durations))
-    guess = _guess(task, fmax)
+    guess = _guess(task, params)
+    if time_dilation:
+        guess.pop("durations", None)
+        tg = _guess_durations(task)
+        k = np.arange(task.N * n_ph + 1)
+        guess["clock"] = np.column_stack(
+            [np.clip(k - i * task.N, 0, task.N) / task.N * tg[i] for i in range(n_ph)]
+        )
+        guess["sig"] = np.repeat(tg, task.N)[:, None]
     return prob, guess
 
 
@@ -267,33 +401,58 @@ def _slider_corners(q, params: SliderParams) -> list:
     ]
 
 
-def _sep_guess(task: PushTask, ob: Obstacle) -> list[float]:
-    """Separating line guess: normal from the start-goal segment's nearest point to the obstacle."""
-    a, b = np.array(task.start[:2]), np.array(task.goal[:2])
-    o = np.array([ob.x, ob.y])
-    ab = b - a
-    lam = np.clip(np.dot(o - a, ab) / max(np.dot(ab, ab), 1e-12), 0, 1)
-    d = o - (a + lam * ab)
-    if np.linalg.norm(d) < 1e-9:
-        d = np.array([-ab[1], ab[0]])
-    phi = float(np.arctan2(d[1], d[0]))
-    mid = a + lam * ab + 0.5 * d
-    return [phi, float(np.dot([np.cos(phi), np.sin(phi)], mid))]
+def separating_lines(path: np.ndarray, ob: Obstacle, params: SliderParams, n_dir: int = 72):
+    """Per-node separating-line guess (angle [rad], offset [m]) between slider and obstacle.
+
+    For each slider pose of `path` (rows x, y, theta), the direction among `n_dir` that
+    separates the footprint from the obstacle best (largest gap, least overlap), with the
+    line half way between them: the same parametrisation as the planner's `sep_<j>` variables.
+
+    Args:
+        path: Slider poses, shape (K, >= 3).
+        ob: The obstacle.
+        params: Slider size.
+        n_dir: Number of candidate directions.
+
+    Returns:
+        Array (K, 2).
+    """
+    phi = np.linspace(-np.pi, np.pi, n_dir, endpoint=False)
+    nrm = np.stack([np.cos(phi), np.sin(phi)], axis=1)
+    theirs = (ob.vertices() @ nrm.T).min(axis=0)
+    out = np.zeros((len(path), 2))
+    for k, q in enumerate(np.asarray(path, dtype=float)):
+        mine = (box_vertices(tuple(q[:3]), params.half_x, params.half_y) @ nrm.T).max(axis=0)
+        a = int(np.argmax(theirs - mine))
+        out[k] = phi[a], 0.5 * (theirs[a] + mine[a])
+    return out
 
 
-def _guess(task: PushTask, fmax: float) -> dict:
+def _guess(task: PushTask, params: SliderParams) -> dict:
+    """Straight-line guess from start to goal; separating lines fitted to it node by node."""
     K = task.N * len(task.faces) + 1
     lam = np.linspace(0.0, 1.0, K)[:, None]
     q = (1 - lam) * np.array(task.start) + lam * np.array(task.goal)
     x = np.hstack([q, np.zeros((K, len(dict.fromkeys(task.faces))))])
-    guess = {"x": x, "fn": np.full((K - 1, 1), 0.5 * fmax)}
+    guess = {"x": x, "fn": np.full((K - 1, 1), 0.5 * params.f_max)}
+    for j, ob in enumerate(task.obstacles):
+        guess[f"sep_{j}"] = separating_lines(q[1:], ob, params)
+    if task.phase_turns is not None:
+        n_ph = len(task.faces)
+        turn = np.zeros((K, n_ph))
+        for i in range(n_ph):
+            turn[:, i] = np.clip(q[:, 2] - q[i * task.N, 2], 0.0, None)
+            turn[(i + 1) * task.N :, i] = turn[(i + 1) * task.N, i]
+        guess["turn"] = turn
     if task.duration is None:
-        names = list(task.faces) if len(task.faces) > 1 else ["push"]
-        guess["durations"] = {
-            n: float(np.clip(10.0 / len(names), *b))
-            for n, b in zip(names, task.duration_bounds, strict=True)
-        }
+        guess["durations"] = dict(zip(_phase_names(task), _guess_durations(task), strict=True))
     return guess
+
+
+def _guess_durations(task: PushTask) -> list[float]:
+    """Guess of free phase durations [s]: 10 s in all, within each phase's bounds."""
+    n = len(task.faces)
+    return [float(np.clip(10.0 / n, *b)) for b in task.duration_bounds]
 
 
 def _phase_names(task: PushTask) -> list[str]:

@@ -2,7 +2,14 @@ import mujoco
 import numpy as np
 import pytest
 
-from tasks.pusher_slider import SCENARIOS, build_problem, pusher_reference, scenario
+from tasks.pusher_slider import (
+    SCENARIOS,
+    build_problem,
+    pusher_reference,
+    random_tasks,
+    scenario,
+)
+from tasks.pusher_slider_solve import plan_push
 from toolkit.errors import InfeasibleError
 from toolkit.plan import Plan
 from toolkit.sim.push_replay import replay
@@ -112,6 +119,55 @@ def test_goal_inside_an_obstacle_or_obstacle_on_the_start_is_refused():
         build_problem(scenario("straight", obstacles=(Obstacle(0.02, 0.0, 0.05),)), scene.params)
 
 
+def test_mode_sequence_turns_the_slider_with_both_faces_back_to_its_start():
+    task = scenario("mode_sequence")
+    scene = task.scene()
+    plan = plan_push(task, scene.params)
+    assert plan.success, plan.status
+    assert plan.stats["max_complementarity_residual"] <= 1e-6
+    for ph in ("left", "top"):
+        th = plan.x("x", ph)[:, 2]
+        assert abs(th[-1] - th[0]) >= np.pi / 4 - 1e-6  # each face does part of the turn
+        assert plan.durations[ph] > 0.5
+    assert np.allclose(plan.x("x")[-1, :3], [0.0, 0.0, -np.pi], atol=1e-6)
+
+
+def test_minimum_time_push_ends_near_the_speed_limit_not_stretched_by_smoothing():
+    task = scenario("min_time")
+    scene = task.scene()
+    plan = plan_push(task, scene.params)
+    assert plan.success, plan.status
+    T = plan.duration
+    # the pusher runs at its speed bound for most of the push: T is set by the limit
+    ref = pusher_reference(plan, task, scene.params)
+    speed = np.linalg.norm(np.diff(ref.pusher_xy, axis=0), axis=1) / np.diff(ref.t)
+    assert np.median(speed) > 0.8 * task.v_max
+    assert T < 20.0
+    assert abs(plan.x("x")[-1, 2] - 1.5 * np.pi) < 1e-6
+
+
+def test_random_tasks_are_seeded_and_keep_obstacles_off_start_and_goal():
+    from toolkit.sim.pushing_scene import box_vertices, polygon_distance
+
+    a, b = random_tasks(5, seed=3), random_tasks(5, seed=3)
+    assert [t.goal for t in a] == [t.goal for t in b]
+    assert [t.goal for t in random_tasks(5, seed=4)] != [t.goal for t in a]
+    par = PushingScene().params
+    for t in a:
+        assert max(abs(t.goal[0]), abs(t.goal[1])) <= 0.3
+        for pose in (t.start, t.goal):
+            foot = box_vertices(pose, par.half_x, par.half_y)
+            assert min(polygon_distance(foot, o.vertices()) for o in t.obstacles) >= 0.03
+
+
+def test_first_random_tasks_solve_with_small_residual():
+    for t in random_tasks(4, seed=0):
+        plan = plan_push(t, t.scene().params)
+        assert plan.success, (t.name, plan.status)
+        assert plan.stats["max_complementarity_residual"] <= 1e-6
+        assert np.allclose(plan.x("x")[-1, :3], t.goal, atol=1e-6)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(SCENARIOS))
 def test_every_scenario_solves_with_small_residual_and_clearance(name):
@@ -119,7 +175,7 @@ def test_every_scenario_solves_with_small_residual_and_clearance(name):
 
     task = scenario(name)
     scene = task.scene()
-    plan = _solve(task, scene)
+    plan = plan_push(task, scene.params)
     assert plan.success, plan.status
     assert plan.stats["max_complementarity_residual"] <= 1e-6
     ref = pusher_reference(plan, task, scene.params)
