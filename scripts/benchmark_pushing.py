@@ -1,0 +1,192 @@
+"""Pushing benchmark: built-in scenarios and seeded random goals, solves and open-loop replays.
+
+Per built-in scenario: median solve time, iterations, residuals, min clearance, and the
+open-loop MuJoCo replay errors with the scene's c/mu and with c/mu calibrated to MuJoCo. Then
+the solve rate and replay errors of `random_tasks(20, seed=0)`. Picked up by
+scripts/benchmark.py (section "pushing"); alone it writes out/benchmark_pushing.json.
+
+Usage: python scripts/benchmark_pushing.py [--repeats 3] [--n-random 20] [--seed 0]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import sys
+import tempfile
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from tasks.pusher_slider import SCENARIOS, PushTask, pusher_reference, random_tasks  # noqa: E402
+from tasks.pusher_slider_outputs import clearance  # noqa: E402
+from tasks.pusher_slider_solve import plan_push  # noqa: E402
+from toolkit.sim.push_replay import replay  # noqa: E402
+from toolkit.sim.pushing_calibration import calibrate  # noqa: E402
+from toolkit.sim.pushing_scene import PushingScene  # noqa: E402
+
+SIM_KEYS = ("final_position_error_m", "final_heading_error_rad", "rms_position_error_m",
+            "max_penetration_m", "contact_agreement")  # fmt: skip
+
+
+def _replay(task: PushTask, c: float | None, mu: float | None) -> dict:
+    """Plan with the given c/mu (None: the scene's), replay open loop in the task's scene."""
+    t = replace(task, c=c, mu_pusher=mu)
+    scene = task.scene()
+    plan = plan_push(t, scene.params)
+    if not plan.success:
+        return {"status": plan.status}
+    _, rep = replay(scene, pusher_reference(plan, t, scene.params))
+    return {"status": plan.status, **{k: rep[k] for k in SIM_KEYS}}
+
+
+def scenario_row(task: PushTask, repeats: int, cal) -> dict:
+    """Solve figures (median over repeats) and the two open-loop replays of one task."""
+    scene = task.scene()
+    times, plan = [], None
+    for _ in range(repeats):
+        plan = plan_push(task, scene.params)
+        times.append(plan.stats["solve_time_s"])
+    st = plan.stats
+    row = {
+        "scenario": task.name,
+        "status": plan.status,
+        "solve_time_s": statistics.median(times),
+        "solve_time_max_s": max(times),
+        "iterations": st["iterations"],
+        "homotopy_steps": st["homotopy_steps"],
+        "attempts": st["attempts"],
+        "max_dynamics_defect": st["max_dynamics_defect"],
+        "max_complementarity_residual": st["max_complementarity_residual"],
+        "duration_s": plan.duration,
+        "min_clearance_m": None,
+        "sim_scene": None,
+        "sim_calibrated": None,
+    }
+    if plan.success:
+        ref = pusher_reference(plan, task, scene.params)
+        row["min_clearance_m"] = clearance(ref, task, scene.params, plan.t())
+        _, rep = replay(scene, ref)
+        row["sim_scene"] = {k: rep[k] for k in SIM_KEYS}
+        row["sim_calibrated"] = _replay(task, cal.c, cal.mu_pusher)
+    return row
+
+
+def _fmt_sim(sim: dict | None) -> str:
+    if not sim or "final_position_error_m" not in sim:
+        return "   -   "
+    return (f"{sim['final_position_error_m'] * 100:5.1f} cm/"
+            f"{np.degrees(sim['final_heading_error_rad']):5.1f} deg")  # fmt: skip
+
+
+def random_section(n: int, seed: int, cal) -> dict:
+    """Solve rate, solve times and open-loop errors (scene and calibrated c/mu) of random goals."""
+    rows = []
+    for task in random_tasks(n, seed):
+        scene = task.scene()
+        plan = plan_push(task, scene.params)
+        st = plan.stats
+        ok = plan.success and st["max_complementarity_residual"] <= 1e-6
+        row = {"name": task.name, "goal": list(task.goal), "face": task.faces[0],
+               "solved": bool(ok), "status": plan.status, "solve_time_s": st["solve_time_s"],
+               "iterations": st["iterations"], "min_clearance_m": None, "sim_scene": None,
+               "sim_calibrated": None}  # fmt: skip
+        if ok:
+            ref = pusher_reference(plan, task, scene.params)
+            row["min_clearance_m"] = clearance(ref, task, scene.params, plan.t())
+            _, rep = replay(scene, ref)
+            row["sim_scene"] = {k: rep[k] for k in SIM_KEYS}
+            row["sim_calibrated"] = _replay(task, cal.c, cal.mu_pusher)
+        rows.append(row)
+        print(f"    {task.name:12s} {task.faces[0]:6s} {plan.status:10s} "
+              f"{st['solve_time_s']:5.2f} s  scene {_fmt_sim(row['sim_scene'])}  "
+              f"calibrated {_fmt_sim(row['sim_calibrated'])}", flush=True)  # fmt: skip
+
+    def med(key, which):
+        vals = [r[which][key] for r in rows if r[which] and key in r[which]]
+        return float(np.median(vals)) if vals else None
+
+    solved = [r for r in rows if r["solved"]]
+    return {
+        "n": n,
+        "seed": seed,
+        "solve_rate": len(solved) / n,
+        "solve_time_median_s": float(np.median([r["solve_time_s"] for r in rows])),
+        "solve_time_max_s": float(max(r["solve_time_s"] for r in rows)),
+        "min_clearance_m": min(
+            (r["min_clearance_m"] for r in solved if r["min_clearance_m"] is not None),
+            default=None,
+        ),
+        "median_final_position_error_m": {
+            w: med("final_position_error_m", f"sim_{w}") for w in ("scene", "calibrated")
+        },  # fmt: skip
+        "median_final_heading_error_rad": {
+            w: med("final_heading_error_rad", f"sim_{w}") for w in ("scene", "calibrated")
+        },  # fmt: skip
+        "rows": rows,
+    }
+
+
+def run(repeats: int = 3, n_random: int = 20, seed: int = 0) -> dict:
+    """The pushing section of the benchmark (a few minutes on 2 shared cores)."""
+    t0 = time.perf_counter()
+    cal = calibrate(PushingScene())
+    par = PushingScene().params
+    print(f"  calibration: c {cal.c:.4f} m, mu_pusher {cal.mu_pusher:.3f} "
+          f"(scene {par.c:.4f} m, {par.mu_pusher:.3f})")  # fmt: skip
+    rows = []
+    for name, task in SCENARIOS.items():
+        row = scenario_row(task, repeats, cal)
+        rows.append(row)
+        clear = row["min_clearance_m"]
+        print(f"  {name:14s} {row['status']:8s} solve {row['solve_time_s']:6.3f} s "
+              f"it {row['iterations']:4d} res {row['max_complementarity_residual']:.0e} "
+              f"clear {'   -   ' if clear is None else f'{clear * 1000:5.1f} mm'}  scene "
+              f"{_fmt_sim(row['sim_scene'])}  calibrated {_fmt_sim(row['sim_calibrated'])}",
+              flush=True)  # fmt: skip
+    print(f"  random goals (n={n_random}, seed={seed}):")
+    rnd = random_section(n_random, seed, cal)
+    print(f"  random: solve rate {rnd['solve_rate']:.0%}, median solve "
+          f"{rnd['solve_time_median_s']:.2f} s, median final error scene "
+          f"{rnd['median_final_position_error_m']['scene']} m, calibrated "
+          f"{rnd['median_final_position_error_m']['calibrated']} m")  # fmt: skip
+    return {
+        "calibration": {
+            "c": cal.c,
+            "mu_pusher": cal.mu_pusher,
+            "scene_c": PushingScene().params.c,
+            "scene_mu_pusher": PushingScene().params.mu_pusher,
+        },  # fmt: skip
+        "repeats": repeats,
+        "scenarios": rows,
+        "random": rnd,
+        "wall_s": time.perf_counter() - t0,
+    }
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=3, help="solves per scenario (median time)")
+    ap.add_argument("--n-random", type=int, default=20)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--out", type=Path, default=ROOT / "out" / "benchmark_pushing.json")
+    args = ap.parse_args(argv)
+    result = run(args.repeats, args.n_random, args.seed)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=args.out.parent, suffix=".json")
+    with os.fdopen(fd, "w") as fh:
+        json.dump(result, fh, indent=2, default=float)
+    os.replace(tmp, args.out)
+    print(f"wrote {args.out} in {result['wall_s']:.0f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
