@@ -20,8 +20,8 @@ sys.path.insert(0, str(ROOT))
 
 from tasks import pusher_slider as ps  # noqa: E402
 from tasks.pusher_closed_loop import run_closed_loop  # noqa: E402
+from tasks.pusher_slider_solve import plan_push  # noqa: E402
 from toolkit.sim.push_replay import replay  # noqa: E402
-from toolkit.solve import Solver  # noqa: E402
 
 SCENARIOS = ("straight", "slipping", "corridor", "min_time", "mode_sequence")
 RANDOM_GOALS = 20
@@ -31,8 +31,7 @@ POS_TOL, HEAD_TOL_DEG = 0.02, 5.0
 def row(task) -> dict:
     """Nominal solve, open-loop and closed-loop replay of one task."""
     scene = task.scene()
-    prob, guess = ps.build_problem(task, scene.params)
-    plan = Solver(prob).solve(guess=guess)
+    plan = plan_push(task, scene.params)
     out = {
         "task": task.name,
         "goal": list(task.goal),

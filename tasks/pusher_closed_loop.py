@@ -99,8 +99,10 @@ class PushMPC:
     ):
         self.task, self.params = task, params
         self.opt = options or ClosedLoopOptions()
+        self.nominal_duration = nominal.duration
         self.stages = [self._stage_task(i) for i in range(len(task.faces))]
         self.stage = 0
+        self.stage_heading0 = float(task.start[2])
         self.rh = RecedingHorizon(
             self._request, self.opt.solve_options, time_budget_s=self.opt.time_budget_s
         )
@@ -114,12 +116,25 @@ class PushMPC:
         t = self.task
         if t.duration is not None:
             return replace(t, N=self.opt.N, horizon_constant=True)
+        if len(t.faces) == 1:
+            # minimum time: track the nominal's end time (re-minimising the time from every
+            # measured state costs 2-4x more per re-plan and changes the goal time each step)
+            return replace(
+                t,
+                N=self.opt.N,
+                duration=self.nominal_duration,
+                minimize_time=False,
+                horizon_constant=True,
+            )
         bounds = tuple((min(lo, 0.2), hi) for lo, hi in t.duration_bounds[i:])
-        return replace(t, N=self.opt.N, faces=t.faces[i:], duration_bounds=bounds)
+        turns = None if t.phase_turns is None else t.phase_turns[i:]
+        return replace(
+            t, N=self.opt.N, faces=t.faces[i:], duration_bounds=bounds, phase_turns=turns
+        )
 
     def _request(self, t: float, state: dict) -> HorizonRequest:
         constants = {}
-        if self.task.duration is not None:
+        if self.stages[self.stage].horizon_constant:
             constants["H"] = max(self.t_end - t, self.opt.min_horizon)
         guess, delta = self._switch_guess or (None, None)
         self._switch_guess = None
@@ -152,11 +167,21 @@ class PushMPC:
         self.next_stage_start = t0 + self.reference.t[-1] - later
         self.t_end = t0 + self.reference.t[-1]
 
-    def measured_state(self, st: SimState) -> np.ndarray:
-        """The planner's state (x, y, θ, s_face, NaN for later faces) from the simulator."""
-        faces = list(dict.fromkeys(self.stages[self.stage].faces))
+    def measured_state(self, st: SimState) -> dict:
+        """The planner's states from the simulator.
+
+        ``x`` = (x, y, θ, s on the current face, NaN (free) for later faces); with per-phase
+        turn bounds also ``turn`` = (heading change since the stage began, 0 for later phases).
+        """
+        task = self.stages[self.stage]
+        faces = list(dict.fromkeys(task.faces))
         s = contact_coordinate(st.slider_pose, st.pusher_xy, faces[0], self.params)
-        return np.array([*st.slider_pose, s] + [np.nan] * (len(faces) - 1))
+        out = {"x": np.array([*st.slider_pose, s] + [np.nan] * (len(faces) - 1))}
+        if task.phase_turns is not None:
+            turn = np.zeros(len(task.faces))
+            turn[0] = st.slider_pose[2] - self.stage_heading0
+            out["turn"] = turn
+        return out
 
     def _next_stage_guess(self) -> tuple[dict, float]:
         """Warm start of stage i+1 from the followed plan's later phases (complementary)."""
@@ -169,6 +194,8 @@ class PushMPC:
         phases, durations = {}, {}
         for old_ph, new_ph in zip(plan.phases[1:], names, strict=True):
             vals = {"x": plan.x("x", old_ph)[:, cols]}
+            if "turn" in plan.kinds:
+                vals["turn"] = plan.x("turn", old_ph)[:, len(plan.phases) - len(names) :]
             for name, kind in plan.kinds.items():
                 if kind in ("control", "algebraic") and not name.startswith("_"):
                     vals[name] = (plan.u if kind == "control" else plan.y)(name, old_ph)
@@ -184,12 +211,13 @@ class PushMPC:
             if t < self.next_stage_start - 1e-9:
                 return self.ol(replace(st, t=t - self.ref_t0))  # relocating to the next face
             self.stage += 1
+            self.stage_heading0 = float(st.slider_pose[2])
             self._switch_guess = self._next_stage_guess()
             self._next_replan = t  # re-plan right away on the new face
         end = self.t_end if last else self.phase_end
         if t >= self._next_replan - 1e-9 and end - t > self.opt.min_horizon:
             self._next_replan = t + self.opt.replan_period
-            rec = self.rh.replan(t, {"x": self.measured_state(st)})
+            rec = self.rh.replan(t, self.measured_state(st))
             if not rec.fallback and self.rh.plan_key == self.stage:
                 self._follow(self.rh.plan, self.stages[self.stage], t)
         return self.ol(replace(st, t=t - self.ref_t0))
@@ -226,7 +254,7 @@ def run_closed_loop(
     ref = pusher_reference(nominal, task, params)
     sim = PushingSim(scene)
     sim.reset(ref.slider_pose[0], ref.pusher_xy[0])
-    rollout = sim.rollout(ctrl, nominal.duration + opt.settle_s, control_period=opt.control_period)
+    rollout = sim.rollout(ctrl, ref.duration + opt.settle_s, control_period=opt.control_period)
     report = replay_report(ref, rollout)
     report.update(ctrl.summary())
     report["control_rate_hz"] = 1.0 / opt.replan_period

@@ -4,16 +4,15 @@ import numpy as np
 import pytest
 
 from tasks.pusher_closed_loop import ClosedLoopOptions, contact_coordinate, run_closed_loop
-from tasks.pusher_slider import build_problem, face, pusher_reference, scenario
+from tasks.pusher_slider import face, pusher_reference, scenario
+from tasks.pusher_slider_solve import plan_push
 from toolkit.sim.push_replay import replay
-from toolkit.solve import Solver
 
 
 def nominal(name, **overrides):
     task = scenario(name, **overrides)
     scene = task.scene()
-    prob, guess = build_problem(task, scene.params)
-    plan = Solver(prob).solve(guess=guess)
+    plan = plan_push(task, scene.params)
     assert plan.success, plan.summary()
     return task, scene, plan
 
