@@ -1,6 +1,9 @@
-"""Plan a push around obstacles, replay it in MuJoCo, write plan, report, playback and plots.
+"""Plan a push around obstacles, run it in MuJoCo, write plan, report, playback and plots.
 
 Usage: python scripts/plan_pushing.py [--scenario corridor] [--goal X Y THETA] ...
+By default the plan is executed in MuJoCo twice: open loop (the planned pusher path) and in
+closed loop (re-planning from the simulated slider pose at 10 Hz); `--open-loop` or
+`--closed-loop` run only one of them, `--no-sim` none.
 Writes DIR/{plan.npz, report.json, playback.html, plots.png} (DIR = out/pushing/<scenario>).
 """
 
@@ -18,6 +21,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from tasks.pusher_closed_loop import run_closed_loop  # noqa: E402
 from tasks.pusher_slider import (  # noqa: E402
     FACES,
     SCENARIOS,
@@ -50,7 +54,14 @@ def parse(argv=None) -> argparse.Namespace:
                     help="planner c, mu: from the scene (default), fitted to MuJoCo now, or "
                     "from out/pushing/calibration.json")  # fmt: skip
     ap.add_argument("--out", type=Path)
-    ap.add_argument("--no-sim", action="store_true")
+    ap.add_argument("--no-sim", action="store_true", help="plan only")
+    mode = ap.add_mutually_exclusive_group()
+    mode.add_argument("--open-loop", action="store_true", help="MuJoCo replay open loop only")
+    mode.add_argument(
+        "--closed-loop",
+        action="store_true",
+        help="MuJoCo run in closed loop only (re-planning at 10 Hz)",
+    )
     ap.add_argument("--no-html", action="store_true")
     return ap.parse_args(argv)
 
@@ -127,19 +138,25 @@ def main(argv=None) -> int:
         "min_clearance_m": None,
         "calibration": None if cal is None else cal.__dict__,
         "sim": None,
+        "closed_loop": None,
     }
-    rollout = ref = None
+    rollout = ref = closed = ctrl = None
     if plan.success:
         ref = pusher_reference(plan, task, scene.params)
         report["min_clearance_m"] = clearance(ref, task, scene.params, plan.t())
-        if not args.no_sim:
+        if not args.no_sim and not args.closed_loop:
             rollout, report["sim"] = replay(scene, ref)
+        if not args.no_sim and not args.open_loop:
+            print("closed loop: re-planning in MuJoCo ...", flush=True)
+            closed, report["closed_loop"], ctrl = run_closed_loop(task, scene, plan)
     write_json(out / "report.json", report)
     if plan.success:
-        write_plots(out / "plots.png", plan, task, ref, rollout)
+        replans = ctrl.rh.records if ctrl is not None else None
+        write_plots(out / "plots.png", plan, task, ref, rollout, closed, replans)
         if not args.no_html:
-            write_playback(out / "playback.html", scene, ref, rollout)
+            write_playback(out / "playback.html", scene, ref, rollout, closed)
     sim = report["sim"] or {}
+    cl = report["closed_loop"] or {}
     print(
         f"{task.name}: {plan.status} in {st.get('solve_time_s', 0):.2f} s, "
         f"{st.get('iterations')} it, {st.get('homotopy_steps')} homotopy steps"
@@ -162,7 +179,16 @@ def main(argv=None) -> int:
         )
     else:
         print("MuJoCo open loop: not run")
-        print("")
+    if cl:
+        print(
+            f"MuJoCo closed loop: final error {cl['final_position_error_m'] * 100:.2f} cm / "
+            f"{np.degrees(cl['final_heading_error_rad']):.1f} deg, penetration "
+            f"{cl['max_penetration_m'] * 1000:.1f} mm; {cl['replans']} re-plans at "
+            f"{cl['control_rate_hz']:.0f} Hz, median {cl['replan_time_median_s'] * 1e3:.0f} ms, "
+            f"max {cl['replan_time_max_s'] * 1e3:.0f} ms, {cl['fallbacks']} fallbacks"
+        )
+    else:
+        print("MuJoCo closed loop: not run")
     print(f"wrote {out}/{{plan.npz, report.json, playback.html, plots.png}} in "
           f"{time.perf_counter() - t_start:.1f} s")  # fmt: skip
     return 0 if plan.success else 1
