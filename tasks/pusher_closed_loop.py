@@ -55,7 +55,7 @@ class ClosedLoopOptions:
     N: int = 20
     replan_period: float = 0.1
     min_horizon: float = 0.3
-    time_budget_s: float | None = 0.1
+    time_budget_s: float | None = 0.12
     control_period: float = 0.01
     press: float = 0.0005
     settle_s: float = 0.3

@@ -73,8 +73,9 @@ class RecedingHorizon:
         builder: ``builder(t, state) -> HorizonRequest``; ``state`` maps state-block names to
             measured values.
         options: solve options for every Solver built (the homotopy, Ipopt options, ...).
-        time_budget_s: wall-time budget per re-plan [s] (None: unlimited). It is also passed to
-            Ipopt as ``max_wall_time`` so a slow solve stops near the budget.
+        time_budget_s: wall-time budget per re-plan [s] (None: unlimited). Half of it is
+            Ipopt's ``max_wall_time`` per homotopy step and no new step starts after the other
+            half, so a re-plan ends within about the budget.
         control_names: control blocks returned by :meth:`control` (default: all).
     """
 
@@ -103,7 +104,7 @@ class RecedingHorizon:
             opts = self.options
             if self.time_budget_s is not None:
                 ip = dict(opts.ipopt)
-                ip.setdefault("max_wall_time", float(self.time_budget_s))
+                ip.setdefault("max_wall_time", 0.5 * float(self.time_budget_s))
                 opts = SolveOptions(
                     reformulation=opts.reformulation,
                     homotopy=opts.homotopy,
@@ -133,7 +134,7 @@ class RecedingHorizon:
             constants=req.constants,
             signals=req.signals,
             delta_start=delta_start,
-            time_budget_s=self.time_budget_s,
+            time_budget_s=None if self.time_budget_s is None else 0.5 * self.time_budget_s,
         )
         wall = time.perf_counter() - t0
         over = self.time_budget_s is not None and wall > self.time_budget_s
