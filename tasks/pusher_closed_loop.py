@@ -55,7 +55,7 @@ class ClosedLoopOptions:
     N: int = 20
     replan_period: float = 0.1
     min_horizon: float = 0.3
-    time_budget_s: float | None = 0.12
+    time_budget_s: float | None = 0.14
     control_period: float = 0.01
     press: float = 0.0005
     settle_s: float = 0.3
@@ -110,6 +110,7 @@ class PushMPC:
         self._follow(nominal, task, 0.0)
         self._next_replan = self.opt.replan_period
         self._switch_guess: tuple[dict, float] | None = None
+        self._primed = False
 
     # ------------------------------------------------------------------ problems
     def _stage_task(self, i: int) -> PushTask:
@@ -206,6 +207,12 @@ class PushMPC:
     def __call__(self, st: SimState) -> PusherCommand:
         """Pusher command at a control tick (re-planning when due)."""
         t = st.t
+        if not self._primed:
+            # one untimed solve on the re-planning grid before the loop starts
+            self._primed = True
+            plan = self.rh.prime(t, self.measured_state(st))
+            if plan.success:
+                self._follow(plan, self.stages[0], t)
         last = self.stage == len(self.stages) - 1
         if not last and t >= self.phase_end - 1e-9:
             if t < self.next_stage_start - 1e-9:

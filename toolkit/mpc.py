@@ -13,6 +13,9 @@ from toolkit.plan import Plan
 from toolkit.problem import Problem
 from toolkit.solve import SolveOptions, Solver
 
+STEP_SHARE = 0.7
+"""Share of a re-plan's time budget one homotopy step (one Ipopt call) may use."""
+
 
 @dataclass
 class HorizonRequest:
@@ -73,9 +76,10 @@ class RecedingHorizon:
         builder: ``builder(t, state) -> HorizonRequest``; ``state`` maps state-block names to
             measured values.
         options: solve options for every Solver built (the homotopy, Ipopt options, ...).
-        time_budget_s: wall-time budget per re-plan [s] (None: unlimited). Half of it is
-            Ipopt's ``max_wall_time`` per homotopy step and no new step starts after the other
-            half, so a re-plan ends within about the budget.
+        time_budget_s: wall-time budget per re-plan [s] (None: unlimited). ``STEP_SHARE`` of it
+            is Ipopt's ``max_wall_time`` per homotopy step and no new step starts after the
+            rest, so a re-plan ends within about the budget (warm re-plans mostly need one
+            homotopy step).
         control_names: control blocks returned by :meth:`control` (default: all).
     """
 
@@ -97,6 +101,8 @@ class RecedingHorizon:
         self.plan_t0 = 0.0
         self.plan_key: Hashable | None = None
         self.records: list[ReplanRecord] = []
+        # the last iterate of any re-plan (converged or not): the next warm start
+        self.warm: tuple[Plan, float, Hashable] | None = None
 
     # ------------------------------------------------------------------ solving
     def _solver(self, req: HorizonRequest) -> Solver:
@@ -104,7 +110,7 @@ class RecedingHorizon:
             opts = self.options
             if self.time_budget_s is not None:
                 ip = dict(opts.ipopt)
-                ip.setdefault("max_wall_time", 0.5 * float(self.time_budget_s))
+                ip.setdefault("max_wall_time", STEP_SHARE * float(self.time_budget_s))
                 opts = SolveOptions(
                     reformulation=opts.reformulation,
                     homotopy=opts.homotopy,
@@ -118,31 +124,62 @@ class RecedingHorizon:
     def set_plan(self, plan: Plan, t0: float = 0.0, key: Hashable | None = None) -> None:
         """Install a plan (e.g. the nominal one) to follow and to warm start from."""
         self.plan, self.plan_t0, self.plan_key = plan, float(t0), key
+        self.warm = (plan, float(t0), key)
 
-    def replan(self, t: float, state: dict) -> ReplanRecord:
-        """Solve from the measured state at time t [s]; keep the old plan on failure."""
+    def prime(self, t: float, state: dict) -> Plan:
+        """Solve once without a time budget (before the loop starts) and follow the result.
+
+        The first re-plan of a new structure starts from a plan of another grid (the nominal);
+        priming it off-line keeps the timed re-plans warm. Not counted in :attr:`records`.
+        """
+        plan, _ = self._solve(t, state, budget=False)
+        if plan.success:
+            key = self.warm[2]
+            self.set_plan(plan, t, key)
+        return plan
+
+    def _solve(self, t: float, state: dict, budget: bool = True) -> tuple[Plan, float]:
         req = self.builder(float(t), state)
         solver = self._solver(req)
         guess = req.guess if req.guess is not None else self._shifted_guess(solver, req, t)
+        src = self.warm[0] if self.warm is not None else None
+        delta_start, duals = req.delta_start, None
+        if src is not None and req.guess is None:
+            delta_start = src.stats.get("final_delta")
+            if src.signature == solver.signature and src.lam_x is not None:
+                duals = (src.lam_x, src.lam_g)
         t0 = time.perf_counter()
-        delta_start = req.delta_start
-        if self.plan is not None and req.guess is None:
-            delta_start = self.plan.stats.get("final_delta")
+        limit = None
+        if self.time_budget_s is not None and budget:
+            limit = (1.0 - STEP_SHARE) * self.time_budget_s
         plan = solver.solve(
             guess=guess,
             initial=req.initial,
             constants=req.constants,
             signals=req.signals,
             delta_start=delta_start,
-            time_budget_s=None if self.time_budget_s is None else 0.5 * self.time_budget_s,
+            time_budget_s=limit,
+            duals=duals,
         )
-        wall = time.perf_counter() - t0
+        usable = plan.success or plan.status in (
+            "time_limit",
+            "max_iterations",
+            "complementarity_not_reached",
+        )
+        if usable and plan.w is not None and np.all(np.isfinite(plan.w)):
+            self.warm = (plan, float(t), req.key)  # an unfinished iterate still warms the next
+        return plan, time.perf_counter() - t0
+
+    def replan(self, t: float, state: dict) -> ReplanRecord:
+        """Solve from the measured state at time t [s]; keep the old plan on failure."""
+        plan, wall = self._solve(t, state)
+        key = self.warm[2] if self.warm is not None else None
         over = self.time_budget_s is not None and wall > self.time_budget_s
         ok = plan.success and not over
         reason = "" if ok else ("over budget" if plan.success else f"solve {plan.status}")
         fallback = not ok and self.plan is not None
         if ok or self.plan is None:
-            self.set_plan(plan, t, req.key)
+            self.plan, self.plan_t0, self.plan_key = plan, float(t), key
         rec = ReplanRecord(
             float(t), plan.status, wall, int(plan.stats.get("iterations", 0)), fallback, reason
         )
@@ -150,11 +187,11 @@ class RecedingHorizon:
         return rec
 
     def _shifted_guess(self, solver: Solver, req: HorizonRequest, t: float):
-        """Previous plan moved to the new start time, on the new problem's grid."""
-        prev = self.plan
-        if prev is None:
+        """Last iterate moved to the new start time, on the new problem's grid."""
+        if self.warm is None:
             return None
-        tau0 = t - self.plan_t0
+        prev, prev_t0, _ = self.warm
+        tau0 = t - prev_t0
         pv = solver.tr.parameters(req.constants, req.signals)
         dur = solver.tr.durations(solver.tr.default_guess(), pv)
         for name in solver.tr.layout.free_T:

@@ -166,6 +166,7 @@ class Solver:
         signals: dict | None = None,
         delta_start: float | None = None,
         time_budget_s: float | None = None,
+        duals: tuple | None = None,
     ) -> Plan:
         """Solve through the δ homotopy and return a Plan (whatever happens).
 
@@ -176,6 +177,8 @@ class Solver:
             initial: per-state-block initial values overriding the declared ones.
             constants: values of constants overriding their defaults.
             signals: values of signals, (N+1, n) arrays (dict per phase if several phases).
+            duals: (lam_x, lam_g) of a previous solve of this same Solver to warm start the
+                multipliers with a guess dict (used with ``warm_start_duals``).
             time_budget_s: stop the homotopy once this much wall time [s] is spent (the
                 plan then has status "time_limit" unless it already converged); combine with
                 Ipopt's ``max_wall_time`` to bound a single step.
@@ -188,6 +191,10 @@ class Solver:
         tr, opts, hom = self.tr, self.options, self.options.homotopy
         lbx, ubx = tr.bounds(initial)
         w0, lam_x, lam_g = self._initial_point(guess)
+        if duals is not None and lam_x is None:
+            lx, lg = (np.asarray(d, dtype=float).ravel() for d in duals)
+            if lx.size == tr.layout.size and lg.size == tr.lbg.size:
+                lam_x, lam_g = lx, lg
         w0 = np.clip(w0, lbx, ubx)
         pairs = tr.n_pairs > 0
         deltas = hom.deltas() if pairs else [hom.delta_min]
