@@ -81,6 +81,8 @@ class RecedingHorizon:
             rest, so a re-plan ends within about the budget (warm re-plans mostly need one
             homotopy step).
         control_names: control blocks returned by :meth:`control` (default: all).
+        warm_from_unfinished: warm start the next re-plan from the last iterate even when it
+            did not converge (time limit, iteration limit); otherwise from the last success.
     """
 
     def __init__(
@@ -89,6 +91,7 @@ class RecedingHorizon:
         options: SolveOptions | None = None,
         time_budget_s: float | None = None,
         control_names: list[str] | None = None,
+        warm_from_unfinished: bool = False,
     ):
         if time_budget_s is not None and not time_budget_s > 0:
             raise ProblemError(f"time_budget_s must be positive, got {time_budget_s}")
@@ -103,6 +106,7 @@ class RecedingHorizon:
         self.records: list[ReplanRecord] = []
         # the last iterate of any re-plan (converged or not): the next warm start
         self.warm: tuple[Plan, float, Hashable] | None = None
+        self.warm_from_unfinished = warm_from_unfinished
 
     # ------------------------------------------------------------------ solving
     def _solver(self, req: HorizonRequest) -> Solver:
@@ -161,10 +165,9 @@ class RecedingHorizon:
             time_budget_s=limit,
             duals=duals,
         )
-        usable = plan.success or plan.status in (
-            "time_limit",
-            "max_iterations",
-            "complementarity_not_reached",
+        usable = plan.success or (
+            self.warm_from_unfinished
+            and plan.status in ("time_limit", "max_iterations", "complementarity_not_reached")
         )
         if usable and plan.w is not None and np.all(np.isfinite(plan.w)):
             self.warm = (plan, float(t), req.key)  # an unfinished iterate still warms the next
