@@ -52,7 +52,7 @@ class ClosedLoopOptions:
             feasible); None keeps the hard goal.
     """
 
-    N: int = 20
+    N: int = 30
     replan_period: float = 0.1
     min_horizon: float = 0.3
     time_budget_s: float | None = 0.14

@@ -114,6 +114,8 @@ class Solver:
         self.problem = problem
         self._solvers: dict[bool, ca.Function] = {}
         self._solver(warm=False)
+        if self.options.warm_start_duals:
+            self._solver(warm=True)  # built now, not inside the first (timed) warm solve
         self.build_time_s = time.perf_counter() - t0
         lay = self.tr.layout
         sig = repr([(k, s.rows, s.cols) for k, s in lay.segments.items()]) + repr(
