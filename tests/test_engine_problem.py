@@ -295,3 +295,34 @@ def test_final_states_of_several_sizes_and_terminal_expressions_mix():
     assert plan.success
     np.testing.assert_allclose(plan.x("x")[-1], [0.5, -0.5], atol=1e-8)
     np.testing.assert_allclose(plan.x("z")[-1], [0.5], atol=1e-8)
+
+
+def test_phases_that_restart_act_as_independent_experiments_sharing_parameters():
+    # two "experiments" of a decaying state x' = -k x with different lengths and initial
+    # values; the shared rate k is estimated from both
+    k_true = 0.7
+    prob = Problem("two_experiments")
+    x = prob.state("x", 1, initial=1.0)
+    k = prob.parameter("k", 1, lb=0.01, ub=5.0, guess=2.0)
+    experiments = (("e1", 20, 2.0, 1.0), ("e2", 35, 3.5, -2.0))
+    signals = {}
+    for i, (name, N, T, x0) in enumerate(experiments):
+        restart = {"continuous": False, "initial": {"x": x0}} if i else {}
+        ph = prob.phase(name, N=N, duration=T, **restart)
+        ph.ode(x, -k * x)
+        data = prob.signal(f"data_{name}", 1)
+        ph.running_cost((x - data) ** 2)
+    for name, N, T, x0 in experiments:
+        measured = x0 * (1 + k_true * T / N) ** -np.arange(N + 1.0)  # implicit Euler
+        signals[f"data_{name}"] = {
+            other: (measured[:, None] if other == name else np.zeros((n + 1, 1)))
+            for other, n, _, _ in experiments
+        }
+    plan = solve(prob, signals=signals)
+    assert plan.success, plan.summary()
+    assert plan.p("k")[0] == pytest.approx(k_true, rel=1e-6)
+    assert plan.x("x", "e2")[0, 0] == pytest.approx(-2.0)
+    assert plan.x("x").shape[0] == 21 + 36  # the restart node is kept
+    assert plan.t().size == 57 and plan.restarts == ["e2"]
+    with pytest.raises(ProblemError, match="continuous=False"):
+        prob.phase("e3", N=5, duration=1.0, initial={"x": 0.0})

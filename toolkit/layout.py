@@ -55,6 +55,7 @@ class Layout:
     grid: dict[str, int] = field(default_factory=dict)
     schemes: dict[str, str] = field(default_factory=dict)
     free_T: list[str] = field(default_factory=list)
+    restarts: set = field(default_factory=set)  # phases whose first node is their own
     size: int = 0
 
     def add(self, phase: str, role: str, rows: int, cols: int) -> Segment:
@@ -87,7 +88,7 @@ class Layout:
         """All N+1 state nodes (nx, N+1) of a phase, including the shared first node."""
         i = self.phases.index(phase)
         own = self.segment(phase, "X").read(w)
-        if i == 0:
+        if i == 0 or phase in self.restarts:
             return own
         prev = self.state_nodes(w, self.phases[i - 1])
         return np.hstack([prev[:, -1:], own])
@@ -102,9 +103,13 @@ class Layout:
             kind = self.kind_of(name)
             if kind == "parameter":
                 return self.get(w, name, self.phases[0])
-            parts = [self.get(w, name, ph) for ph in self.phases if self.has(name, ph)]
+            phases = [ph for ph in self.phases if self.has(name, ph)]
+            parts = [self.get(w, name, ph) for ph in phases]
             if kind == "state":
-                parts = [parts[0]] + [p[1:] for p in parts[1:]]
+                parts = [
+                    p if (i == 0 or ph in self.restarts) else p[1:]
+                    for i, (ph, p) in enumerate(zip(phases, parts, strict=True))
+                ]
             return np.vstack(parts)
         if phase not in self.phases:
             raise ProblemError(f"unknown phase '{phase}'; phases: {self.phases}")
@@ -152,7 +157,7 @@ class Layout:
             return
         if kind == "state":
             seg = self.segment(phase, "X")
-            own = self.phases.index(phase) > 0
+            own = self.phases.index(phase) > 0 and phase not in self.restarts
             nodes = _broadcast(values, self.grid[phase] + 1, n, name)
             mat = seg.read(w)
             mat[rows] = (nodes[1:] if own else nodes).T

@@ -35,6 +35,8 @@ class Plan:
         stats: iterations, homotopy log, timings [s], residuals, objective.
         w, lam_x, lam_g: raw NLP primal/dual vectors for warm starts (same structure only).
         signature: structure fingerprint of the NLP the vectors belong to.
+        restarts: phases that do not continue the previous one (their first node is their
+            own; concatenated trajectories keep it).
         meta: free-form JSON-serialisable metadata (task, scenario, parameters ...).
     """
 
@@ -51,6 +53,7 @@ class Plan:
     lam_g: np.ndarray | None = None
     signature: str = ""
     meta: dict = field(default_factory=dict)
+    restarts: list = field(default_factory=list)
 
     @property
     def success(self) -> bool:
@@ -71,7 +74,8 @@ class Plan:
         for i, ph in enumerate(self.phases):
             nodes = t0 + np.linspace(0.0, self.durations[ph], self.grid[ph] + 1)
             if phase is None or ph == phase:
-                out.append(nodes if (phase is not None or i == 0) else nodes[1:])
+                keep = phase is not None or i == 0 or ph in self.restarts
+                out.append(nodes if keep else nodes[1:])
             t0 += self.durations[ph]
         return np.concatenate(out)
 
@@ -97,7 +101,11 @@ class Plan:
         if not parts:
             raise ProblemError(f"'{name}' does not exist in phase {phase!r}")
         if kind == "state" and phase is None:
-            parts = [parts[0]] + [p[1:] for p in parts[1:]]
+            names = [ph for ph in self.phases if f"{ph}/{name}" in self.arrays]
+            parts = [
+                p if (i == 0 or ph in self.restarts) else p[1:]
+                for i, (ph, p) in enumerate(zip(names, parts, strict=True))
+            ]
         return np.vstack(parts)
 
     def x(self, name: str, phase: str | None = None) -> np.ndarray:
@@ -158,6 +166,7 @@ class Plan:
             "stats": self.stats,
             "signature": self.signature,
             "meta": self.meta,
+            "restarts": list(self.restarts),
         }
         arrays = {f"a:{k}": np.asarray(v, dtype=float) for k, v in self.arrays.items()}
         for key in ("w", "lam_x", "lam_g"):
@@ -205,6 +214,7 @@ class Plan:
             lam_g=raw.get("lam_g"),
             signature=meta["signature"],
             meta=meta.get("meta", {}),
+            restarts=list(meta.get("restarts", [])),
         )
 
 

@@ -92,6 +92,9 @@ class Phase:
         T: SX symbol standing for the duration [s] (usable in any expression).
         duration_constant: name of the constant that sets the duration (changeable between
             solves without rebuilding, e.g. a shrinking MPC horizon), else None.
+        continuous: whether the phase starts where the previous one ended (False: its first
+            node is free or set by ``initial``, e.g. an independent experiment).
+        initial: initial values per state block of a phase that is not continuous.
     """
 
     problem: Problem
@@ -103,6 +106,8 @@ class Phase:
     scheme: str
     T: ca.SX
     duration_constant: str | None = None
+    continuous: bool = True
+    initial: dict = field(default_factory=dict)
     dae_rows: list = field(default_factory=list)
     equations: list = field(default_factory=list)
     constraints: list = field(default_factory=list)  # (expr, lb, ub)
@@ -361,7 +366,16 @@ class Problem:
         """Symbol of the time derivative of a state block."""
         return self.block_of(state, kinds=("state",)).der
 
-    def phase(self, name, N, duration, duration_guess=None, scheme="implicit_euler") -> Phase:
+    def phase(
+        self,
+        name,
+        N,
+        duration,
+        duration_guess=None,
+        scheme="implicit_euler",
+        continuous: bool = True,
+        initial: dict | None = None,
+    ) -> Phase:
         """Add a phase.
 
         Args:
@@ -372,12 +386,35 @@ class Problem:
                 the duration at each solve.
             duration_guess: initial guess of a free duration [s] (default: midpoint).
             scheme: "implicit_euler" (any phase) or "radau3" (phases without complementarity).
+            continuous: start where the previous phase ended (default). With False the phase
+                restarts: its first node is its own, free or fixed by ``initial`` (several
+                experiments sharing parameters, each with its own initial state and length).
+            initial: ``{state name: values}`` for a phase that is not continuous (NaN: free).
 
         Returns:
             The new Phase.
         """
         if any(p.name == name for p in self.phases):
             raise ProblemError(f"phase '{name}' declared twice")
+        ph = self._new_phase(name, N, duration, duration_guess, scheme)
+        ph.continuous = bool(continuous)
+        if initial:
+            if ph.continuous:
+                raise ProblemError(f"phase '{name}': initial values need continuous=False")
+            for key, val in initial.items():
+                blk = self.block_of(key, kinds=("state",))
+                arr = np.asarray(val, dtype=float).reshape(-1)
+                if arr.size == 1:
+                    arr = np.full(blk.size, arr[0])
+                if arr.size != blk.size or np.isinf(arr).any():
+                    raise ShapeError(
+                        f"phase '{name}' initial '{key}': need {blk.size} finite values (NaN: free)"
+                    )
+                ph.initial[blk.name] = arr
+        self.phases.append(ph)
+        return ph
+
+    def _new_phase(self, name, N, duration, duration_guess, scheme) -> Phase:
         if not isinstance(N, (int, np.integer)) or N < 1:
             raise ProblemError(f"phase '{name}': N must be a positive integer, got {N!r}")
         if scheme not in SCHEMES:
@@ -404,16 +441,13 @@ class Problem:
             lo = hi = guess = fixed
             ph = Phase(self, name, int(N), fixed, (lo, hi), guess, scheme, ca.SX.sym(f"T_{name}"))
             ph.duration_constant = blk.name
-            self.phases.append(ph)
             return ph
         else:
             fixed = float(duration)
             if not (np.isfinite(fixed) and fixed > 0):
                 raise ProblemError(f"phase '{name}': duration must be positive, got {duration!r}")
             lo = hi = guess = fixed
-        ph = Phase(self, name, int(N), fixed, (lo, hi), guess, scheme, ca.SX.sym(f"T_{name}"))
-        self.phases.append(ph)
-        return ph
+        return Phase(self, name, int(N), fixed, (lo, hi), guess, scheme, ca.SX.sym(f"T_{name}"))
 
     # ------------------------------------------------------------------ terminal
     def terminal(self, expr, lb, ub=None) -> None:

@@ -429,6 +429,7 @@ class Solver:
             kinds=kinds,
             arrays=arrays,
             stats=stats,
+            restarts=sorted(lay.restarts),
             w=w,
             lam_x=lam_x,
             lam_g=lam_g,

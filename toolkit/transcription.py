@@ -95,7 +95,9 @@ class Transcription:
             lay.phases.append(ph.name)
             lay.grid[ph.name] = ph.N
             lay.schemes[ph.name] = ph.scheme
-            lay.add(ph.name, "X", self.nx, ph.N + 1 if i == 0 else ph.N)
+            if i > 0 and not ph.continuous:
+                lay.restarts.add(ph.name)
+            lay.add(ph.name, "X", self.nx, ph.N + 1 if (i == 0 or not ph.continuous) else ph.N)
             d = 3 if ph.scheme == "radau3" else 1
             if d == 3:
                 lay.add(ph.name, "Xc", self.nx, 2 * ph.N)
@@ -198,7 +200,7 @@ class Transcription:
         for idx, ph in enumerate(pr.phases):
             N = ph.N
             Xown = self._mat(w, ph.name, "X")
-            X = Xown if idx == 0 else ca.horzcat(X_prev_last, Xown)
+            X = Xown if (idx == 0 or not ph.continuous) else ca.horzcat(X_prev_last, Xown)
             X_prev_last = X[:, N]
             S = ca.reshape(pn[sig_off : sig_off + self.ns * (N + 1)], self.ns, N + 1)
             self.sig_slices[ph.name] = slice(sig_off, sig_off + self.ns * (N + 1))
@@ -343,6 +345,17 @@ class Transcription:
         for i, name in enumerate(lay.free_T):
             ph = next(p for p in pr.phases if p.name == name)
             lbx[seg.offset + i], ubx[seg.offset + i] = ph.duration_bounds
+        # initial values of phases that restart (independent experiments)
+        for ph in pr.phases[1:]:
+            if ph.continuous:
+                continue
+            seg = lay.segment(ph.name, "X")
+            for n, val in ph.initial.items():
+                r = lay.rows["state"][n]
+                idx = seg.offset + np.arange(r.start, r.stop)
+                fixed = np.isfinite(val)
+                lbx[idx[fixed]] = val[fixed]
+                ubx[idx[fixed]] = val[fixed]
         # initial condition on the first node
         first = lay.segment(pr.phases[0].name, "X")
         x0 = self.initial_state(initial)
@@ -461,6 +474,8 @@ class Transcription:
                         vals = _broadcast(arr, ph.N + 1, blk.size, n)
                 else:
                     start = blk.initial if blk.initial is not None else np.full(blk.size, np.nan)
+                    if not ph.continuous and n in ph.initial:
+                        start = ph.initial[n]
                     mid = _default_value(blk.lb, blk.ub)
                     start = np.where(np.isnan(start), mid, start)
                     end = finals.get(n, start)
