@@ -24,9 +24,14 @@ from toolkit.sim.pushing_sim import PusherCommand, PushingSim, Rollout, SimState
 from toolkit.solve import SolveOptions
 
 
-def mpc_solve_options() -> SolveOptions:
-    """Solve options for re-plans: warm duals, adaptive barrier, homotopy resumed per solve."""
+def mpc_solve_options(reformulation: str = "penalty") -> SolveOptions:
+    """Solve options for re-plans: warm duals, adaptive barrier, homotopy resumed per solve.
+
+    The penalty reformulation is the default: on the built-in scenarios and 20 random goals
+    it needed fewer fallbacks than the per-pair relaxation (see scripts/benchmark_closed_loop).
+    """
     return SolveOptions(
+        reformulation=reformulation,
         warm_start_duals=True,
         ipopt={"mu_strategy": "adaptive", "max_iter": 200},
         homotopy=Homotopy(),
