@@ -1,0 +1,1 @@
+"""Task definitions: each builds a toolkit Problem (and its MuJoCo scene), no side effects."""
