@@ -46,8 +46,7 @@ class LinearFeedback:
         self.x_nom = _stack(plan, tr.problem.names("state"), plan.x)
         self.u_nom = _stack(plan, tr.problem.names("control"), plan.u)
         pr = tr.problem
-        self.u_lb = np.concatenate([pr.blocks[n].lb for n in pr.names("control")])
-        self.u_ub = np.concatenate([pr.blocks[n].ub for n in pr.names("control")])
+        self.u_lb, self.u_ub = pr.bounds("control")
         self.control_names = pr.names("control")
         self.control_sizes = [pr.blocks[n].size for n in self.control_names]
         self.A, self.B = self._linearise(solver, plan, active_tol)
@@ -85,9 +84,7 @@ class LinearFeedback:
             X = tr.layout.state_nodes(w, ph.name)
             Y = tr.layout.segment(ph.name, "Y").read(w)
             U = tr.layout.segment(ph.name, "U").read(w)
-            names = pr_names = tr.problem.names("algebraic", ph)
-            ylb = np.concatenate([tr.problem.blocks[n].lb for n in pr_names]) if names else []
-            yub = np.concatenate([tr.problem.blocks[n].ub for n in pr_names]) if names else []
+            ylb, yub = tr.problem.bounds("algebraic", ph)
             h = T[idx] / ph.N
             zs = np.zeros(tr.ns)
             for k in range(ph.N):

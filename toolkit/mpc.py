@@ -206,22 +206,15 @@ class RecedingHorizon:
         guess: dict = {"durations": dur}
         lay = solver.tr.layout
         for name, kind in prev.kinds.items():
-            if name.startswith("_") or kind not in ("state", "control", "algebraic"):
+            blk = solver.problem.blocks.get(name)
+            if name.startswith("_") or blk is None or blk.kind != kind:
                 continue
-            try:
-                lay.kind_of(name)
-            except ProblemError:
-                continue
-            if kind == "algebraic" and not all(lay.has(name, p) for p in lay.phases):
-                continue
-            rows = lay.rows[kind] if kind != "algebraic" else lay.rows[f"algebraic:{lay.phases[0]}"]
-            if (
-                rows[name].stop - rows[name].start
-                != prev.arrays[next(k for k in prev.arrays if k.endswith(f"/{name}"))].shape[1]
-            ):
+            if blk.phase is not None and len(lay.phases) > 1:
+                continue  # local to one phase of the new problem
+            vals = {"state": prev.x, "control": prev.u, "algebraic": prev.y}[kind](name)
+            if vals.shape[1] != blk.size:
                 continue  # same name, another size: a problem of another structure
             src_t = t_prev_nodes if kind == "state" else t_prev_int
-            vals = {"state": prev.x, "control": prev.u, "algebraic": prev.y}[kind](name)
             at = t_new if kind == "state" else t_new[1:]
             guess[name] = np.column_stack(
                 [np.interp(at, src_t, vals[:, j]) for j in range(vals.shape[1])]

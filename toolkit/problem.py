@@ -15,32 +15,33 @@ KINDS = ("state", "control", "algebraic", "parameter", "constant", "signal")
 SCHEMES = ("implicit_euler", "radau3")
 
 
-def as_column(value, n: int, what: str, fill: float | None = None) -> np.ndarray:
+def as_column(value, n: int, what: str, allow_nan: bool = False) -> np.ndarray:
     """Broadcast a scalar or a length-n sequence to a float vector of length n.
 
     Args:
-        value: scalar, sequence or None.
+        value: scalar or sequence.
         n: wanted length.
         what: name used in error messages.
-        fill: value used when ``value`` is None (None keeps None out: error).
+        allow_nan: accept NaN entries (they mark free initial values); inf is still refused.
 
     Returns:
         A float array of shape (n,).
 
     Raises:
         ShapeError: if the length does not match.
-        ProblemError: if a value is NaN.
+        ProblemError: if a value is None, NaN (unless allowed) or, with ``allow_nan``, inf.
     """
     if value is None:
-        if fill is None:
-            raise ProblemError(f"{what}: a value is required")
-        value = fill
+        raise ProblemError(f"{what}: a value is required")
     arr = np.asarray(value, dtype=float).reshape(-1)
     if arr.size == 1 and n != 1:
         arr = np.full(n, float(arr[0]))
     if arr.size != n:
         raise ShapeError(f"{what}: expected {n} values, got {arr.size}")
-    if np.isnan(arr).any():
+    if allow_nan:
+        if np.isinf(arr).any():
+            raise ProblemError(f"{what}: contains inf (NaN marks a free entry)")
+    elif np.isnan(arr).any():
         raise ProblemError(f"{what}: contains NaN")
     return arr
 
@@ -324,12 +325,7 @@ class Problem:
         """
         blk = self.declare(name, "state", size, lb, ub, guess)
         if initial is not None:
-            arr = np.asarray(initial, dtype=float).reshape(-1)
-            if arr.size == 1:
-                arr = np.full(blk.size, arr[0])
-            if arr.size != blk.size:
-                raise ShapeError(f"'{name}' initial: expected {blk.size} values, got {arr.size}")
-            blk.initial = arr
+            blk.initial = as_column(initial, blk.size, f"'{name}' initial", allow_nan=True)
         return blk.sym
 
     def control(self, name, size=1, lb=-np.inf, ub=np.inf, guess=None) -> ca.SX:
@@ -403,14 +399,9 @@ class Problem:
                 raise ProblemError(f"phase '{name}': initial values need continuous=False")
             for key, val in initial.items():
                 blk = self.block_of(key, kinds=("state",))
-                arr = np.asarray(val, dtype=float).reshape(-1)
-                if arr.size == 1:
-                    arr = np.full(blk.size, arr[0])
-                if arr.size != blk.size or np.isinf(arr).any():
-                    raise ShapeError(
-                        f"phase '{name}' initial '{key}': need {blk.size} finite values (NaN: free)"
-                    )
-                ph.initial[blk.name] = arr
+                ph.initial[blk.name] = as_column(
+                    val, blk.size, f"phase '{name}' initial '{key}'", allow_nan=True
+                )
         self.phases.append(ph)
         return ph
 
@@ -516,6 +507,13 @@ class Problem:
         if kind == "algebraic" and phase is not None:
             names += [b.name for b in phase.local_blocks]
         return names
+
+    def bounds(self, kind: str, phase: Phase | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Stacked lower and upper bounds of all blocks of one kind (see :meth:`vector`)."""
+        names = self.names(kind, phase)
+        lo = [self.blocks[n].lb for n in names] or [np.zeros(0)]
+        hi = [self.blocks[n].ub for n in names] or [np.zeros(0)]
+        return np.concatenate(lo), np.concatenate(hi)
 
     def size(self, kind: str, phase: Phase | None = None) -> int:
         """Total size of one kind."""

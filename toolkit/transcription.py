@@ -10,7 +10,7 @@ import numpy as np
 from toolkit.complementarity import normalize_reformulation, pair_sides
 from toolkit.errors import ProblemError
 from toolkit.layout import Layout, _broadcast
-from toolkit.problem import Phase, Problem
+from toolkit.problem import Phase, Problem, as_column
 
 _S6 = np.sqrt(6.0)
 RADAU_TAU = np.array([0.0, (4 - _S6) / 10, (4 + _S6) / 10, 1.0])
@@ -322,8 +322,7 @@ class Transcription:
         for ph in pr.phases:
             for kind, role in (("state", "X"), ("control", "U")):
                 seg = lay.segment(ph.name, role)
-                lo = np.concatenate([pr.blocks[n].lb for n in pr.names(kind)] or [np.zeros(0)])
-                hi = np.concatenate([pr.blocks[n].ub for n in pr.names(kind)] or [np.zeros(0)])
+                lo, hi = pr.bounds(kind)
                 seg.write(lbx, np.tile(lo[:, None], seg.cols))
                 seg.write(ubx, np.tile(hi[:, None], seg.cols))
                 if role == "X" and ph.scheme == "radau3":
@@ -331,9 +330,7 @@ class Transcription:
                     xc.write(lbx, np.tile(lo[:, None], xc.cols))
                     xc.write(ubx, np.tile(hi[:, None], xc.cols))
             seg = lay.segment(ph.name, "Y")
-            names = pr.names("algebraic", ph)
-            lo = np.concatenate([pr.blocks[n].lb for n in names] or [np.zeros(0)])
-            hi = np.concatenate([pr.blocks[n].ub for n in names] or [np.zeros(0)])
+            lo, hi = pr.bounds("algebraic", ph)
             seg.write(lbx, np.tile(lo[:, None], seg.cols))
             seg.write(ubx, np.tile(hi[:, None], seg.cols))
         seg = lay.segment("", "P")
@@ -376,14 +373,7 @@ class Transcription:
         for n in pr.names("state"):
             blk = pr.blocks[n]
             if n in initial:
-                val = np.asarray(initial.pop(n), dtype=float).reshape(-1)
-                if val.size == 1:
-                    val = np.full(blk.size, val[0])
-                if val.size != blk.size:
-                    raise ProblemError(f"initial '{n}': expected {blk.size} values, got {val.size}")
-                if np.isinf(val).any():
-                    raise ProblemError(f"initial '{n}': contains inf (NaN marks a free entry)")
-                parts.append(val)
+                parts.append(as_column(initial.pop(n), blk.size, f"initial '{n}'", allow_nan=True))
             else:
                 parts.append(blk.initial if blk.initial is not None else np.full(blk.size, np.nan))
         if initial:
@@ -464,14 +454,7 @@ class Transcription:
             for n in pr.names("state"):
                 blk = pr.blocks[n]
                 if blk.guess is not None:
-                    arr = np.asarray(blk.guess, dtype=float)
-                    if arr.ndim == 2 and arr.shape[0] > 1:
-                        src = np.linspace(0, 1, arr.shape[0])
-                        vals = np.column_stack(
-                            [np.interp(frac, src, arr[:, j]) for j in range(blk.size)]
-                        )
-                    else:
-                        vals = _broadcast(arr, ph.N + 1, blk.size, n)
+                    vals = _resample(blk.guess, frac, blk.size, n)
                 else:
                     start = blk.initial if blk.initial is not None else np.full(blk.size, np.nan)
                     if not ph.continuous and n in ph.initial:
@@ -520,6 +503,10 @@ def _default_value(lb: np.ndarray, ub: np.ndarray) -> np.ndarray:
 
 
 def _resample(guess, frac: np.ndarray, n: int, name: str) -> np.ndarray:
+    """Sample a guess at fractions ``frac`` of the whole horizon.
+
+    A (K, n) trajectory is spread over the horizon and interpolated; a constant is broadcast.
+    """
     arr = np.asarray(guess, dtype=float)
     if arr.ndim == 2 and arr.shape[0] > 1:
         src = np.linspace(0, 1, arr.shape[0])
