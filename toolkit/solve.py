@@ -200,14 +200,14 @@ class Solver:
         w0 = np.clip(w0, lbx, ubx)
         pairs = tr.n_pairs > 0
         deltas = hom.deltas() if pairs else [hom.delta_min]
-        if pairs and isinstance(guess, Plan) and guess.signature == self.signature:
+        if delta_start is None and isinstance(guess, Plan) and guess.signature == self.signature:
             # resume the homotopy where the warm-start plan ended instead of relaxing it again
-            d_end = float(guess.stats.get("final_delta", hom.delta0))
-            deltas = [d for d in deltas if d <= d_end * (1 + 1e-9)] or [d_end]
+            delta_start = float(guess.stats.get("final_delta", hom.delta0))
         if pairs and delta_start is not None:
             if not delta_start > 0:
                 raise SolverOptionError(f"delta_start must be positive, got {delta_start}")
             deltas = [d for d in deltas if d <= delta_start * (1 + 1e-9)] or [float(delta_start)]
+        pv_base = tr.parameters(constants, signals)  # validated once, penalty set per step
         log, t_total, t_eval, iters = [], 0.0, 0.0, 0
         best = None  # (w, lam_x, lam_g, delta, res)
         last_ok_delta = None
@@ -220,7 +220,7 @@ class Solver:
                 final_status = "time_limit"
                 break
             delta = queue.pop(0)
-            pv, ubg = self._step_data(delta, constants, signals)
+            pv, ubg = self._step_data(delta, pv_base)
             warm = opts.warm_start_duals and lam_x is not None
             solver = self._solver(warm)
             args = {"x0": w0, "lbx": lbx, "ubx": ubx, "lbg": tr.lbg, "ubg": ubg, "p": pv}
@@ -286,12 +286,12 @@ class Solver:
             break
         if best is None:
             w = w0
-            res = self._comp_residual(w, self._step_data(deltas[-1], constants, signals)[0])
+            res = self._comp_residual(w, self._step_data(deltas[-1], pv_base)[0])
             best = (w, None, None, deltas[-1], res, float("nan"))
         w, lx, lg, delta, res, fval = best
         if final_status == "solved" and pairs and res["max_min"] > hom.tol:
             final_status = "complementarity_not_reached"
-        pv = self._step_data(delta, constants, signals)[0]
+        pv = self._step_data(delta, pv_base)[0]
         stats = self._diagnostics(w, pv, lbx, ubx)
         if tr.reformulation == "penalty" and tr.n_pairs and np.isfinite(fval):
             a, b = tr.comp_fun(w, pv)
@@ -317,10 +317,12 @@ class Solver:
         )
         return self._plan(w, lx, lg, final_status, stats, pv)
 
-    def _step_data(self, delta, constants, signals):
+    def _step_data(self, delta: float, pv_base: np.ndarray):
+        """NLP parameters and constraint upper bounds of one homotopy step at δ."""
         tr, hom = self.tr, self.options.homotopy
-        penalty = hom.penalty_weight / delta if tr.reformulation == "penalty" else 0.0
-        pv = tr.parameters(constants, signals, penalty)
+        pv = pv_base.copy()
+        if tr.reformulation == "penalty":
+            pv[tr.p_index["penalty"]] = hom.penalty_weight / delta
         ubg = tr.ubg.copy()
         for a, b in tr.groups.ranges.get("complementarity", []):
             ubg[a:b] = delta
