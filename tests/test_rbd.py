@@ -44,8 +44,7 @@ def assert_matches_pinocchio(robot: Robot, frames: list[str] | None = None, seed
     model, data = robot.model, robot.model.createData()
     sampler = sampling_model(model)
     rng = np.random.default_rng(seed)
-    np.random.seed(seed)  # pin.randomConfiguration uses its own generator, seeded here
-    pin.seed(seed)
+    pin.seed(seed)  # pin.randomConfiguration uses Pinocchio's own generator
     if frames is None:
         frames = [f.name for f in model.frames if f.type in (pin.BODY, pin.OP_FRAME)]
     for _ in range(N_CONFIGS):
@@ -193,14 +192,22 @@ def test_casadi_derivatives_agree_with_finite_differences_in_the_tangent_space(e
     assert np.abs(np.array(J) - ref).max() < 1e-6 * scale(ref)
 
 
-def test_hessian_of_rnea_is_finite_and_symmetric_at_the_identity_quaternion(every_joint_robot):
+def test_hessian_of_rnea_is_finite_and_right_at_the_identity_quaternion(every_joint_robot):
     robot = every_joint_robot
     dq = ca.SX.sym("dq", robot.nv)
     q0 = pin.neutral(robot.model)
     e = ca.sumsqr(robot.rnea(robot.integrate(q0, dq), np.ones(robot.nv), np.ones(robot.nv)))
     H = np.array(ca.Function("H", [dq], [ca.hessian(e, dq)[0]])(np.zeros(robot.nv)))
     assert np.isfinite(H).all()
-    assert np.abs(H - H.T).max() < 1e-9 * scale(H)
+    grad = ca.Function("g", [dq], [ca.gradient(e, dq)])
+    eps = 1e-6
+    H_fd = np.column_stack(
+        [
+            (np.array(grad(eps * ei)) - np.array(grad(-eps * ei))).ravel() / (2 * eps)
+            for ei in np.eye(robot.nv)
+        ]
+    )
+    assert np.abs(H - H_fd).max() < 1e-5 * scale(H)
 
 
 def test_unsupported_joint_type_raises_model_error_naming_it():

@@ -20,7 +20,7 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 
-from toolkit.joints import JointSpec, flatten_joint, joint_difference, joint_integrate
+from toolkit.joints import JointSpec, flatten_joint, joint_difference, joint_integrate, skew
 from toolkit.joints import joint_transform as _jcalc
 
 
@@ -96,13 +96,7 @@ def build_links(model: pin.Model, snap: float = 1e-10) -> tuple[list[Link], dict
 
 def _cross_cols(a: ca.SX, B: ca.SX) -> ca.SX:
     """A x B column by column (a: 3-vector, B: 3 x k)."""
-    return ca.mtimes(_skew(a), B)
-
-
-def _skew(v: ca.SX) -> ca.SX:
-    return ca.vertcat(
-        ca.horzcat(0, -v[2], v[1]), ca.horzcat(v[2], 0, -v[0]), ca.horzcat(-v[1], v[0], 0)
-    )
+    return ca.mtimes(skew(a), B)
 
 
 def _motion_to_child(R: ca.SX, p: ca.SX, v: ca.SX, w: ca.SX) -> tuple[ca.SX, ca.SX]:
@@ -123,14 +117,14 @@ def _inertia_times(link: Link, v: ca.SX, w: ca.SX) -> tuple[ca.SX, ca.SX]:
 
 
 def _inertia6(m: float | ca.SX, h: ca.SX, Io: ca.SX) -> ca.SX:
-    Hx = _skew(h)
+    Hx = skew(h)
     return ca.vertcat(ca.horzcat(m * ca.DM.eye(3), -Hx), ca.horzcat(Hx, Io))
 
 
 def _motion_matrix(R: ca.SX, p: ca.SX) -> ca.SX:
     """6 x 6 matrix mapping parent-frame twists to child-frame twists."""
     Rt = R.T
-    return ca.vertcat(ca.horzcat(Rt, -ca.mtimes(Rt, _skew(p))), ca.horzcat(ca.SX.zeros(3, 3), Rt))
+    return ca.vertcat(ca.horzcat(Rt, -ca.mtimes(Rt, skew(p))), ca.horzcat(ca.SX.zeros(3, 3), Rt))
 
 
 def _ldl_solve(D: ca.SX, B: ca.SX) -> ca.SX:
@@ -274,7 +268,7 @@ class RigidBodyTree:
             m, h, Io = comp[i]
             R, p = X[i]
             hr = ca.mtimes(R, h)
-            Px, Hx = _skew(p), _skew(hr)
+            Px, Hx = skew(p), skew(hr)
             Io_p = ca.mtimes(ca.mtimes(R, Io), R.T) - ca.mtimes(Hx, Px) - ca.mtimes(Px, Hx)
             Io_p -= m * ca.mtimes(Px, Px)
             comp[par][0] += m

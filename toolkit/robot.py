@@ -58,7 +58,6 @@ class Robot:
             jit: compile the casadi functions to C with the system compiler on first use.
         """
         self.model = model
-        self.data = model.createData()
         self.collision_model = collision_model
         self.visual_model = visual_model
         self.mj_model = mj_model
@@ -277,6 +276,7 @@ class Robot:
         return ca.Function(fname, args, outs, opts)
 
     def _call(self, name: str, args: Sequence[tuple[Array, int, str]]) -> list:
+        fn = self.function(name)  # unknown frames raise FrameError here, before shape checks
         prepared, symbolic = [], False
         for x, n, what in args:
             if _is_symbolic(x):
@@ -289,7 +289,7 @@ class Robot:
                 if arr.size != n:
                     raise ShapeError(f"{what} has {arr.size} elements, expected {n}")
                 prepared.append(arr)
-        out = self.function(name)(*prepared)
+        out = fn(*prepared)
         out = list(out) if isinstance(out, tuple | list) else [out]
         if symbolic:
             return out
@@ -301,7 +301,6 @@ class Robot:
 
     def frame_placement(self, name: str, q: Array) -> Array:
         """Homogeneous 4 x 4 world placement of a frame (position in [m])."""
-        self.frame_id(name)
         R, p = self._call(f"frame_placement:{name}", [(q, self.nq, "q")])
         if _is_symbolic(R):
             return ca.vertcat(ca.horzcat(R, p), ca.horzcat(0, 0, 0, 1))
@@ -309,12 +308,15 @@ class Robot:
 
     def frame_position(self, name: str, q: Array) -> Array:
         """World position [m] of a frame's origin."""
-        self.frame_id(name)
         return self._call(f"frame_placement:{name}", [(q, self.nq, "q")])[1]
+
+    def frame_pose(self, name: str, q: Array) -> tuple[Array, Array]:
+        """World position [m] and rotation matrix of a frame, from one evaluation."""
+        R, p = self._call(f"frame_placement:{name}", [(q, self.nq, "q")])
+        return p, R
 
     def frame_rotation(self, name: str, q: Array) -> Array:
         """World rotation matrix of a frame."""
-        self.frame_id(name)
         return self._call(f"frame_placement:{name}", [(q, self.nq, "q")])[0]
 
     def frame_jacobian(self, name: str, q: Array) -> Array:
@@ -322,7 +324,6 @@ class Robot:
 
         Equal to pin.getFrameJacobian(..., pin.LOCAL_WORLD_ALIGNED).
         """
-        self.frame_id(name)
         return self._call(f"frame_jacobian:{name}", [(q, self.nq, "q")])[0]
 
     def mass_matrix(self, q: Array) -> Array:

@@ -98,7 +98,6 @@ class _Engine:
         self.shape1, self.shape2 = shape1, shape2
         self.request = distance_request(tolerance)
         self._key, self._val = None, None
-        self.n_queries = 0
 
     def evaluate(self, pose) -> tuple[float, np.ndarray]:
         pose = np.asarray(pose, dtype=float).ravel()
@@ -106,7 +105,6 @@ class _Engine:
         if key != self._key:
             p1, R1, p2, R2 = _split(pose)
             q = query(self.shape1, p1, R1, self.shape2, p2, R2, self.request)
-            self.n_queries += 1
             self._key, self._val = key, (q.distance, pose_gradient(q, p1, R1, p2, R2))
         return self._val
 
@@ -285,11 +283,9 @@ def distance_function(body: CollisionBody, other, name: str | None = None, **kwa
     p1, R1 = body.pose_function()(q)
     if isinstance(other, Obstacle):
         p2, R2 = ca.MX(ca.DM(other.position)), ca.MX(ca.DM(other.rotation))
-    elif isinstance(other, CollisionBody):
+    else:
         if other.nq != body.nq:
             raise GeometryError(f"{name}: bodies have different nq ({body.nq}, {other.nq})")
         p2, R2 = other.pose_function()(q)
-    else:  # pragma: no cover - checked above
-        raise GeometryError(f"{name}: other must be an Obstacle or CollisionBody")
     d = signed_distance(body.shape, (p1, R1), other.shape, (p2, R2), name=f"cb_{name}", **kwargs)
     return ca.Function(name, [q], [d], ["q"], ["d"])

@@ -117,7 +117,7 @@ def polytope_kkt(
         raise GeometryError(f"V1 is {V1.shape[1]}D but V2 is {V2.shape[1]}D")
     n1, n2 = V1.shape[0], V2.shape[0]
     n = n1 + n2
-    sizes = {"a": n, "nu": n, "lam": 2, "dsq": 1}
+    sizes = _sizes(n)
     if symbols is None:
         symbols = {k: ca.SX.sym(f"{name}_{k}", s) for k, s in sizes.items()}
     for k, s in sizes.items():
@@ -136,14 +136,23 @@ def polytope_kkt(
         ca.sum1(a2) - 1,
         s2 * (dsq - ca.dot(w, w)),
     )
-    bounds = {
+    pairs = [(a[i], nu[i]) for i in range(n)]
+    return PolytopeKKT(dict(symbols), eqs, pairs, _bounds(n), n1, n2, float(scale))
+
+
+def _sizes(n: int) -> dict[str, int]:
+    """Variable sizes of the KKT system of two polytopes with n vertices in all."""
+    return {"a": n, "nu": n, "lam": 2, "dsq": 1}
+
+
+def _bounds(n: int) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Variable bounds of the KKT system: simplex weights, multipliers, squared distance."""
+    return {
         "a": (np.zeros(n), np.ones(n)),
         "nu": (np.zeros(n), np.full(n, np.inf)),
         "lam": (np.full(2, -np.inf), np.full(2, np.inf)),
         "dsq": (np.zeros(1), np.full(1, np.inf)),
     }
-    pairs = [(a[i], nu[i]) for i in range(n)]
-    return PolytopeKKT(dict(symbols), eqs, pairs, bounds, n1, n2, float(scale))
 
 
 def kkt_point(V1, V2, scale: float = 1.0) -> dict:
@@ -221,8 +230,7 @@ def add_polytope_separation(
     if scale is None:
         scale = default_scale(V1, V2)
     n = V1.shape[0] + V2.shape[0]
-    sizes = {"a": n, "nu": n, "lam": 2, "dsq": 1}
-    dummy = polytope_kkt(ca.DM.zeros(*V1.shape), ca.DM.zeros(*V2.shape), name)
+    bounds = _bounds(n)
     guess = guess or {}
     default = {
         "a": np.r_[np.full(V1.shape[0], 1 / V1.shape[0]), np.full(V2.shape[0], 1 / V2.shape[0])],
@@ -232,8 +240,8 @@ def add_polytope_separation(
     }
     base = f"{phase.name}_{name}"
     syms = {}
-    for k, s in sizes.items():
-        lb, ub = dummy.bounds[k]
+    for k, s in _sizes(n).items():
+        lb, ub = bounds[k]
         g = guess.get(k, default[k])
         syms[k] = phase.algebraic(f"{base}_{k}", s, lb=lb, ub=ub, guess=np.asarray(g, float))
     kkt = polytope_kkt(V1, V2, name, syms, scale)

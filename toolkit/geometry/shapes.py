@@ -259,7 +259,8 @@ class CollisionBody:
             p, R = ca.reshape(ca.SX(p), 3, 1), ca.SX(R)
             if R.shape != (3, 3):
                 raise GeometryError(f"body '{self.name}': pose(q) must return p (3,), R (3, 3)")
-            self._fn = ca.Function(f"pose_{self.name}", [q], [p, R])
+            # cse: position and rotation share the kinematics (a robot frame's placement)
+            self._fn = ca.Function(f"pose_{self.name}", [q], [p, R], {"cse": True})
         return self._fn
 
     def pose_numeric(self, q) -> tuple[np.ndarray, np.ndarray]:
