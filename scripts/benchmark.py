@@ -11,12 +11,10 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
-import json
 import os
 import platform
 import statistics
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -28,6 +26,7 @@ sys.path.insert(0, str(ROOT))
 
 from tasks import cartpole  # noqa: E402
 from tasks.benchmarks import BENCHMARK_TASKS  # noqa: E402
+from toolkit.fileio import write_json  # noqa: E402
 from toolkit.solve import Solver  # noqa: E402
 
 TASKS = BENCHMARK_TASKS
@@ -213,12 +212,7 @@ def main(argv=None) -> int:
     result["scaling"] = scaling_rows(reps, sizes)
     result["build_N1000_s"] = build_1000(reps)
     result.update(extra_sections(args.sections))
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=out.parent, suffix=".json")
-    with os.fdopen(fd, "w") as fh:
-        json.dump(result, fh, indent=2, default=float)
-    os.replace(tmp, out)
+    out = write_json(args.out, result)
     print(f"wrote {out}")
     return 0
 

@@ -11,11 +11,8 @@ Usage: python scripts/benchmark_pushing.py [--repeats 3] [--n-random 20] [--seed
 from __future__ import annotations
 
 import argparse
-import json
-import os
 import statistics
 import sys
-import tempfile
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -28,6 +25,7 @@ sys.path.insert(0, str(ROOT))
 from tasks.pusher_slider import SCENARIOS, PushTask, pusher_reference, random_tasks  # noqa: E402
 from tasks.pusher_slider_outputs import clearance  # noqa: E402
 from tasks.pusher_slider_solve import plan_push  # noqa: E402
+from toolkit.fileio import write_json  # noqa: E402
 from toolkit.sim.push_replay import replay  # noqa: E402
 from toolkit.sim.pushing_calibration import calibrate  # noqa: E402
 from toolkit.sim.pushing_scene import PushingScene  # noqa: E402
@@ -179,11 +177,7 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=ROOT / "out" / "benchmark_pushing.json")
     args = ap.parse_args(argv)
     result = run(args.repeats, args.n_random, args.seed)
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=args.out.parent, suffix=".json")
-    with os.fdopen(fd, "w") as fh:
-        json.dump(result, fh, indent=2, default=float)
-    os.replace(tmp, args.out)
+    write_json(args.out, result)
     print(f"wrote {args.out} in {result['wall_s']:.0f} s")
     return 0
 

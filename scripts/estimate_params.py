@@ -11,10 +11,7 @@ Example:
 from __future__ import annotations
 
 import argparse
-import json
-import os
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -24,6 +21,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from tasks.cartpole_walls_data import ESTIMATED  # noqa: E402
 from tasks.cartpole_walls_estimation import BOUNDS, TRUE_RANGE, monte_carlo  # noqa: E402
+from toolkit.fileio import (
+    atomic_write,  # noqa: E402
+    write_json,  # noqa: E402
+)
 from toolkit.montecarlo import BACKENDS, summarize  # noqa: E402
 
 SIGMAS = (1e-4, 1e-3, 1e-2, 5e-2)
@@ -54,13 +55,6 @@ def levels(records, sigmas):
         recs = [r for r in records if r["sigma"] == s]
         out.append({"sigma": s, **summarize(recs, ESTIMATED)})
     return out
-
-
-def write_json(path: Path, obj) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".json.tmp")
-    with os.fdopen(fd, "w") as fh:
-        json.dump(obj, fh, indent=2, default=float)
-    os.replace(tmp, path)
 
 
 def plot(path: Path, model, mujoco, sigmas) -> None:
@@ -97,11 +91,8 @@ def plot(path: Path, model, mujoco, sigmas) -> None:
         ax.grid(alpha=0.3, which="both")
     axes[0].legend(fontsize=8)
     fig.tight_layout()
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".png")
-    os.close(fd)
-    fig.savefig(tmp, dpi=120, format="png")
+    atomic_write(path, lambda fh: fig.savefig(fh, dpi=120, format="png"))
     plt.close(fig)
-    os.replace(tmp, path)
 
 
 def main(argv=None) -> int:

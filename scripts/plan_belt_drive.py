@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
-import os
 import sys
 import time
 from pathlib import Path
@@ -17,6 +15,7 @@ from tasks.belt_drive import audit_hands, build, hand_path, keypoint_agreement, 
 from toolkit.belt_scene import LAYOUTS, get_layout
 from toolkit.complementarity import Homotopy
 from toolkit.errors import InfeasibleError
+from toolkit.fileio import write_json  # noqa: E402
 from toolkit.sim.belt import replay_gripper_path, spread_routing_path
 from toolkit.sim.belt_playback import plot_belt_plan, write_belt_playback
 from toolkit.solve import SolveOptions, solve
@@ -25,12 +24,6 @@ from toolkit.solve import SolveOptions, solve
 TOL = 1e-6
 #: Hold after the release before the replay's settling starts [s].
 HOLD = 0.2
-
-
-def _write_json(path: Path, obj: dict) -> None:
-    tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(obj, indent=2, default=float))
-    os.replace(tmp, path)
 
 
 def solve_options(max_iter: int = 400) -> SolveOptions:
@@ -77,7 +70,7 @@ def main(argv=None) -> int:
     except InfeasibleError as err:
         report.update(status="infeasible", message=str(err), solve_time_s=0.0, sim=None)
         report["wall_time_s"] = time.time() - t0
-        _write_json(out / "report.json", report)
+        write_json(out / "report.json", report)
         print(f"{lay.name}: infeasible: {err}")
         return 2
     plan = solve(task.problem, solve_options(args.max_iter), guess=task.guess, signals=task.signals)
@@ -151,7 +144,7 @@ def main(argv=None) -> int:
         f"belt_drive {lay.name}: keypoint plan ({plan.status})",
     )  # fmt: skip
     report["wall_time_s"] = time.time() - t0
-    _write_json(out / "report.json", report)
+    write_json(out / "report.json", report)
     sim = report.get("sim") or {}
     print(
         f"{lay.name}: plan {plan.status} (residual {st['max_complementarity_residual']:.1e}, "

@@ -10,10 +10,7 @@ Writes DIR/{plan.npz, report.json, playback.html, plots.png} (DIR = out/pushing/
 from __future__ import annotations
 
 import argparse
-import json
-import os
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -31,6 +28,7 @@ from tasks.pusher_slider import (  # noqa: E402
 from tasks.pusher_slider_outputs import clearance, write_playback, write_plots  # noqa: E402
 from tasks.pusher_slider_solve import plan_push, solve_options  # noqa: E402
 from toolkit.errors import ToolkitError  # noqa: E402
+from toolkit.fileio import write_json  # noqa: E402
 from toolkit.sim.push_replay import replay  # noqa: E402
 from toolkit.sim.pushing_calibration import Calibration, calibrate  # noqa: E402
 from toolkit.sim.pushing_scene import Obstacle  # noqa: E402
@@ -79,13 +77,6 @@ def make_task(args):
     if args.N is not None:
         over["N"] = args.N
     return scenario(args.scenario, **over)
-
-
-def write_json(path: Path, data: dict) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
-    with os.fdopen(fd, "w") as fh:
-        json.dump(data, fh, indent=2, default=float)
-    os.replace(tmp, path)
 
 
 def progress(entry: dict) -> None:

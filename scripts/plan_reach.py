@@ -3,10 +3,8 @@
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -17,18 +15,11 @@ sys.path.insert(0, str(ROOT))
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 from tasks import reach  # noqa: E402
+from toolkit.fileio import write_json  # noqa: E402
 from toolkit.geometry.audit import audit_plan  # noqa: E402
 from toolkit.viz.animate import BodyTrajectory, Marker, write_animation_html  # noqa: E402
 from toolkit.viz.plots import plot_time_series  # noqa: E402
 from toolkit.viz.scene import load_scene  # noqa: E402
-
-
-def write_json(path: Path, data: dict) -> None:
-    """Write JSON atomically."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
-    with os.fdopen(fd, "w") as f:
-        json.dump(data, f, indent=2, default=float)
-    os.replace(tmp, path)
 
 
 def plan_and_check(formulation: str, scenario: str = "two_boxes", progress=None) -> dict:

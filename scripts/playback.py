@@ -6,8 +6,6 @@ Usage: python scripts/playback.py out/pushing/corridor/plan.npz [--out DIR] [--n
 from __future__ import annotations
 
 import argparse
-import json
-import os
 import sys
 from pathlib import Path
 
@@ -18,6 +16,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from tasks.pusher_slider import pusher_reference, scenario  # noqa: E402
 from tasks.pusher_slider_outputs import write_playback  # noqa: E402
 from toolkit.errors import ToolkitError  # noqa: E402
+from toolkit.fileio import write_json  # noqa: E402
 from toolkit.plan import Plan  # noqa: E402
 from toolkit.sim.push_replay import replay  # noqa: E402
 from toolkit.sim.pushing_scene import Obstacle  # noqa: E402
@@ -51,9 +50,7 @@ def main(argv=None) -> int:
         print(f"error: cannot replay {args.plan}: {exc}", file=sys.stderr)
         return 2
     if rep is not None:
-        tmp = out / "replay.json.tmp"
-        tmp.write_text(json.dumps(rep, indent=2))
-        os.replace(tmp, out / "replay.json")
+        write_json(out / "replay.json", rep)
         print(f"MuJoCo open loop: final error {rep['final_position_error_m'] * 100:.2f} cm / "
               f"{np.degrees(rep['final_heading_error_rad']):.1f} deg")  # fmt: skip
     print(f"wrote {html}")

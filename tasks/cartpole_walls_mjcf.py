@@ -13,8 +13,6 @@ planes sit at ``+-(d_wall + r_tip)`` so the contact starts when the tip centre r
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import mujoco
@@ -23,6 +21,7 @@ import numpy as np
 from tasks.cartpole import G
 from tasks.cartpole_walls_data import ExcitationDesign, WallCartPoleParams
 from toolkit.errors import SimulationError
+from toolkit.fileio import atomic_write_text
 
 SCENE = Path(__file__).resolve().parents[1] / "models" / "cartpole_walls" / "scene.xml"
 TIP_RADIUS = 0.02  # [m]
@@ -145,13 +144,7 @@ def compile_model(params: WallCartPoleParams, timestep: float = 2e-4):
 def write_scene(params: WallCartPoleParams, path: str | Path = SCENE) -> Path:
     """Write the MJCF for ``params`` to ``path`` atomically; returns the path."""
     spec, _ = compile_model(params)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".xml.tmp")
-    with os.fdopen(fd, "w") as fh:
-        fh.write(spec.to_xml())
-    os.replace(tmp, path)
-    return path
+    return atomic_write_text(path, spec.to_xml())
 
 
 def wall_force(model, data) -> float:

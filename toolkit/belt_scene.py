@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from toolkit.errors import ProblemError
+from toolkit.fileio import atomic_write_text
 
 #: Table surface height [m] (the table top is the plane z = 0).
 TABLE_Z = 0.0
@@ -264,9 +265,4 @@ def scene_xml(lay: BeltLayout, grasp_vertices: tuple[int, ...] = (0,)) -> str:
 
 def write_scene(lay: BeltLayout, path: str | Path, grasp_vertices: tuple[int, ...] = (0,)) -> Path:
     """Write the scene MJCF of a layout atomically and return its path."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(scene_xml(lay, grasp_vertices))
-    tmp.replace(path)
-    return path
+    return atomic_write_text(path, scene_xml(lay, grasp_vertices))

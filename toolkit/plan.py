@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from toolkit.errors import PlanFileError, ProblemError
+from toolkit.fileio import atomic_write
 
 FORMAT_VERSION = 1
 
@@ -174,16 +174,7 @@ class Plan:
             if val is not None:
                 arrays[f"raw:{key}"] = np.asarray(val, dtype=float)
         arrays["meta_json"] = np.array(json.dumps(meta, default=_json_default))
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".npz")
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                np.savez_compressed(fh, **arrays)
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
-        return path
+        return atomic_write(path, lambda fh: np.savez_compressed(fh, **arrays))
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> Plan:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -12,6 +11,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from toolkit.errors import DataError
+from toolkit.fileio import write_json
 from toolkit.sim.pushing_scene import PushingScene, SliderParams
 from toolkit.sim.pushing_sim import PusherCommand, PushingSim
 from toolkit.sim.quasi_static import simulate_quasi_static
@@ -118,13 +118,7 @@ class Calibration:
 
     def save(self, path: str | os.PathLike) -> Path:
         """Write the calibration as JSON, atomically."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
-        with os.fdopen(fd, "w") as fh:
-            json.dump(asdict(self), fh, indent=2)
-        os.replace(tmp, path)
-        return path
+        return write_json(path, asdict(self))
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> Calibration:

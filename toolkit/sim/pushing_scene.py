@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -11,6 +10,7 @@ import mujoco
 import numpy as np
 
 from toolkit.errors import GeometryError, ModelError
+from toolkit.fileio import atomic_write_text
 
 DEFAULT_SCENE = Path(__file__).resolve().parents[2] / "models" / "pusher_slider" / "scene.xml"
 """The shipped scene: the one source of the slider's size, mass, support and friction."""
@@ -303,13 +303,7 @@ class PushingScene:
 
     def write(self, path: str | os.PathLike) -> Path:
         """Write this scene's MJCF atomically (obstacles included); return the path."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-        with os.fdopen(fd, "w") as fh:
-            fh.write(self.to_xml())
-        os.replace(tmp, path)
-        return path
+        return atomic_write_text(path, self.to_xml())
 
 
 def polygon_distance(p: np.ndarray, q: np.ndarray) -> float:

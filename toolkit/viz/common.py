@@ -1,56 +1,17 @@
-"""Shared helpers of toolkit.viz: the VizError class, atomic file writes, colours."""
+"""Shared helpers of toolkit.viz: the VizError class, colours (atomic writes from fileio)."""
 
 from __future__ import annotations
 
-import os
-import tempfile
-from collections.abc import Callable, Sequence
-from pathlib import Path
-from typing import BinaryIO
+from collections.abc import Sequence
 
 from toolkit.errors import ToolkitError
+from toolkit.fileio import atomic_write, atomic_write_bytes
+
+__all__ = ["VizError", "atomic_write", "atomic_write_bytes", "rgb_to_int", "safe_name"]
 
 
 class VizError(ToolkitError):
     """A figure, scene or HTML export could not be produced (viewer, browser or file problem)."""
-
-
-def atomic_write(path: str | os.PathLike, write: Callable[[BinaryIO], None]) -> Path:
-    """Write a file atomically: ``write`` fills a temporary file that then replaces ``path``.
-
-    On any error the temporary file is removed and ``path`` is left as it was.
-
-    Args:
-        path: Destination file; its parent directories are created.
-        write: Callable receiving a binary file object to write into.
-
-    Returns:
-        The destination path.
-    """
-    dest = Path(path)
-    if dest.is_dir():
-        raise VizError(f"cannot write {dest}: it is a directory")
-    dest.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=dest.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            write(f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, dest)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-    return dest
-
-
-def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
-    """Write ``data`` to ``path`` atomically (temporary file + os.replace)."""
-    return atomic_write(path, lambda f: f.write(data))
 
 
 def rgb_to_int(rgb: Sequence[float]) -> int:
