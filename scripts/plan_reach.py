@@ -73,11 +73,12 @@ def write_outputs(res: dict, out: Path) -> None:
         Marker("planned_path", ee_plan, kind="line", color=(0.2, 0.4, 0.9), radius=0.003),
     ]
     trajs = [BodyTrajectory.from_qpos(scene, t, plan.x("q"), name="plan")]
+    clear = np.array([setup.clearances(q) for q in plan.x("q")])  # (K, links x boxes)
     series = {
         "q [rad]": {"plan": (t, plan.x("q"))},
         "tau [N m]": {"plan": (t[1:], plan.u("tau"))},
         "planned clearance [m]": {
-            f"{lk.name}|{ob}": (t, np.array([setup.clearances(q) for q in plan.x("q")])[:, k])
+            f"{lk.name}|{ob}": (t, clear[:, k])
             for k, (lk, ob) in enumerate((lk, ob) for lk in setup.links for ob in setup.boxes)
         },
     }

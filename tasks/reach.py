@@ -330,9 +330,10 @@ def problem(
     ph.ode(q, v)
     ph.dae(robot.rnea(q, v, prob.der(v)) - tau)
     ph.running_cost(ca.sumsqr(tau))
-    # The third row (q3 within its limits) is inert; it works around the engine's default
-    # guess, which compares every terminal expression with each state block and fails on a
-    # size mismatch (a 2-row terminal constraint next to 3-row states).
+    # The third row (q3 within its limits) is inactive at the optimum; it was added to work
+    # around an engine bug (since fixed) and kept because the measured figures were made with
+    # it: without it Ipopt follows another path (96 instead of 40 iterations, another local
+    # optimum of cost 0.369 instead of 0.363).
     ee = robot.frame_position(EE, q)
     goal = np.asarray(sc.goal, dtype=float)
     prob.terminal(ca.vertcat(ee[:2], q[2]), np.r_[goal, setup.q_lo[2]], np.r_[goal, setup.q_hi[2]])

@@ -213,3 +213,14 @@ def test_generated_experiments_hit_the_walls():
     true, _, data = generate(RunSpec(seed=4, sigma=0.0, source="mujoco", n_samples=101))
     for states, _ in data:
         assert np.sum(np.abs(tip_x(true, states[:, :2])) > true.d) >= 5
+
+
+def test_a_subset_observed_from_a_short_block_array_raises_a_data_error():
+    from tasks.cartpole_walls_estimation import options
+
+    est = Estimator(estimation_model(None, "implicit_euler", 0.02), 1, 21, 0.02,
+                    ["q", "v[1]"], 1, options())  # fmt: skip
+    t = 0.02 * np.arange(21)
+    obs = {"q": np.zeros((21, 2)), "v": np.zeros((20, 2))}
+    with pytest.raises(DataError, match=r"'v\[1\]' must be \(21, 1\), got \(20, 1\)"):
+        est.estimate([Experiment(t, obs, {"u": np.zeros((20, 1))})])

@@ -354,8 +354,7 @@ class Estimator:
                 raise DataError(f"experiment {ex.name!r}: no data for observed key {key!r}")
             if a.shape != (self.K, len(idx)):
                 raise DataError(
-                    f"experiment {ex.name!r}: {key!r} must be ({self.K}, {len(idx)}), got "
-                    f"{np.shape(ex.observed[key])}"
+                    f"experiment {ex.name!r}: {key!r} must be ({self.K}, {len(idx)}), got {a.shape}"
                 )
             if not np.all(np.isfinite(a)):
                 raise DataError(f"experiment {ex.name!r}: {key!r} contains NaN or inf")

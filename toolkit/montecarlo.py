@@ -133,5 +133,7 @@ def summarize(records: Sequence[dict], params: Sequence[str]) -> dict:
         "rel_error_median": {p: q(v, 50) for p, v in rel.items()},
         "rel_error_p10": {p: q(v, 10) for p, v in rel.items()},
         "rel_error_p90": {p: q(v, 90) for p, v in rel.items()},
-        "rel_error_max": {p: (float(np.max(v)) if v.size else None) for p, v in rel.items()},
+        "rel_error_max": {
+            p: (float(np.nanmax(v)) if np.isfinite(v).any() else None) for p, v in rel.items()
+        },
     }

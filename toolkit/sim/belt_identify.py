@@ -77,8 +77,8 @@ def stretch_test(
         )
     if len(forces) < 2 or min(forces) <= 0:
         raise ProblemError("need at least two positive pull forces")
-    xml = scene_xml(layout, ()).replace('gravity="0 0 -9.81"', 'gravity="0 0 0"')
-    model = mujoco.MjModel.from_xml_string(xml)
+    model = mujoco.MjModel.from_xml_string(scene_xml(layout, ()))
+    model.opt.gravity[:] = 0.0  # a pure stretch test
     data = mujoco.MjData(model)
     n = layout.n_vertices
     b0, b1 = model.body("belt_0").id, model.body(f"belt_{n // 2}").id
