@@ -150,11 +150,15 @@ def replay_torques(
     fromto = np.zeros(6)
     M = np.zeros((m.nv, m.nv))
     contacts = clipped = 0
+    watched = np.sort(np.array(ids, dtype=int).reshape(-1, 2), axis=1)
+    # references on the step times, once (np.interp per joint per step dominated the loop)
+    tps = np.minimum(np.arange(steps) * dt, T) + t[0]
+    Q_ref = np.column_stack([np.interp(tps, t, Q[:, j]) for j in range(m.nv)])
+    V_ref = np.column_stack([np.interp(tps, t, V[:, j]) for j in range(m.nv)])
     for s in range(steps):
-        ts = s * dt
-        tp = min(ts, T) + t[0]
-        qr = np.array([np.interp(tp, t, Q[:, j]) for j in range(m.nv)])
-        vr = np.array([np.interp(tp, t, V[:, j]) for j in range(m.nv)]) if ts < T else 0 * qr
+        ts, tp = s * dt, tps[s]
+        qr = Q_ref[s]
+        vr = V_ref[s] if ts < T else np.zeros(m.nv)
         k = min(int(np.searchsorted(t, tp, side="right")) - 1, K - 1)
         ff = U[k] if ts < T else np.zeros(m.nv)
         mujoco.mj_fullM(m, d, M)
@@ -164,10 +168,9 @@ def replay_torques(
         d.ctrl[:] = np.clip(ctrl, lo, hi)
         for i, key in enumerate(keys):
             dist[key][s] = mujoco.mj_geomDistance(m, d, ids[i][0], ids[i][1], distmax, fromto)
-        watched = {frozenset(p) for p in ids}
-        contacts += any(
-            frozenset((int(c.geom1), int(c.geom2))) in watched for c in d.contact[: d.ncon]
-        )
+        if d.ncon and len(watched):
+            g = np.sort(np.column_stack([d.contact.geom1, d.contact.geom2]), axis=1)
+            contacts += bool((g[:, None, :] == watched[None]).all(-1).any())
         applied = np.zeros(m.nv)
         applied[dofs] = d.ctrl * gears
         for name, val in (("qpos", d.qpos), ("qvel", d.qvel), ("q_ref", qr), ("tau", applied),

@@ -165,16 +165,23 @@ class PushingSim:
         """Return the pusher centre in the world [m]."""
         return self.data.qpos[self._qp] + self._pusher_origin
 
+    def _contact_index(self) -> int:
+        """Index of the pusher-slider contact in ``data.contact`` (-1 if none)."""
+        d = self.data
+        if not d.ncon:
+            return -1
+        g1, g2 = d.contact.geom1, d.contact.geom2
+        hit = ((g1 == self._tip) & (g2 == self._box)) | ((g1 == self._box) & (g2 == self._tip))
+        idx = np.flatnonzero(hit)
+        return int(idx[0]) if idx.size else -1
+
     def _pusher_contact(self) -> tuple[int, np.ndarray]:
         """Index of the pusher-slider contact (-1 if none) and its force in the contact frame."""
-        d = self.data
-        for i in range(d.ncon):
-            con = d.contact[i]
-            if {con.geom1, con.geom2} == {self._tip, self._box}:
-                f = np.zeros(6)
-                mujoco.mj_contactForce(self.model, d, i, f)
-                return i, f
-        return -1, np.zeros(6)
+        i = self._contact_index()
+        f = np.zeros(6)
+        if i >= 0:
+            mujoco.mj_contactForce(self.model, self.data, i, f)
+        return i, f
 
     def state(self) -> SimState:
         """Return the current state as a controller sees it."""
@@ -211,7 +218,7 @@ class PushingSim:
         normal that makes one tangent horizontal and the other vertical, in an order that flips
         at |n_y| = 0.5; the normal of the last step predicts the next frame.
         """
-        i, _ = self._pusher_contact()
+        i = self._contact_index()  # every step: the index only, no force
         if i >= 0:
             n = self.data.contact[i].frame[:3]
             self._last_normal = n.copy()
