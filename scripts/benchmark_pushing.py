@@ -70,7 +70,7 @@ def scenario_row(task: PushTask, repeats: int, cal) -> dict:
     }
     if plan.success:
         ref = pusher_reference(plan, task, scene.params)
-        row["min_clearance_m"] = clearance(ref, task, scene.params, plan.t())
+        row["min_clearance_m"] = clearance(ref, task, scene.params)
         _, rep = replay(scene, ref)
         row["sim_scene"] = {k: rep[k] for k in SIM_KEYS}
         row["sim_calibrated"] = _replay(task, cal.c, cal.mu_pusher)
@@ -98,7 +98,7 @@ def random_section(n: int, seed: int, cal) -> dict:
                "sim_calibrated": None}  # fmt: skip
         if ok:
             ref = pusher_reference(plan, task, scene.params)
-            row["min_clearance_m"] = clearance(ref, task, scene.params, plan.t())
+            row["min_clearance_m"] = clearance(ref, task, scene.params)
             _, rep = replay(scene, ref)
             row["sim_scene"] = {k: rep[k] for k in SIM_KEYS}
             row["sim_calibrated"] = _replay(task, cal.c, cal.mu_pusher)

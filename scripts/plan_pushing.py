@@ -31,7 +31,7 @@ from toolkit.errors import ToolkitError  # noqa: E402
 from toolkit.fileio import write_json  # noqa: E402
 from toolkit.sim.push_replay import replay  # noqa: E402
 from toolkit.sim.pushing_calibration import Calibration, calibrate  # noqa: E402
-from toolkit.sim.pushing_scene import Obstacle  # noqa: E402
+from toolkit.sim.pushing_scene import Obstacle, PushingScene  # noqa: E402
 
 
 def parse(argv=None) -> argparse.Namespace:
@@ -99,7 +99,7 @@ def main(argv=None) -> int:
         scene = task.scene()
         cal = None
         if args.calibration == "fit":
-            cal = calibrate(task.scene())
+            cal = calibrate(PushingScene())  # obstacle-free: the strokes start at the origin
             cal.save(Path("out/pushing/calibration.json"))
         elif args.calibration == "file":
             cal = Calibration.load(Path("out/pushing/calibration.json"))
@@ -134,7 +134,7 @@ def main(argv=None) -> int:
     rollout = ref = closed = ctrl = None
     if plan.success:
         ref = pusher_reference(plan, task, scene.params)
-        report["min_clearance_m"] = clearance(ref, task, scene.params, plan.t())
+        report["min_clearance_m"] = clearance(ref, task, scene.params)
         if not args.no_sim and not args.closed_loop:
             rollout, report["sim"] = replay(scene, ref)
         if not args.no_sim and not args.open_loop:

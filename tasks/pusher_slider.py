@@ -8,6 +8,7 @@ import casadi as ca
 import numpy as np
 
 from toolkit.errors import InfeasibleError, ProblemError
+from toolkit.geometry.analytic import rot2
 from toolkit.problem import Problem
 from toolkit.sim.pushing_scene import (
     Obstacle,
@@ -226,11 +227,6 @@ def random_tasks(
     return tasks
 
 
-def _rot(th):
-    c, s = ca.cos(th), ca.sin(th)
-    return ca.vertcat(ca.horzcat(c, -s), ca.horzcat(s, c))
-
-
 def check_feasible(task: PushTask, params: SliderParams) -> None:
     """Refuse a start or goal whose footprint overlaps an obstacle (InfeasibleError)."""
     for what, pose in (("start", task.start), ("goal", task.goal)):
@@ -340,7 +336,7 @@ def build_problem(
         f = fn * fc.n + ft * fc.t
         mom = p[0] * f[1] - p[1] * f[0]
         v = k_ls * ca.vertcat(f[0], f[1], mom / c**2)
-        rot = _rot(q[2])
+        rot = rot2(q[2])
         sdot = (r * v[2] if task.rolling else 0.0) + dsp - dsm
         srates = [sdot if g == fc.name else ca.SX(0) for g in used]
         ph.ode("x", ca.vertcat(rot @ v[:2], v[2], *srates))
@@ -395,7 +391,7 @@ def build_problem(
 
 def _slider_corners(q, params: SliderParams) -> list:
     hx, hy = params.half_x, params.half_y
-    rot = _rot(q[2])
+    rot = rot2(q[2])
     return [
         q[:2] + rot @ ca.DM([sx * hx, sy * hy]) for sx, sy in ((1, 1), (-1, 1), (-1, -1), (1, -1))
     ]
@@ -440,9 +436,11 @@ def _guess(task: PushTask, params: SliderParams) -> dict:
     if task.phase_turns is not None:
         n_ph = len(task.faces)
         turn = np.zeros((K, n_ph))
-        for i in range(n_ph):
-            turn[:, i] = np.clip(q[:, 2] - q[i * task.N, 2], 0.0, None)
-            turn[(i + 1) * task.N :, i] = turn[(i + 1) * task.N, i]
+        for i in range(n_ph):  # heading change within phase i: 0 before it, held after it
+            d = q[:, 2] - q[i * task.N, 2]
+            d[: i * task.N] = 0.0
+            d[(i + 1) * task.N :] = d[(i + 1) * task.N]
+            turn[:, i] = d
         guess["turn"] = turn
     if task.duration is None:
         guess["durations"] = dict(zip(_phase_names(task), _guess_durations(task), strict=True))

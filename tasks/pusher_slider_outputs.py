@@ -9,20 +9,13 @@ import numpy as np
 from tasks.pusher_slider import PushTask
 from toolkit.geometry.audit import PoseTrack, audit_tracks
 from toolkit.geometry.shapes import Obstacle as CoalObstacle
-from toolkit.geometry.shapes import box
+from toolkit.geometry.shapes import box, rot_z
 from toolkit.sim.push_replay import PushReference
 from toolkit.sim.pushing_scene import OBSTACLE_HEIGHT, PushingScene, SliderParams
 from toolkit.sim.pushing_sim import Rollout
 
 
-def _rot_z(th: np.ndarray) -> np.ndarray:
-    c, s = np.cos(th), np.sin(th)
-    r = np.zeros((len(th), 3, 3))
-    r[:, 0, 0], r[:, 0, 1], r[:, 1, 0], r[:, 1, 1], r[:, 2, 2] = c, -s, s, c, 1.0
-    return r
-
-
-def clearance(ref: PushReference, task: PushTask, params: SliderParams, grid) -> float | None:
+def clearance(ref: PushReference, task: PushTask, params: SliderParams) -> float | None:
     """Smallest planned slider-obstacle signed distance (Coal, 10x finer than the grid) [m]."""
     if not task.obstacles:
         return None
@@ -32,14 +25,14 @@ def clearance(ref: PushReference, task: PushTask, params: SliderParams, grid) ->
         box([2 * params.half_x, 2 * params.half_y, tall]),
         times=ref.t,
         positions=np.column_stack([ref.slider_pose[:, :2], np.zeros(len(ref.t))]),
-        rotations=_rot_z(ref.slider_pose[:, 2]),
+        rotations=np.stack([rot_z(a) for a in ref.slider_pose[:, 2]]),
     )
     obs = [
         CoalObstacle(
             f"obstacle_{i}",
             box([2 * o.half_x, 2 * o.half_y, tall]),
             np.array([o.x, o.y, 0.0]),
-            _rot_z(np.array([o.yaw]))[0],
+            rot_z(o.yaw),
         )  # fmt: skip
         for i, o in enumerate(task.obstacles)
     ]

@@ -180,7 +180,7 @@ def test_every_scenario_solves_with_small_residual_and_clearance(name):
     assert plan.stats["max_complementarity_residual"] <= 1e-6
     ref = pusher_reference(plan, task, scene.params)
     if task.obstacles:
-        assert clearance(ref, task, scene.params, plan.t()) >= 0.0
+        assert clearance(ref, task, scene.params) >= 0.0
 
 
 @pytest.mark.slow
