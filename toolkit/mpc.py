@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Hashable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -115,13 +115,7 @@ class RecedingHorizon:
             if self.time_budget_s is not None:
                 ip = dict(opts.ipopt)
                 ip.setdefault("max_wall_time", STEP_SHARE * float(self.time_budget_s))
-                opts = SolveOptions(
-                    reformulation=opts.reformulation,
-                    homotopy=opts.homotopy,
-                    ipopt=ip,
-                    expand=opts.expand,
-                    warm_start_duals=opts.warm_start_duals,
-                )
+                opts = replace(opts, ipopt=ip)
             self.solvers[req.key] = Solver(req.problem(), opts)
         return self.solvers[req.key]
 
@@ -131,10 +125,12 @@ class RecedingHorizon:
         self.warm = (plan, float(t0), key)
 
     def prime(self, t: float, state: dict) -> Plan:
-        """Solve once without a time budget (before the loop starts) and follow the result.
+        """Solve once before the loop starts, outside the timed re-plans, and follow the result.
 
         The first re-plan of a new structure starts from a plan of another grid (the nominal);
-        priming it off-line keeps the timed re-plans warm. Not counted in :attr:`records`.
+        priming it off-line keeps the timed re-plans warm. The homotopy runs to the end (no
+        loop budget); each Ipopt call keeps the solver's ``max_wall_time``. Not counted in
+        :attr:`records`.
         """
         plan, _ = self._solve(t, state, budget=False)
         if plan.success:
