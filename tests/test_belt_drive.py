@@ -255,7 +255,7 @@ def test_hand_obstacles_keep_the_hand_sphere_clear_of_the_pulleys_as_coal_measur
             accepted.append(p)
             clear.append(d)
     assert len(accepted) > 1000
-    assert min(clear) >= HAND_MARGIN - 1e-3
+    assert min(clear) >= HAND_MARGIN - 1e-4
 
 
 def test_too_far_layout_gives_a_clear_infeasibility_report_from_the_script(tmp_path):

@@ -51,7 +51,6 @@ def test_planner_numbers_equal_the_mujoco_model_it_replays_in():
     xy = d.geom_xpos[sup, :2] - d.xpos[m.body("slider").id, :2]
     assert par.c == pytest.approx(np.mean(np.linalg.norm(xy, axis=1)), rel=1e-12)
     task = scenario("corridor")
-    prob, _ = build_problem(task, par)
     assert len(scene.obstacle_geom_ids()) == len(task.obstacles) == 2
     assert np.allclose(m.geom("obstacle_0").pos[:2], [0.5, 0.62])
 
@@ -127,7 +126,8 @@ def test_mode_sequence_turns_the_slider_with_both_faces_back_to_its_start():
     assert plan.stats["max_complementarity_residual"] <= 1e-6
     for ph in ("left", "top"):
         th = plan.x("x", ph)[:, 2]
-        assert abs(th[-1] - th[0]) >= np.pi / 4 - 1e-6  # each face does part of the turn
+        turn = th[-1] - th[0]  # clockwise, well inside the per-phase bounds (not pinned)
+        assert -0.75 * np.pi + 0.1 < turn < -0.25 * np.pi - 0.1
         assert plan.durations[ph] > 0.5
     assert np.allclose(plan.x("x")[-1, :3], [0.0, 0.0, -np.pi], atol=1e-6)
 
