@@ -39,7 +39,7 @@ def solve_options(max_iter: int = 400) -> SolveOptions:
 
 def _forces(task, plan) -> dict:
     """Largest tension, table and pulley force over time [N] (model units: keypoint weights)."""
-    W = float(np.max(task.keypoint_mass)) * 9.81
+    W = task.force_unit
     t = plan.t_intervals()
     out = {}
     for key, label in (("f_el", "belt tension"), ("f_z", "table"), ("f_n", "pulley")):

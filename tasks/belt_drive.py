@@ -77,6 +77,11 @@ class BeltTask:
     guess: dict
     signals: dict
 
+    @property
+    def force_unit(self) -> float:
+        """Unit of the planned forces: the weight of the heaviest free keypoint [N]."""
+        return float(np.max(self.keypoint_mass)) * G
+
 
 def keypoint_vertices(layout: BeltLayout, k: int = 5, step: int = 10) -> list[int]:
     """Keypoint vertices in loop order: k, k + step, ..., n - k, then vertex 0 (mid-strand).

@@ -147,7 +147,7 @@ def test_keypoint_plan_is_a_quasi_static_equilibrium_of_its_springs_and_contacts
 
     task, plan = nominal_plan
     lay = task.layout
-    W = float(task.keypoint_mass.max()) * G
+    W = task.force_unit
     P = keypoint_path(task, plan)[1:]  # interval ends, where the forces act
     F = np.vstack([plan.y(f"f_el_{ph}", ph) for ph in plan.phases]) * W
     fz = np.vstack([plan.y(f"f_z_{ph}", ph) for ph in plan.phases]) * W
