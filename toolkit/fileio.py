@@ -60,10 +60,11 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
 
 def write_json(path: str | os.PathLike, data, indent: int = 2) -> Path:
     """Write ``data`` as JSON atomically (numpy scalars and arrays become numbers and lists)."""
-    return atomic_write_text(path, json.dumps(data, indent=indent, default=_json_default))
+    return atomic_write_text(path, json.dumps(data, indent=indent, default=json_default))
 
 
-def _json_default(obj):
+def json_default(obj):
+    """JSON encoder hook for numpy arrays and scalars (use as ``json.dumps(default=...)``)."""
     if hasattr(obj, "tolist"):  # numpy arrays and scalars
         return obj.tolist()
     raise TypeError(f"not JSON serialisable: {type(obj).__name__}")

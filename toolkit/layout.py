@@ -8,6 +8,10 @@ import numpy as np
 
 from toolkit.errors import ProblemError, ShapeError
 
+_S6 = np.sqrt(6.0)
+RADAU_TAU = np.array([0.0, (4 - _S6) / 10, (4 + _S6) / 10, 1.0])
+"""Radau IIA (3 points) collocation times in an interval [0, 1], with the start point 0."""
+
 
 @dataclass(frozen=True)
 class Segment:
@@ -157,16 +161,16 @@ class Layout:
             return
         if kind == "state":
             seg = self.segment(phase, "X")
-            own = self.phases.index(phase) > 0 and phase not in self.restarts
+            shares_first = self.phases.index(phase) > 0 and phase not in self.restarts
             nodes = _broadcast(values, self.grid[phase] + 1, n, name)
             mat = seg.read(w)
-            mat[rows] = (nodes[1:] if own else nodes).T
+            mat[rows] = (nodes[1:] if shares_first else nodes).T
             seg.write(w, mat)
             if self.schemes[phase] == "radau3":
                 xc = self.segment(phase, "Xc")
                 cm = xc.read(w)
-                tau = np.array([0.155051025721682, 0.644948974278318])
-                fine = np.concatenate([k + tau for k in range(self.grid[phase])])
+                inner = RADAU_TAU[1:3]  # the two collocation points inside an interval
+                fine = np.concatenate([k + inner for k in range(self.grid[phase])])
                 grid = np.arange(self.grid[phase] + 1)
                 cm[rows] = np.array([np.interp(fine, grid, nodes[:, j]) for j in range(n)])
                 xc.write(w, cm)

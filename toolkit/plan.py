@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from toolkit.errors import PlanFileError, ProblemError
-from toolkit.fileio import atomic_write
+from toolkit.fileio import atomic_write, json_default
 
 FORMAT_VERSION = 1
 
@@ -173,7 +173,7 @@ class Plan:
             val = getattr(self, key)
             if val is not None:
                 arrays[f"raw:{key}"] = np.asarray(val, dtype=float)
-        arrays["meta_json"] = np.array(json.dumps(meta, default=_json_default))
+        arrays["meta_json"] = np.array(json.dumps(meta, default=json_default))
         return atomic_write(path, lambda fh: np.savez_compressed(fh, **arrays))
 
     @classmethod
@@ -207,11 +207,3 @@ class Plan:
             meta=meta.get("meta", {}),
             restarts=list(meta.get("restarts", [])),
         )
-
-
-def _json_default(obj):
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, np.generic):
-        return obj.item()
-    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")

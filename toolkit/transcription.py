@@ -9,11 +9,8 @@ import numpy as np
 
 from toolkit.complementarity import normalize_reformulation, pair_sides
 from toolkit.errors import ProblemError
-from toolkit.layout import Layout, _broadcast
+from toolkit.layout import RADAU_TAU, Layout, _broadcast
 from toolkit.problem import Phase, Problem, as_column
-
-_S6 = np.sqrt(6.0)
-RADAU_TAU = np.array([0.0, (4 - _S6) / 10, (4 + _S6) / 10, 1.0])
 
 
 def _radau_matrices() -> tuple[np.ndarray, np.ndarray]:
