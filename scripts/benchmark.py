@@ -24,8 +24,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from tasks import cartpole  # noqa: E402
 from tasks.benchmarks import BENCHMARK_TASKS  # noqa: E402
+from tasks.cartpole import problem as cartpole  # noqa: E402
 from toolkit.fileio import write_json  # noqa: E402
 from toolkit.solve import Solver  # noqa: E402
 

@@ -18,10 +18,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from tasks import pusher_slider as ps  # noqa: E402
-from tasks.pusher_closed_loop import run_closed_loop  # noqa: E402
-from tasks.pusher_slider_solve import plan_push  # noqa: E402
-from toolkit.sim.push_replay import replay  # noqa: E402
+from tasks.pushing import problem as ps  # noqa: E402
+from tasks.pushing.closed_loop import run_closed_loop  # noqa: E402
+from tasks.pushing.replay import replay  # noqa: E402
+from tasks.pushing.solve import plan_push  # noqa: E402
 
 SCENARIOS = ("straight", "slipping", "corridor", "min_time", "mode_sequence")
 RANDOM_GOALS = 20

@@ -22,13 +22,13 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from tasks.pusher_slider import SCENARIOS, PushTask, pusher_reference, random_tasks  # noqa: E402
-from tasks.pusher_slider_outputs import clearance  # noqa: E402
-from tasks.pusher_slider_solve import plan_push  # noqa: E402
+from tasks.pushing.calibration import calibrate  # noqa: E402
+from tasks.pushing.outputs import clearance  # noqa: E402
+from tasks.pushing.problem import SCENARIOS, PushTask, pusher_reference, random_tasks  # noqa: E402
+from tasks.pushing.replay import replay  # noqa: E402
+from tasks.pushing.scene import PushingScene  # noqa: E402
+from tasks.pushing.solve import plan_push  # noqa: E402
 from toolkit.fileio import write_json  # noqa: E402
-from toolkit.sim.push_replay import replay  # noqa: E402
-from toolkit.sim.pushing_calibration import calibrate  # noqa: E402
-from toolkit.sim.pushing_scene import PushingScene  # noqa: E402
 
 SIM_KEYS = ("final_position_error_m", "final_heading_error_rad", "rms_position_error_m",
             "max_penetration_m", "contact_agreement")  # fmt: skip

@@ -17,7 +17,7 @@ import pinocchio as pin
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-from toolkit.robot import Robot  # noqa: E402
+from toolkit.robot.model import Robot  # noqa: E402
 
 FINGERS = ["panda_finger_joint1", "panda_finger_joint2"]
 

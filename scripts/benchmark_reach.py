@@ -10,7 +10,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from tasks import reach  # noqa: E402
+from tasks.reach import problem as reach  # noqa: E402
 
 REPEATS = 3
 

@@ -19,13 +19,13 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from tasks.cartpole_walls_data import ESTIMATED  # noqa: E402
-from tasks.cartpole_walls_estimation import BOUNDS, TRUE_RANGE, monte_carlo  # noqa: E402
+from tasks.cartpole.estimation import BOUNDS, TRUE_RANGE, monte_carlo  # noqa: E402
+from tasks.cartpole.walls_data import ESTIMATED  # noqa: E402
+from toolkit.batch import BACKENDS, summarize  # noqa: E402
 from toolkit.fileio import (
     atomic_write,  # noqa: E402
     write_json,  # noqa: E402
 )
-from toolkit.montecarlo import BACKENDS, summarize  # noqa: E402
 
 SIGMAS = (1e-4, 1e-3, 1e-2, 5e-2)
 

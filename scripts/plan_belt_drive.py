@@ -11,13 +11,19 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from tasks.belt_drive import audit_hands, build, hand_path, keypoint_agreement, keypoint_path
-from toolkit.belt_scene import LAYOUTS, get_layout
+from tasks.belt_drive.outputs import plot_belt_plan, write_belt_playback
+from tasks.belt_drive.problem import (
+    audit_hands,
+    build,
+    hand_path,
+    keypoint_agreement,
+    keypoint_path,
+)
+from tasks.belt_drive.scene import LAYOUTS, get_layout
+from tasks.belt_drive.sim import replay_gripper_path, spread_routing_path
 from toolkit.complementarity import Homotopy
 from toolkit.errors import InfeasibleError
 from toolkit.fileio import write_json  # noqa: E402
-from toolkit.sim.belt import replay_gripper_path, spread_routing_path
-from toolkit.sim.belt_playback import plot_belt_plan, write_belt_playback
 from toolkit.solve import SolveOptions, solve
 
 #: Plan acceptance: complementarity residual and dynamics defect at most this.

@@ -18,20 +18,20 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from tasks.pusher_closed_loop import run_closed_loop  # noqa: E402
-from tasks.pusher_slider import (  # noqa: E402
+from tasks.pushing.calibration import Calibration, calibrate  # noqa: E402
+from tasks.pushing.closed_loop import run_closed_loop  # noqa: E402
+from tasks.pushing.outputs import clearance, write_playback, write_plots  # noqa: E402
+from tasks.pushing.problem import (  # noqa: E402
     FACES,
     SCENARIOS,
     pusher_reference,
     scenario,
 )
-from tasks.pusher_slider_outputs import clearance, write_playback, write_plots  # noqa: E402
-from tasks.pusher_slider_solve import plan_push, solve_options  # noqa: E402
+from tasks.pushing.replay import replay  # noqa: E402
+from tasks.pushing.scene import Obstacle, PushingScene  # noqa: E402
+from tasks.pushing.solve import plan_push, solve_options  # noqa: E402
 from toolkit.errors import ToolkitError  # noqa: E402
 from toolkit.fileio import write_json  # noqa: E402
-from toolkit.sim.push_replay import replay  # noqa: E402
-from toolkit.sim.pushing_calibration import Calibration, calibrate  # noqa: E402
-from toolkit.sim.pushing_scene import Obstacle, PushingScene  # noqa: E402
 
 
 def parse(argv=None) -> argparse.Namespace:

@@ -14,7 +14,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from tasks import reach  # noqa: E402
+from tasks.reach import problem as reach  # noqa: E402
 from toolkit.fileio import write_json  # noqa: E402
 from toolkit.geometry.audit import audit_plan  # noqa: E402
 from toolkit.viz.animate import BodyTrajectory, Marker, write_animation_html  # noqa: E402

@@ -13,13 +13,13 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from tasks.pusher_slider import pusher_reference, scenario  # noqa: E402
-from tasks.pusher_slider_outputs import write_playback  # noqa: E402
+from tasks.pushing.outputs import write_playback  # noqa: E402
+from tasks.pushing.problem import pusher_reference, scenario  # noqa: E402
+from tasks.pushing.replay import replay  # noqa: E402
+from tasks.pushing.scene import Obstacle  # noqa: E402
 from toolkit.errors import ToolkitError  # noqa: E402
 from toolkit.fileio import write_json  # noqa: E402
 from toolkit.plan import Plan  # noqa: E402
-from toolkit.sim.push_replay import replay  # noqa: E402
-from toolkit.sim.pushing_scene import Obstacle  # noqa: E402
 
 
 def main(argv=None) -> int:

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from tasks import acrobot, cartpole, pendulum
+from tasks.acrobot import problem as acrobot
+from tasks.cartpole import problem as cartpole
+from tasks.pendulum import problem as pendulum
 from toolkit.problem import Problem
 
 #: name -> builder of the Problem with the reference settings.

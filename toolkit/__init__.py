@@ -1,72 +1,76 @@
-"""Toolkit for planning contact-rich robot manipulation with complementarity constraints."""
+"""Toolkit for planning contact-rich robot manipulation with complementarity constraints.
 
-from toolkit import geometry, sim, viz
-from toolkit.complementarity import Homotopy, Pair, Side
-from toolkit.errors import (
-    DataError,
-    FrameError,
-    GeometryError,
-    InfeasibleError,
-    ModelError,
-    PlanFileError,
-    ProblemError,
-    ShapeError,
-    SimulationError,
-    SolverError,
-    SolverOptionError,
-    ToolkitError,
-)
-from toolkit.estimation import EstimationResult, Estimator, Experiment, estimate, nrmse
-from toolkit.feedback import LinearFeedback
-from toolkit.geometry import CollisionBody, audit_plan, audit_trajectory, distance_function
-from toolkit.mjcf_check import compare_with_mujoco
-from toolkit.mpc import HorizonRequest, RecedingHorizon, ReplanRecord, plan_controls
-from toolkit.plan import Plan
-from toolkit.problem import Phase, Problem
-from toolkit.robot import Robot
-from toolkit.solve import SolveOptions, Solver, solve
-from toolkit.transcription import Transcription
+The names here are what a first program needs; everything else lives in the submodules
+(``toolkit.geometry``, ``toolkit.sim``, ``toolkit.control``, ``toolkit.viz``, ...). Names are
+imported on first use, so ``import toolkit`` stays light (no meshcat, no matplotlib).
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+#: public name -> module that defines it
+_EXPORTS = {
+    "Problem": "toolkit.problem",
+    "Phase": "toolkit.problem",
+    "SolveOptions": "toolkit.solve",
+    "Solver": "toolkit.solve",
+    "solve": "toolkit.solve",
+    "Homotopy": "toolkit.complementarity",
+    "Plan": "toolkit.plan",
+    "TaskProblem": "toolkit.task",
+    "Robot": "toolkit.robot",
+    "Obstacle": "toolkit.geometry.shapes",
+    "distance_function": "toolkit.geometry.distance",
+    "RecedingHorizon": "toolkit.control.mpc",
+    "LinearFeedback": "toolkit.control.feedback",
+    "Experiment": "toolkit.estimation",
+    "estimate": "toolkit.estimation",
+    "ToolkitError": "toolkit.errors",
+}
 
 __all__ = [
-    "CollisionBody",
-    "EstimationResult",
-    "Estimator",
     "Experiment",
-    "audit_plan",
-    "audit_trajectory",
-    "distance_function",
-    "estimate",
-    "geometry",
-    "nrmse",
-    "sim",
-    "viz",
     "Homotopy",
-    "HorizonRequest",
     "LinearFeedback",
-    "RecedingHorizon",
-    "ReplanRecord",
-    "plan_controls",
-    "Pair",
+    "Obstacle",
     "Phase",
     "Plan",
     "Problem",
+    "RecedingHorizon",
     "Robot",
-    "Side",
     "SolveOptions",
     "Solver",
-    "Transcription",
-    "compare_with_mujoco",
-    "solve",
-    "DataError",
-    "FrameError",
-    "GeometryError",
-    "InfeasibleError",
-    "ModelError",
-    "PlanFileError",
-    "ProblemError",
-    "ShapeError",
-    "SimulationError",
-    "SolverError",
-    "SolverOptionError",
+    "TaskProblem",
     "ToolkitError",
+    "distance_function",
+    "estimate",
+    "solve",
 ]
+
+if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
+    from toolkit.complementarity import Homotopy
+    from toolkit.control.feedback import LinearFeedback
+    from toolkit.control.mpc import RecedingHorizon
+    from toolkit.errors import ToolkitError
+    from toolkit.estimation import Experiment, estimate
+    from toolkit.geometry.distance import distance_function
+    from toolkit.geometry.shapes import Obstacle
+    from toolkit.plan import Plan
+    from toolkit.problem import Phase, Problem
+    from toolkit.robot import Robot
+    from toolkit.solve import SolveOptions, Solver, solve
+    from toolkit.task import TaskProblem
+
+
+def __getattr__(name: str) -> Any:
+    if name in _EXPORTS:
+        value = getattr(importlib.import_module(_EXPORTS[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'toolkit' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_EXPORTS))

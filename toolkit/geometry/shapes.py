@@ -299,7 +299,7 @@ def bodies_from_robot(robot, names: Sequence[str] | None = None) -> list[Collisi
     that frame. Meshes become their convex hulls (through trimesh).
 
     Args:
-        robot: a ``toolkit.robot.Robot`` (needs ``model``, ``collision_model``, ``nq``,
+        robot: a ``toolkit.robot.model.Robot`` (needs ``model``, ``collision_model``, ``nq``,
             ``frame_position(name, q)``, ``frame_rotation(name, q)``).
         names: geometry names to keep (default: all).
 

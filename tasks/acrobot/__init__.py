@@ -1,0 +1,1 @@
+"""The acrobot task."""

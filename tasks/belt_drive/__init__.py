@@ -1,0 +1,1 @@
+"""The belt_drive task."""

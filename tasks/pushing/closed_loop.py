@@ -1,0 +1,274 @@
+"""Closed-loop pushing in MuJoCo: re-plan the remaining push from the simulated slider pose.
+
+Every ``replan_period`` the controller measures the slider pose and the contact coordinate of
+the pusher on the pushed face in MuJoCo, re-solves the pushing MPCC from there with a
+shrinking horizon (the remaining plan time, ``N`` intervals, warm-started from the previous
+solution shifted in time and resumed at its final δ), and commands the pusher along the new
+plan's contact point. Between re-plans it follows the latest plan. When a solve fails or runs
+over its time budget it keeps following the previous plan (a "fallback").
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from tasks.pushing.problem import PushTask, build_problem, face, pusher_reference
+from tasks.pushing.replay import OpenLoopController, replay_report
+from tasks.pushing.scene import PushingScene, SliderParams
+from tasks.pushing.sim import PusherCommand, PushingSim, Rollout, SimState
+from toolkit.complementarity import Homotopy
+from toolkit.control.mpc import HorizonRequest, RecedingHorizon
+from toolkit.plan import Plan
+from toolkit.solve import SolveOptions
+
+
+def mpc_solve_options(reformulation: str = "penalty") -> SolveOptions:
+    """Solve options for re-plans: warm duals, adaptive barrier, homotopy resumed per solve.
+
+    The penalty reformulation is the default: on the built-in scenarios and 20 random goals
+    it needed fewer fallbacks than the per-pair relaxation (see scripts/benchmark_closed_loop).
+    """
+    return SolveOptions(
+        reformulation=reformulation,
+        warm_start_duals=True,
+        ipopt={"mu_strategy": "adaptive", "max_iter": 200},
+        homotopy=Homotopy(),
+    )
+
+
+@dataclass
+class ClosedLoopOptions:
+    """Settings of the re-planning controller.
+
+    Attributes:
+        N: grid intervals of every re-planned horizon.
+        replan_period: time between re-plans [s] (0.1 s: 10 Hz).
+        min_horizon: below this remaining plan time [s] the controller stops re-planning and
+            finishes on the last plan.
+        time_budget_s: wall-time budget of one re-plan [s] (None: unlimited).
+        control_period: period of the pusher commands between re-plans [s].
+        press: extra pusher depth along the face normal while pushing [m].
+        settle_s: simulated time after the plan's end [s].
+        solve_options: options of the re-plan solves.
+        goal_weight: weights of the squared final (x, y, θ) errors [1/m², 1/m², 1/rad²] that
+            replace the goal constraint in re-plans (a re-plan from a perturbed state must stay
+            feasible); None keeps the hard goal.
+    """
+
+    N: int = 30
+    replan_period: float = 0.1
+    min_horizon: float = 0.3
+    time_budget_s: float | None = 0.14
+    control_period: float = 0.01
+    press: float = 0.0005
+    settle_s: float = 0.3
+    solve_options: SolveOptions = field(default_factory=mpc_solve_options)
+    goal_weight: tuple[float, float, float] | None = (1e5, 1e5, 1e4)
+
+
+def contact_coordinate(state_pose, pusher_xy, face_name: str, params: SliderParams) -> float:
+    """Contact coordinate s [m] along a face of a round pusher centred at ``pusher_xy``.
+
+    The pusher centre is the contact point moved out by its radius along the face normal.
+    """
+    fc = face(face_name, params)
+    c, s = np.cos(state_pose[2]), np.sin(state_pose[2])
+    local = np.array([[c, s], [-s, c]]) @ (np.asarray(pusher_xy) - np.asarray(state_pose[:2]))
+    contact = local + params.pusher_radius * fc.n
+    return float(np.dot(contact - fc.center, fc.t))
+
+
+class PushMPC:
+    """Receding-horizon pushing controller for :meth:`PushingSim.rollout`.
+
+    A task with several faces (a mode sequence) runs in stages, one per face: during stage i
+    the re-plans cover faces i, i+1, ... (free durations); when the followed plan's phase i
+    ends the pusher relocates to the next face open loop, as planned, and stage i+1 starts
+    from the measured state. The mode sequence itself stays the plan's.
+
+    Args:
+        task: the pushing task (one face with fixed or free duration, or a mode sequence).
+        params: slider parameters of the planner's model.
+        nominal: the nominal plan of ``task`` (the first reference and warm start).
+        options: controller settings.
+    """
+
+    def __init__(
+        self,
+        task: PushTask,
+        params: SliderParams,
+        nominal: Plan,
+        options: ClosedLoopOptions | None = None,
+    ):
+        self.task, self.params = task, params
+        self.opt = options or ClosedLoopOptions()
+        self.nominal_duration = nominal.duration
+        self.stages = [self._stage_task(i) for i in range(len(task.faces))]
+        self.stage = 0
+        self.stage_heading0 = float(task.start[2])
+        self.rh = RecedingHorizon(
+            self._request, self.opt.solve_options, time_budget_s=self.opt.time_budget_s
+        )
+        self.rh.set_plan(nominal, 0.0, key=0)
+        self._follow(nominal, task, 0.0)
+        self._next_replan = self.opt.replan_period
+        self._switch_guess: tuple[dict, float] | None = None
+        self._primed = False
+
+    # ------------------------------------------------------------------ problems
+    def _stage_task(self, i: int) -> PushTask:
+        t = self.task
+        if t.duration is not None:
+            return replace(t, N=self.opt.N, horizon_constant=True)
+        if len(t.faces) == 1:
+            # minimum time: track the nominal's end time (re-minimising the time from every
+            # measured state costs 2-4x more per re-plan and changes the goal time each step)
+            return replace(
+                t,
+                N=self.opt.N,
+                duration=self.nominal_duration,
+                minimize_time=False,
+                horizon_constant=True,
+            )
+        bounds = tuple((min(lo, 0.2), hi) for lo, hi in t.duration_bounds[i:])
+        turns = None if t.phase_turns is None else t.phase_turns[i:]
+        return replace(
+            t, N=self.opt.N, faces=t.faces[i:], duration_bounds=bounds, phase_turns=turns
+        )
+
+    def _request(self, t: float, state: dict) -> HorizonRequest:
+        constants = {}
+        if self.stages[self.stage].horizon_constant:
+            constants["H"] = max(self.t_end - t, self.opt.min_horizon)
+        guess, delta = self._switch_guess or (None, None)
+        self._switch_guess = None
+        return HorizonRequest(
+            key=self.stage,
+            problem=self._problem,
+            initial=state,
+            constants=constants,
+            guess=guess,
+            delta_start=delta,
+        )
+
+    def _problem(self):
+        prob, _ = build_problem(self.stages[self.stage], self.params)
+        if self.opt.goal_weight is not None:
+            w = np.zeros(sum(e.numel() for e, _, _ in prob.terminal_constraints))
+            w[:3] = self.opt.goal_weight
+            prob.soften_terminal(w)
+        return prob
+
+    # ------------------------------------------------------------------ following
+    def _follow(self, plan: Plan, task: PushTask, t0: float) -> None:
+        """Follow a plan of ``task`` that starts at sim time t0 [s]."""
+        self.reference = pusher_reference(plan, task, self.params)
+        self.ref_t0 = t0
+        self.ol = OpenLoopController(self.reference, press=self.opt.press)
+        self.followed, self.followed_task = plan, task
+        later = sum(plan.durations[p] for p in plan.phases[1:])
+        self.phase_end = t0 + plan.durations[plan.phases[0]]
+        self.next_stage_start = t0 + self.reference.t[-1] - later
+        self.t_end = t0 + self.reference.t[-1]
+
+    def measured_state(self, st: SimState) -> dict:
+        """The planner's states from the simulator.
+
+        ``x`` = (x, y, θ, s on the current face, NaN (free) for later faces); with per-phase
+        turn bounds also ``turn`` = (heading change since the stage began, 0 for later phases).
+        """
+        task = self.stages[self.stage]
+        faces = list(dict.fromkeys(task.faces))
+        s = contact_coordinate(st.slider_pose, st.pusher_xy, faces[0], self.params)
+        out = {"x": np.array([*st.slider_pose, s] + [np.nan] * (len(faces) - 1))}
+        if task.phase_turns is not None:
+            turn = np.zeros(len(task.faces))
+            turn[0] = st.slider_pose[2] - self.stage_heading0
+            out["turn"] = turn
+        return out
+
+    def _next_stage_guess(self) -> tuple[dict, float]:
+        """Warm start of stage i+1 from the followed plan's later phases (complementary)."""
+        plan = self.followed
+        old = list(dict.fromkeys(self.followed_task.faces))
+        new_task = self.stages[self.stage]
+        new = list(dict.fromkeys(new_task.faces))
+        cols = [0, 1, 2] + [3 + old.index(f) for f in new]
+        names = list(new_task.faces) if len(new_task.faces) > 1 else ["push"]
+        phases, durations = {}, {}
+        for old_ph, new_ph in zip(plan.phases[1:], names, strict=True):
+            vals = {"x": plan.x("x", old_ph)[:, cols]}
+            if "turn" in plan.kinds:
+                vals["turn"] = plan.x("turn", old_ph)[:, len(plan.phases) - len(names) :]
+            for name, kind in plan.kinds.items():
+                if kind in ("control", "algebraic") and not name.startswith("_"):
+                    vals[name] = (plan.u if kind == "control" else plan.y)(name, old_ph)
+            phases[new_ph] = vals
+            durations[new_ph] = plan.durations[old_ph]
+        return {"phases": phases, "durations": durations}, plan.stats.get("final_delta", 1e-8)
+
+    def __call__(self, st: SimState) -> PusherCommand:
+        """Pusher command at a control tick (re-planning when due)."""
+        t = st.t
+        if not self._primed:
+            # one untimed solve on the re-planning grid before the loop starts
+            self._primed = True
+            plan = self.rh.prime(t, self.measured_state(st))
+            if plan.success:
+                self._follow(plan, self.stages[0], t)
+        last = self.stage == len(self.stages) - 1
+        if not last and t >= self.phase_end - 1e-9:
+            if t < self.next_stage_start - 1e-9:
+                return self.ol(replace(st, t=t - self.ref_t0))  # relocating to the next face
+            self.stage += 1
+            self.stage_heading0 = float(st.slider_pose[2])
+            self._switch_guess = self._next_stage_guess()
+            self._next_replan = t  # re-plan right away on the new face
+        end = self.t_end if last else self.phase_end
+        if t >= self._next_replan - 1e-9 and end - t > self.opt.min_horizon:
+            self._next_replan = t + self.opt.replan_period
+            rec = self.rh.replan(t, self.measured_state(st))
+            if not rec.fallback and self.rh.plan_key == self.stage:
+                self._follow(self.rh.plan, self.stages[self.stage], t)
+        return self.ol(replace(st, t=t - self.ref_t0))
+
+    def summary(self) -> dict:
+        """replans, replan_time_median_s, replan_time_max_s, fallbacks, failed_solves."""
+        return self.rh.summary()
+
+
+def run_closed_loop(
+    task: PushTask,
+    scene: PushingScene,
+    nominal: Plan,
+    options: ClosedLoopOptions | None = None,
+    params: SliderParams | None = None,
+) -> tuple[Rollout, dict, PushMPC]:
+    """Roll the push out in MuJoCo under the re-planning controller.
+
+    Args:
+        task: the pushing task.
+        scene: the MuJoCo scene (it may differ from the planner's model, e.g. perturbed).
+        nominal: the nominal plan of the task.
+        options: controller settings.
+        params: the planner's slider parameters (default: the scene's).
+
+    Returns:
+        The rollout, the report (the fields of the open-loop ``sim`` report against the nominal
+        plan's goal, plus replans, replan_time_median_s, replan_time_max_s, fallbacks) and the
+        controller.
+    """
+    params = params or scene.params
+    opt = options or ClosedLoopOptions()
+    ctrl = PushMPC(task, params, nominal, opt)
+    ref = pusher_reference(nominal, task, params)
+    sim = PushingSim(scene)
+    sim.reset(ref.slider_pose[0], ref.pusher_xy[0])
+    rollout = sim.rollout(ctrl, ref.duration + opt.settle_s, control_period=opt.control_period)
+    report = replay_report(ref, rollout)
+    report.update(ctrl.summary())
+    report["control_rate_hz"] = 1.0 / opt.replan_period
+    report["horizon_intervals"] = opt.N
+    return rollout, report, ctrl

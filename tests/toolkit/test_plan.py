@@ -1,0 +1,72 @@
+"""Plan save/load round trips, atomic writes and refusal of foreign files."""
+
+import os
+
+import numpy as np
+import pytest
+
+from tasks.cartpole import problem as cartpole
+from toolkit.errors import PlanFileError, ProblemError
+from toolkit.plan import Plan
+from toolkit.solve import Solver
+
+
+@pytest.fixture(scope="module")
+def solved():
+    solver = Solver(cartpole.soft_walls("light"))
+    return solver, solver.solve()
+
+
+def test_plan_round_trips_through_npz(tmp_path, solved):
+    _, plan = solved
+    path = plan.save(tmp_path / "plan.npz")
+    back = Plan.load(path)
+    assert back.status == plan.status and back.phases == plan.phases
+    np.testing.assert_array_equal(back.x("q"), plan.x("q"))
+    np.testing.assert_array_equal(back.y("lam"), plan.y("lam"))
+    np.testing.assert_array_equal(back.t(), plan.t())
+    assert back.stats["homotopy_log"] == plan.stats["homotopy_log"]
+
+
+def test_a_loaded_plan_warm_starts_the_same_problem(tmp_path, solved):
+    solver, plan = solved
+    assert plan.success
+    back = Plan.load(plan.save(tmp_path / "p.npz"))
+    warm = solver.solve(guess=back)
+    assert warm.success
+    assert warm.stats["iterations"] < plan.stats["iterations"]
+
+
+def test_saving_over_an_existing_file_is_atomic(tmp_path, solved, monkeypatch):
+    _, plan = solved
+    path = plan.save(tmp_path / "keep.npz")
+    before = path.read_bytes()
+
+    def broken(*args, **kwargs):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(np, "savez_compressed", broken)
+    with pytest.raises(OSError):
+        plan.save(path)
+    assert path.read_bytes() == before
+    assert [p.name for p in tmp_path.iterdir()] == ["keep.npz"]
+
+
+def test_loading_a_file_that_is_not_a_plan_is_refused(tmp_path):
+    bad = tmp_path / "bad.npz"
+    np.savez(bad, x=np.zeros(3))
+    with pytest.raises(PlanFileError, match="not a plan"):
+        Plan.load(bad)
+    with pytest.raises(PlanFileError, match="not found"):
+        Plan.load(tmp_path / "missing.npz")
+    text = tmp_path / "text.npz"
+    text.write_text("hello")
+    with pytest.raises(PlanFileError):
+        Plan.load(text)
+    assert os.path.exists(text)
+
+
+def test_unknown_names_in_a_plan_are_reported(solved):
+    _, plan = solved
+    with pytest.raises(ProblemError, match="no state named 'nope'"):
+        plan.x("nope")

@@ -1,0 +1,369 @@
+"""Robots from MJCF or URDF: Pinocchio model, collision geometry and cached casadi dynamics."""
+
+from __future__ import annotations
+
+import difflib
+import os
+import xml.etree.ElementTree as ET
+from collections.abc import Sequence
+from pathlib import Path
+
+import casadi as ca
+import mujoco
+import numpy as np
+import pinocchio as pin
+
+from toolkit.errors import FrameError, ModelError, ShapeError
+from toolkit.robot.mujoco_check import compare_with_mujoco, repair_from_mujoco
+from toolkit.robot.rbd import RigidBodyTree
+from toolkit.robot.source import load_source, pinocchio_text, write_temp
+
+Array = np.ndarray | ca.SX | ca.MX
+
+
+def _is_symbolic(x: object) -> bool:
+    return isinstance(x, ca.SX | ca.MX)
+
+
+class Robot:
+    """A kinematic tree with casadi kinematics and dynamics (see toolkit.robot.rbd for conventions).
+
+    Every method takes numpy arrays (and returns numpy arrays) or casadi SX/MX column vectors
+    (and returns casadi expressions). q follows Pinocchio's convention (quaternions x, y, z, w;
+    continuous joints as cos, sin); v and a have size nv.
+
+    Attributes:
+        model: the pin.Model (after repair, for MJCF).
+        collision_model: pin.GeometryModel of the collision geometry, or None.
+        visual_model: pin.GeometryModel of the visual geometry, or None.
+        mj_model: MuJoCo's compiled model for MJCF robots, else None.
+        repairs: what from_mjcf changed in Pinocchio's model to agree with MuJoCo.
+    """
+
+    def __init__(
+        self,
+        model: pin.Model,
+        collision_model: pin.GeometryModel | None = None,
+        visual_model: pin.GeometryModel | None = None,
+        mj_model: mujoco.MjModel | None = None,
+        jit: bool = False,
+    ) -> None:
+        """Wrap a pin.Model (raises ModelError if it has unsupported joints).
+
+        Args:
+            model: the Pinocchio model.
+            collision_model: its collision geometry.
+            visual_model: its visual geometry.
+            mj_model: MuJoCo's model of the same MJCF.
+            jit: compile the casadi functions to C with the system compiler on first use.
+        """
+        self.model = model
+        self.collision_model = collision_model
+        self.visual_model = visual_model
+        self.mj_model = mj_model
+        self.repairs: list[str] = []
+        self.tree = RigidBodyTree(model)
+        self.jit = jit
+        self._functions: dict[str, ca.Function] = {}
+
+    # ------------------------------------------------------------------ loading
+
+    @classmethod
+    def from_mjcf(
+        cls,
+        source: str | os.PathLike,
+        *,
+        repair: bool = True,
+        base_dir: str | os.PathLike | None = None,
+        geometry: bool = True,
+        jit: bool = False,
+    ) -> Robot:
+        """Load an MJCF file or string and check it against MuJoCo's compiled model.
+
+        With repair, all top-level bodies are wrapped into one jointless root body and <frame>
+        elements become jointless bodies before Pinocchio parses the text (its parser keeps only
+        the first top-level body and drops bodies in frames), and inertias, joint limits, damping,
+        armature and gravity are copied from MuJoCo (Pinocchio ignores geom masses).
+
+        Args:
+            source: path to an MJCF file, or the MJCF text.
+            repair: repair what can be repaired; False only checks.
+            base_dir: directory for relative asset paths of an MJCF string (default: cwd).
+            geometry: also build the collision and visual geometry models.
+            jit: see Robot.
+
+        Raises:
+            ModelError: the file is missing, MuJoCo rejects it, or Pinocchio's model still
+                disagrees with MuJoCo's (the message lists every discrepancy).
+        """
+        src = load_source(source, base_dir)
+        try:
+            mj_model = mujoco.MjModel.from_xml_string(src.xml)
+        except ValueError as exc:
+            raise ModelError(
+                f"MuJoCo cannot compile {src.path or 'the MJCF string'}: {exc}"
+            ) from exc
+        if mj_model.nflex:
+            names = [
+                mujoco.mj_id2name(mj_model, mujoco.mjtObj.mjOBJ_FLEX, i) or f"#{i}"
+                for i in range(mj_model.nflex)
+            ]
+            raise ModelError(
+                f"{src.path or 'the MJCF string'} contains flex (deformable) objects "
+                f"{names}, which Pinocchio cannot represent; load the rigid parts from a "
+                "scene without them"
+            )
+        text = pinocchio_text(src.xml) if repair else src.xml
+        path, tmp = write_temp(text)
+        with tmp:
+            try:
+                model = pin.buildModelFromMJCF(str(path))
+                collision = visual = None
+                if geometry:
+                    collision = pin.buildGeomFromMJCF(model, str(path), pin.GeometryType.COLLISION)
+                    visual = pin.buildGeomFromMJCF(model, str(path), pin.GeometryType.VISUAL)
+            except (RuntimeError, ValueError) as exc:
+                raise ModelError(f"Pinocchio cannot read {src.path or 'the MJCF'}: {exc}") from exc
+        repairs = repair_from_mujoco(model, mj_model) if repair else []
+        problems = compare_with_mujoco(model, mj_model)
+        if problems:
+            what = src.path or "the MJCF string"
+            hint = "" if repair else " (repair=False)"
+            raise ModelError(
+                f"Pinocchio's model of {what}{hint} disagrees with MuJoCo's:\n- "
+                + "\n- ".join(problems)
+            )
+        robot = cls(model, collision, visual, mj_model, jit=jit)
+        robot.repairs = repairs
+        return robot
+
+    @classmethod
+    def from_urdf(
+        cls,
+        path: str | os.PathLike,
+        package_dirs: Sequence[str | os.PathLike] = (),
+        floating_base: bool = False,
+        lock_joints: Sequence[str] = (),
+        geometry: bool = True,
+        jit: bool = False,
+    ) -> Robot:
+        """Load a URDF with its collision and visual meshes.
+
+        Args:
+            path: the URDF file.
+            package_dirs: directories that contain the packages of package:// mesh paths.
+            floating_base: add a free-flyer root joint (q starts with x, y, z, qx, qy, qz, qw).
+            lock_joints: joints fixed at their neutral value (e.g. gripper fingers or mimic
+                joints, which this toolkit does not support).
+            geometry: also build the geometry models (meshes must then exist).
+            jit: see Robot.
+
+        Raises:
+            ModelError: the file or a mesh is missing, or a joint is unknown or unsupported.
+        """
+        path = Path(path)
+        if not path.is_file():
+            raise ModelError(f"URDF file not found: {path}")
+        dirs = [str(Path(d)) for d in package_dirs]
+        if geometry:
+            _check_meshes(path, dirs)
+        try:
+            if floating_base:
+                model = pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer())
+            else:
+                model = pin.buildModelFromUrdf(str(path))
+            collision = visual = None
+            if geometry:
+                collision = pin.buildGeomFromUrdf(
+                    model, str(path), pin.COLLISION, package_dirs=dirs
+                )
+                visual = pin.buildGeomFromUrdf(model, str(path), pin.VISUAL, package_dirs=dirs)
+        except (RuntimeError, ValueError) as exc:
+            raise ModelError(f"Pinocchio cannot read {path}: {exc}") from exc
+        if lock_joints:
+            missing = [n for n in lock_joints if not model.existJointName(n)]
+            if missing:
+                raise ModelError(f"cannot lock unknown joints {missing} of {path}")
+            ids = [model.getJointId(n) for n in lock_joints]
+            q0 = pin.neutral(model)
+            if geometry:
+                model, (collision, visual) = pin.buildReducedModel(
+                    model, [collision, visual], ids, q0
+                )
+            else:
+                model = pin.buildReducedModel(model, ids, q0)
+        return cls(model, collision, visual, None, jit=jit)
+
+    # ------------------------------------------------------------------ sizes and names
+
+    @property
+    def nq(self) -> int:
+        """Configuration size."""
+        return self.model.nq
+
+    @property
+    def nv(self) -> int:
+        """Velocity size."""
+        return self.model.nv
+
+    @property
+    def frame_names(self) -> list[str]:
+        """Names of all Pinocchio frames (bodies, joints, sites, ...)."""
+        return [f.name for f in self.model.frames]
+
+    def frame_id(self, name: str) -> int:
+        """Index of a frame; raises FrameError naming it and the closest known names.
+
+        When several frames share the name (an MJCF body and a site or geom of the same name),
+        the body frame wins, then operational frames (sites), then joint frames.
+        """
+        matches = [i for i, f in enumerate(self.model.frames) if f.name == name]
+        if not matches:
+            close = difflib.get_close_matches(name, self.frame_names, n=5, cutoff=0.4)
+            hint = f"; close names: {', '.join(close)}" if close else ""
+            raise FrameError(f"unknown frame '{name}'{hint}")
+        order = [pin.BODY, pin.OP_FRAME, pin.JOINT, pin.FIXED_JOINT]
+        rank = {t: k for k, t in enumerate(order)}
+        return min(matches, key=lambda i: rank.get(self.model.frames[i].type, len(order)))
+
+    def neutral(self) -> np.ndarray:
+        """Neutral configuration (zero angles, identity quaternions)."""
+        return pin.neutral(self.model)
+
+    def random_configuration(self) -> np.ndarray:
+        """Random configuration within the joint limits (which must be finite)."""
+        return pin.randomConfiguration(self.model)
+
+    # ------------------------------------------------------------------ casadi functions
+
+    def function(self, name: str) -> ca.Function:
+        """The cached casadi Function behind a method, for Function.map and code generation.
+
+        Names: "mass_matrix", "rnea", "forward_dynamics", "integrate", "difference",
+        "frame_placement:<frame>" (outputs R, p), "frame_jacobian:<frame>".
+        """
+        if name not in self._functions:
+            self._functions[name] = self._build(name)
+        return self._functions[name]
+
+    def _build(self, name: str) -> ca.Function:
+        q = ca.SX.sym("q", self.nq)
+        v = ca.SX.sym("v", self.nv)
+        a = ca.SX.sym("a", self.nv)
+        kind, _, frame = name.partition(":")
+        t = self.tree
+        if kind == "mass_matrix":
+            args, outs = [q], [t.crba(q)]
+        elif kind == "rnea":
+            args, outs = [q, v, a], [t.rnea(q, v, a)]
+        elif kind == "forward_dynamics":
+            args, outs = [q, v, a], [t.aba(q, v, a)]
+        elif kind == "integrate":
+            args, outs = [q, v], [t.integrate(q, v)]
+        elif kind == "difference":
+            q1 = ca.SX.sym("q1", self.nq)
+            args, outs = [q, q1], [t.difference(q, q1)]
+        elif kind == "frame_placement":
+            args, outs = [q], list(t.frame_placement(self.frame_id(frame), q))
+        elif kind == "frame_jacobian":
+            args, outs = [q], [t.frame_jacobian(self.frame_id(frame), q)]
+        else:
+            raise ModelError(f"unknown robot function '{name}'")
+        opts: dict = {"cse": True}
+        if self.jit:
+            opts.update({"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O2"]}})
+        fname = f"{kind}_f{self.frame_id(frame)}" if frame else kind
+        return ca.Function(fname, args, outs, opts)
+
+    def _call(self, name: str, args: Sequence[tuple[Array, int, str]]) -> list:
+        fn = self.function(name)  # unknown frames raise FrameError here, before shape checks
+        prepared, symbolic = [], False
+        for x, n, what in args:
+            if _is_symbolic(x):
+                if x.numel() != n:
+                    raise ShapeError(f"{what} has {x.numel()} elements, expected {n}")
+                prepared.append(ca.reshape(x, n, 1))
+                symbolic = True
+            else:
+                arr = np.asarray(x, dtype=float).reshape(-1)
+                if arr.size != n:
+                    raise ShapeError(f"{what} has {arr.size} elements, expected {n}")
+                prepared.append(arr)
+        out = fn(*prepared)
+        out = list(out) if isinstance(out, tuple | list) else [out]
+        if symbolic:
+            return out
+        res = []
+        for o in out:
+            arr = np.array(o)
+            res.append(arr.reshape(-1) if arr.shape[1] == 1 else arr)
+        return res
+
+    def frame_placement(self, name: str, q: Array) -> Array:
+        """Homogeneous 4 x 4 world placement of a frame (position in [m])."""
+        R, p = self._call(f"frame_placement:{name}", [(q, self.nq, "q")])
+        if _is_symbolic(R):
+            return ca.vertcat(ca.horzcat(R, p), ca.horzcat(0, 0, 0, 1))
+        return np.block([[R, p[:, None]], [np.zeros((1, 3)), np.ones((1, 1))]])
+
+    def frame_position(self, name: str, q: Array) -> Array:
+        """World position [m] of a frame's origin."""
+        return self._call(f"frame_placement:{name}", [(q, self.nq, "q")])[1]
+
+    def frame_pose(self, name: str, q: Array) -> tuple[Array, Array]:
+        """World position [m] and rotation matrix of a frame, from one evaluation."""
+        R, p = self._call(f"frame_placement:{name}", [(q, self.nq, "q")])
+        return p, R
+
+    def frame_rotation(self, name: str, q: Array) -> Array:
+        """World rotation matrix of a frame."""
+        return self._call(f"frame_placement:{name}", [(q, self.nq, "q")])[0]
+
+    def frame_jacobian(self, name: str, q: Array) -> Array:
+        """World-aligned 6 x nv Jacobian of a frame's origin (linear rows [m/s], then angular).
+
+        Equal to pin.getFrameJacobian(..., pin.LOCAL_WORLD_ALIGNED).
+        """
+        return self._call(f"frame_jacobian:{name}", [(q, self.nq, "q")])[0]
+
+    def mass_matrix(self, q: Array) -> Array:
+        """Joint-space mass matrix M(q) [kg] / [kg m^2], armature included."""
+        return self._call("mass_matrix", [(q, self.nq, "q")])[0]
+
+    def rnea(self, q: Array, v: Array, a: Array) -> Array:
+        """Inverse dynamics tau = M a + C v + g + armature * a + damping * v [N m] / [N]."""
+        return self._call("rnea", [(q, self.nq, "q"), (v, self.nv, "v"), (a, self.nv, "a")])[0]
+
+    def forward_dynamics(self, q: Array, v: Array, tau: Array) -> Array:
+        """Joint accelerations solving rnea(q, v, a) = tau (articulated-body algorithm)."""
+        args = [(q, self.nq, "q"), (v, self.nv, "v"), (tau, self.nv, "tau")]
+        return self._call("forward_dynamics", args)[0]
+
+    def integrate(self, q: Array, v: Array) -> Array:
+        """Configuration q (+) v reached by following velocity v for one second."""
+        return self._call("integrate", [(q, self.nq, "q"), (v, self.nv, "v")])[0]
+
+    def difference(self, q0: Array, q1: Array) -> Array:
+        """Velocity v with q0 (+) v = q1 (pin.difference)."""
+        return self._call("difference", [(q0, self.nq, "q0"), (q1, self.nq, "q1")])[0]
+
+
+def _check_meshes(path: Path, package_dirs: list[str]) -> None:
+    """Raise ModelError naming the first mesh of a URDF that cannot be found."""
+    try:
+        root = ET.parse(path).getroot()
+    except ET.ParseError as exc:
+        raise ModelError(f"URDF {path} is not valid XML: {exc}") from exc
+    for mesh in root.iter("mesh"):
+        fname = mesh.get("filename", "")
+        if fname.startswith("package://"):
+            rel = fname[len("package://") :]
+            candidates = [Path(d) / rel for d in package_dirs]
+            candidates += [path.parent / rel]
+        elif fname.startswith("file://"):
+            candidates = [Path(fname[len("file://") :])]
+        else:
+            candidates = [path.parent / fname]
+        if not any(c.is_file() for c in candidates):
+            where = f" (searched {', '.join(map(str, candidates))})"
+            raise ModelError(f"mesh '{fname}' of URDF {path} not found{where}")
