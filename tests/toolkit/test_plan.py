@@ -5,15 +5,14 @@ import os
 import numpy as np
 import pytest
 
-from tasks.cartpole import problem as cartpole
 from toolkit.errors import PlanFileError, ProblemError
 from toolkit.plan import Plan
 from toolkit.solve import Solver
 
 
 @pytest.fixture(scope="module")
-def solved():
-    solver = Solver(cartpole.soft_walls("light"))
+def solved(cartpole):
+    solver = Solver(cartpole.soft_walls())
     return solver, solver.solve()
 
 

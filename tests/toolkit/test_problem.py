@@ -86,9 +86,7 @@ def test_radau_and_implicit_euler_agree_on_the_double_integrator():
 
 
 @pytest.mark.parametrize("duals", [False, True])
-def test_warm_start_from_a_plan_converges_in_fewer_iterations_and_same_result(duals):
-    from tasks.cartpole import problem as cartpole
-
+def test_warm_start_from_a_plan_converges_in_fewer_iterations_and_same_result(cartpole, duals):
     solver = Solver(cartpole.swing_up(), SolveOptions(warm_start_duals=duals))
     cold = solver.solve()
     warm = solver.solve(guess=cold)

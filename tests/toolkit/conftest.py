@@ -1,0 +1,126 @@
+"""Small problems the toolkit tests share: a cart-pole written inline (no task package)."""
+
+from __future__ import annotations
+
+import dataclasses
+from types import SimpleNamespace
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from toolkit.problem import Problem
+
+GRAVITY = 9.81  # [m/s²]
+
+
+@dataclasses.dataclass(frozen=True)
+class CartPole:
+    """Cart-pole constants, θ = 0 hanging down; a point mass at the pole tip.
+
+    Attributes:
+        mc: Cart mass [kg].
+        mp: Pole (tip) mass [kg].
+        l: Pole length, pivot to tip [m].
+        u_max: Bound on the horizontal force on the cart [N].
+        x_max: Bound on the cart position [m].
+    """
+
+    mc: float = 1.0
+    mp: float = 1.0
+    l: float = 0.75  # noqa: E741
+    u_max: float = 20.0
+    x_max: float = 2.0
+
+
+def mass_matrix_rhs(q, v, u, par: CartPole):
+    """M(q) and rhs with M v̇ = rhs for q = (x, θ) (casadi or numpy inputs)."""
+    c, s = ca.cos(q[1]), ca.sin(q[1])
+    m = ca.vertcat(
+        ca.horzcat(par.mc + par.mp, par.mp * par.l * c),
+        ca.horzcat(par.mp * par.l * c, par.mp * par.l**2),
+    )
+    rhs = ca.vertcat(u + par.mp * par.l * s * v[1] ** 2, -par.mp * GRAVITY * par.l * s)
+    return m, rhs
+
+
+def f_numpy(x: np.ndarray, u: float, par: CartPole) -> np.ndarray:
+    """ẋ of the cart-pole for x = (x, θ, ẋ, θ̇), numpy (the "real" system of the MPC tests)."""
+    th, w = x[1], x[3]
+    c, s = np.cos(th), np.sin(th)
+    m = np.array([[par.mc + par.mp, par.mp * par.l * c], [par.mp * par.l * c, par.mp * par.l**2]])
+    rhs = np.array([u + par.mp * par.l * s * w**2, -par.mp * GRAVITY * par.l * s])
+    return np.concatenate([x[2:], np.linalg.solve(m, rhs)])
+
+
+def _base(name: str, par: CartPole):
+    prob = Problem(name)
+    q = prob.state("q", 2, lb=[-par.x_max, -np.inf], ub=[par.x_max, np.inf], initial=[0.0, 0.0])
+    v = prob.state("v", 2, initial=[0.0, 0.0])
+    u = prob.control("u", 1, lb=-par.u_max, ub=par.u_max)
+    return prob, q, v, u
+
+
+def swing_up(
+    N: int = 100,
+    dt: float = 0.033,
+    par: CartPole | None = None,
+    scheme: str = "implicit_euler",
+    horizon_constant: bool = False,
+) -> Problem:
+    """Swing up from (0, 0) to (0, π) at rest in N·dt seconds, minimising ∫u² dt.
+
+    With ``horizon_constant`` the duration is the constant "H" (default N·dt).
+    """
+    par = par or CartPole()
+    prob, q, v, u = _base("swing_up", par)
+    m, rhs = mass_matrix_rhs(q, v, u, par)
+    duration = prob.constant("H", 1, value=N * dt) if horizon_constant else N * dt
+    ph = prob.phase("swing", N=N, duration=duration, scheme=scheme)
+    ph.ode(q, v)
+    ph.dae(m @ prob.der(v) - rhs)
+    ph.running_cost(u**2)
+    prob.final_state(q, [0.0, np.pi])
+    prob.final_state(v, [0.0, 0.0])
+    return prob
+
+
+#: A light cart-pole between soft walls (REFERENCE.md's second LCS set).
+LIGHT = CartPole(mc=1.0, mp=0.1, l=0.5, u_max=20.0, x_max=0.3)
+WALL_D, WALL_K = 0.15, 10.0  # wall distance [m], stiffness [N/m]
+
+
+def soft_walls(N: int = 100, dt: float = 0.033) -> Problem:
+    """Swing-up between walls at ±0.15 m acting on the pole tip as one-sided springs.
+
+    Per wall ``0 <= λ ⊥ s >= 0`` with ``s = gap + λ/k``: λ = k · penetration past the wall.
+    """
+    par = LIGHT
+    prob, q, v, u = _base("soft_walls", par)
+    lam = prob.algebraic("lam", 2, lb=0.0, ub=np.inf)  # right, left wall force [N]
+    s = prob.algebraic("s", 2, lb=0.0, ub=np.inf)  # gap + λ/k [m]
+    m, rhs = mass_matrix_rhs(q, v, u, par)
+    tip = q[0] + par.l * ca.sin(q[1])
+    gap = ca.vertcat(WALL_D - tip, tip + WALL_D)
+    jac = ca.horzcat(1, par.l * ca.cos(q[1]))  # d tip / dq
+    ph = prob.phase("swing", N=N, duration=N * dt)
+    ph.ode(q, v)
+    ph.dae(m @ prob.der(v) - rhs - jac.T * (lam[1] - lam[0]))
+    ph.equation(s - gap - lam / WALL_K)
+    ph.complementarity(("lam", "lower"), ("s", "lower"))
+    ph.running_cost(u**2)
+    prob.final_state(q, [0.0, np.pi])
+    prob.final_state(v, [0.0, 0.0])
+    return prob
+
+
+@pytest.fixture(scope="session")
+def cartpole() -> SimpleNamespace:
+    """The inline cart-pole: params type, builders, casadi and numpy dynamics."""
+    return SimpleNamespace(
+        Params=CartPole,
+        swing_up=swing_up,
+        soft_walls=soft_walls,
+        mass_matrix_rhs=mass_matrix_rhs,
+        f=f_numpy,
+    )
