@@ -62,7 +62,7 @@ class LinearFeedback:
         T = np.array([plan.durations[ph.name] for ph in tr.problem.phases])
         t_start = 0.0
         for idx, ph in enumerate(tr.problem.phases):
-            step = tr._step_function(ph, idx)
+            step = tr.step_function(ph, idx)
             x0, x1, xc, y, u, p, c, s0, s1, Ts, t0 = step.sx_in()
             dyn, eq, _, a, b, _ = step(x0, x1, xc, y, u, p, c, s0, s1, Ts, t0)
             G = ca.vertcat(dyn, eq)

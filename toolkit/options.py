@@ -1,0 +1,103 @@
+"""Solve options (relaxation, homotopy, Ipopt) and the Ipopt option set of one NLP."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from toolkit.complementarity import Homotopy, normalize_reformulation
+from toolkit.errors import SolverOptionError
+
+USABLE_LINEAR_SOLVERS = ("mumps", "spral")
+"""Ipopt linear solvers that work in casadi's wheel."""
+_REFUSED = {
+    "pardiso": "crashes the process (segmentation fault) in this casadi/Ipopt build",
+    "pardisomkl": "is not built into this Ipopt",
+    "ma27": "is not available (HSL is not shipped with casadi's wheel)",
+    "ma57": "is not available (HSL is not shipped with casadi's wheel)",
+    "ma77": "is not available (HSL is not shipped with casadi's wheel)",
+    "ma86": "is not available (HSL is not shipped with casadi's wheel)",
+    "ma97": "is not available (HSL is not shipped with casadi's wheel)",
+    "wsmp": "is not built into this Ipopt",
+}
+
+
+@dataclass
+class SolveOptions:
+    """Options of a solve.
+
+    Attributes:
+        reformulation: complementarity relaxation: "per_pair" (2a, α·a·b <= δ for every pair),
+            "per_step" (2b, Σ α·a·b <= δ per grid point) or "penalty" (cost += w/δ · Σ a·b).
+        homotopy: δ schedule (see :class:`~toolkit.complementarity.Homotopy`).
+        ipopt: Ipopt options passed through (e.g. {"max_iter": 500, "linear_solver": "spral"}).
+        expand: expand the MX graph to SX for fast evaluation (recommended).
+        warm_start_duals: warm start the multipliers too (a second Ipopt instance with
+            ``warm_start_init_point``) when a previous solution is available.
+        progress: callable receiving one dict per homotopy step (delta, status, iterations,
+            residual, time_s), e.g. to print progress.
+        verbose: print Ipopt's own output.
+    """
+
+    reformulation: str = "per_pair"
+    homotopy: Homotopy = field(default_factory=Homotopy)
+    ipopt: dict = field(default_factory=dict)
+    expand: bool = True
+    warm_start_duals: bool = False
+    progress: Callable[[dict], None] | None = None
+    verbose: bool = False
+
+    def __post_init__(self):
+        self.reformulation = normalize_reformulation(self.reformulation)
+        if not isinstance(self.homotopy, Homotopy):
+            raise SolverOptionError("homotopy must be a toolkit.Homotopy")
+        if not isinstance(self.ipopt, dict):
+            raise SolverOptionError("ipopt options must be a dict")
+        ls = self.ipopt.get("linear_solver", "mumps")
+        if str(ls).lower() in _REFUSED:
+            raise SolverOptionError(
+                f"Ipopt linear solver '{ls}' {_REFUSED[str(ls).lower()]}; "
+                f"use one of {USABLE_LINEAR_SOLVERS}"
+            )
+        if str(ls).lower() not in USABLE_LINEAR_SOLVERS:
+            raise SolverOptionError(
+                f"unknown Ipopt linear solver '{ls}'; use one of {USABLE_LINEAR_SOLVERS}"
+            )
+        for key in self.ipopt:
+            if not isinstance(key, str) or not key.replace("_", "").isalnum():
+                raise SolverOptionError(f"malformed Ipopt option name {key!r}")
+
+
+def ipopt_options(options: SolveOptions, has_externals: bool, has_pairs: bool, warm: bool) -> dict:
+    """Ipopt options of one NLP: the toolkit's defaults, then ``options.ipopt`` on top.
+
+    Args:
+        options: The solve options.
+        has_externals: The NLP calls external Functions (e.g. Coal callbacks; inexact
+            Hessians).
+        has_pairs: The NLP has complementarity pairs.
+        warm: Options of the dual warm-start instance (``warm_start_init_point``).
+
+    Returns:
+        The dict for casadi's ``nlpsol(..., {"ipopt": ...})``.
+    """
+    ip = {
+        "print_level": 5 if options.verbose else 0,
+        "sb": "yes",
+        "linear_solver": "mumps",
+    }
+    if not has_externals:
+        # measured on the benchmark tasks: 1.2-4x fewer iterations than "monotone"; with
+        # external functions (inexact Hessians, e.g. Coal callbacks) it can stall.
+        ip["mu_strategy"] = "adaptive"
+    if has_pairs:
+        # a·b <= δ with δ down to 1e-12 needs a tighter feasibility tolerance than
+        # Ipopt's default (1e-4) or "solved" iterates violate the relaxation.
+        ip["constr_viol_tol"] = 1e-10
+    ip.update(options.ipopt)
+    if warm:
+        ip.setdefault("warm_start_init_point", "yes")
+        ip.setdefault("warm_start_bound_push", 1e-6)
+        ip.setdefault("warm_start_mult_bound_push", 1e-6)
+        ip.setdefault("mu_init", 1e-4)
+    return ip
