@@ -1,4 +1,4 @@
-"""Shared helpers of toolkit.viz: the VizError class, colours (atomic writes from fileio)."""
+"""Shared helpers of toolkit.viz: the VizError class, the scene root, colours, path names."""
 
 from __future__ import annotations
 
@@ -7,7 +7,10 @@ from collections.abc import Sequence
 from toolkit.errors import ToolkitError
 from toolkit.fileio import atomic_write, atomic_write_bytes
 
-__all__ = ["VizError", "atomic_write", "atomic_write_bytes", "rgb_to_int", "safe_name"]
+__all__ = ["ROOT", "VizError", "atomic_write", "atomic_write_bytes", "rgb_to_int", "safe_name"]
+
+ROOT = "scene"
+"""Meshcat path of the drawn scene under ``/meshcat``."""
 
 
 class VizError(ToolkitError):

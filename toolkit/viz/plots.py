@@ -133,41 +133,13 @@ def time_series_figure(
     axes = fig.subplots(n_panels, 1, squeeze=False)[:, 0]
     time_axes = list(axes[: len(series)])
     for ax, (name, panel) in zip(time_axes, series.items(), strict=False):
-        curves = panel if isinstance(panel, Mapping) else {"": panel}
-        for li, (label, value) in enumerate(curves.items()):
-            tt, y = _curve(f"{name}/{label}" if label else name, value, tg)
-            style = {"ls": _LINESTYLES[li % len(_LINESTYLES)]}
-            cols = (labels or {}).get(name)
-            if cols is not None and len(cols) != y.shape[1]:
-                raise DataError(f"{len(cols)} labels for {y.shape[1]} columns of {name!r}")
-            for j in range(y.shape[1]):
-                col = cols[j] if cols is not None else (f"[{j}]" if y.shape[1] > 1 else "")
-                lab = " ".join(s for s in (label, col) if s) or None
-                style["color"] = f"C{j % 10}" if len(curves) > 1 else None
-                if name in steps:
-                    ax.step(tt, y[:, j], where="pre", label=lab, **style)
-                else:
-                    ax.plot(tt, y[:, j], label=lab, **style)
-        ax.set_ylabel(name)
-        ax.grid(True, alpha=0.3)
-        if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize="small", loc="best")
+        _draw_panel(ax, name, panel, tg, (labels or {}).get(name), name in steps)
     if rp is not None:
         for ax in time_axes:
             for tr in rp:
                 ax.axvline(tr, color="0.5", lw=0.6, ls=":")
         ax = axes[len(series)]
-        if replan_values is not None:
-            v = np.asarray(replan_values, dtype=float).ravel()
-            if v.shape != rp.shape:
-                raise DataError(f"{v.size} re-plan values for {rp.size} re-plan times")
-            ax.stem(rp, v)
-            ax.set_ylabel(replan_label)
-        else:
-            ax.eventplot([rp], colors="tab:purple")
-            ax.set_yticks([])
-            ax.set_ylabel("re-plans")
-        ax.grid(True, alpha=0.3)
+        _draw_replans(ax, rp, replan_values, replan_label)
         time_axes.append(ax)
     if time_axes:
         time_axes[-1].set_xlabel("t [s]" if tg is not None or rp is not None else "sample")
@@ -179,6 +151,43 @@ def time_series_figure(
         fig.suptitle(title)
     fig.tight_layout()
     return fig
+
+
+def _draw_panel(ax, name: str, panel: Panel, tg, cols, step: bool) -> None:
+    """One time-series panel: every curve of ``panel``, one line per column."""
+    curves = panel if isinstance(panel, Mapping) else {"": panel}
+    for li, (label, value) in enumerate(curves.items()):
+        tt, y = _curve(f"{name}/{label}" if label else name, value, tg)
+        style = {"ls": _LINESTYLES[li % len(_LINESTYLES)]}
+        if cols is not None and len(cols) != y.shape[1]:
+            raise DataError(f"{len(cols)} labels for {y.shape[1]} columns of {name!r}")
+        for j in range(y.shape[1]):
+            col = cols[j] if cols is not None else (f"[{j}]" if y.shape[1] > 1 else "")
+            lab = " ".join(s for s in (label, col) if s) or None
+            style["color"] = f"C{j % 10}" if len(curves) > 1 else None
+            if step:
+                ax.step(tt, y[:, j], where="pre", label=lab, **style)
+            else:
+                ax.plot(tt, y[:, j], label=lab, **style)
+    ax.set_ylabel(name)
+    ax.grid(True, alpha=0.3)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize="small", loc="best")
+
+
+def _draw_replans(ax, rp: np.ndarray, values, label: str) -> None:
+    """The re-plan panel: a stem per re-plan value, or the re-plan instants as events."""
+    if values is not None:
+        v = np.asarray(values, dtype=float).ravel()
+        if v.shape != rp.shape:
+            raise DataError(f"{v.size} re-plan values for {rp.size} re-plan times")
+        ax.stem(rp, v)
+        ax.set_ylabel(label)
+    else:
+        ax.eventplot([rp], colors="tab:purple")
+        ax.set_yticks([])
+        ax.set_ylabel("re-plans")
+    ax.grid(True, alpha=0.3)
 
 
 def save_figure(fig: Figure, path: str | os.PathLike, dpi: int = 120) -> Path:
