@@ -4,10 +4,8 @@ from __future__ import annotations
 
 import argparse
 import importlib.metadata
-import json
 import shutil
 import statistics
-import sys
 import time
 from pathlib import Path
 
@@ -15,9 +13,10 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 
+from toolkit.fileio import write_json
+from toolkit.robot.model import Robot
+
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-from toolkit.robot.model import Robot  # noqa: E402
 
 FINGERS = ["panda_finger_joint1", "panda_finger_joint2"]
 
@@ -102,8 +101,6 @@ if __name__ == "__main__":
     res = run(args.n, args.repeats)
     out_dir = ROOT / "out" / "benchmark"
     out_dir.mkdir(parents=True, exist_ok=True)
-    tmp = out_dir / "rbd.json.tmp"
-    tmp.write_text(json.dumps(res, indent=2))
-    tmp.replace(out_dir / "rbd.json")
+    write_json(out_dir / "rbd.json", res)
     for key, value in res.items():
         print(f"{key:28s} {value:.3f}" if isinstance(value, float) else f"{key:28s} {value}")

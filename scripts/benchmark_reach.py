@@ -2,28 +2,27 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import statistics
-import sys
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from tasks.reach import problem as reach  # noqa: E402
+from tasks.reach import FORMULATIONS, SCENARIOS, load_model, plan
+from tasks.reach.validate import replay
 
 REPEATS = 3
 
 
 def run() -> dict:
     """Median Ipopt solve time [s] of each formulation over 3 solves (build excluded)."""
-    setup = reach.build("two_boxes")
-    out = {"scenario": "two_boxes", "N": setup.scenario.N, "target_s": 2.0}
-    for f in reach.FORMULATIONS:
-        runs = [reach.solve(setup, f) for _ in range(REPEATS)]
-        times = [t for _, t in runs]
-        p = runs[-1][0]
-        _, sim = reach.replay(setup, p)
+    base = SCENARIOS["two_boxes"]
+    model = load_model(base)
+    out = {"scenario": "two_boxes", "N": base.N, "target_s": 2.0}
+    for f in FORMULATIONS:
+        sc = dataclasses.replace(base, formulation=f)
+        runs = [plan(sc, model) for _ in range(REPEATS)]
+        times = [p.stats["total_solve_time_s"] for p in runs]
+        p = runs[-1]
+        _, sim = replay(p, sc, model)
         out[f] = {
             "status": p.status,
             "solve_time_s": statistics.median(times),

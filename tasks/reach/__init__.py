@@ -1,1 +1,18 @@
-"""The reach task."""
+"""The reach task: a planar 3-link arm from A to B around boxes with minimum joint-torque effort."""
+
+from tasks.reach.model import ReachModel, load_model
+from tasks.reach.problem import build
+from tasks.reach.scenarios import FORMULATIONS, SCENARIOS, Scenario
+from tasks.reach.solve import plan
+from tasks.reach.validate import validate
+
+__all__ = [
+    "FORMULATIONS",
+    "SCENARIOS",
+    "ReachModel",
+    "Scenario",
+    "build",
+    "load_model",
+    "plan",
+    "validate",
+]

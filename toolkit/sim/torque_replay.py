@@ -80,6 +80,70 @@ def _geom_ids(m: mujoco.MjModel, pairs: Sequence[tuple[str, str]]) -> list[tuple
     return ids
 
 
+def _plan_arrays(m: mujoco.MjModel, times, q, v, tau) -> tuple[np.ndarray, ...]:
+    """The plan as float arrays (t, Q, V, U), checked against each other and the model."""
+    t = np.asarray(times, dtype=float).ravel()
+    Q, V, U = (np.asarray(a, dtype=float) for a in (q, v, tau))
+    K = t.size - 1
+    if K < 1 or np.any(np.diff(t) <= 0):
+        raise SimulationError("times must be increasing with at least 2 nodes")
+    if Q.shape != (K + 1, m.nv) or V.shape != (K + 1, m.nv) or U.shape != (K, m.nv):
+        raise SimulationError(
+            f"shapes q {Q.shape}, v {V.shape}, tau {U.shape} do not fit {K + 1} nodes, nv {m.nv}"
+        )
+    if m.nq != m.nv:
+        raise SimulationError("torque replay supports hinge/slide joints only (nq == nv)")
+    if int(m.opt.integrator) == int(mujoco.mjtIntegrator.mjINT_RK4):
+        raise SimulationError("torque replay steps with mj_step1/mj_step2, which RK4 cannot do")
+    return t, Q, V, U
+
+
+class _Watch:
+    """MuJoCo distances and contacts of watched geom pairs, recorded step by step."""
+
+    def __init__(self, m: mujoco.MjModel, pairs: Sequence[tuple[str, str]], steps: int,
+                 distmax: float):  # fmt: skip
+        self.m, self.distmax = m, distmax
+        self.ids = _geom_ids(m, pairs)
+        self.dist = {f"{a}|{b}": np.zeros(steps) for a, b in pairs}
+        self.sorted = np.sort(np.array(self.ids, dtype=int).reshape(-1, 2), axis=1)
+        self.contacts = 0
+        self._fromto = np.zeros(6)
+
+    def record(self, d: mujoco.MjData, s: int) -> None:
+        """Distances of every pair at step s, and whether one of them is in contact."""
+        for (i1, i2), rec in zip(self.ids, self.dist.values(), strict=True):
+            rec[s] = mujoco.mj_geomDistance(self.m, d, i1, i2, self.distmax, self._fromto)
+        if d.ncon and len(self.sorted):
+            g = np.sort(np.column_stack([d.contact.geom1, d.contact.geom2]), axis=1)
+            self.contacts += bool((g[:, None, :] == self.sorted[None]).all(-1).any())
+
+
+class _Controller:
+    """Feed-forward torque of the current interval plus M(q)-scaled PD on the references."""
+
+    def __init__(self, m: mujoco.MjModel, kp, kd):
+        self.m = m
+        self.dofs, self.gears = _actuator_map(m)
+        self.kp = np.broadcast_to(kp, (m.nv,)).astype(float)
+        self.kd = np.broadcast_to(kd, (m.nv,)).astype(float)
+        self.lo = np.where(m.actuator_ctrllimited, m.actuator_ctrlrange[:, 0], -np.inf)
+        self.hi = np.where(m.actuator_ctrllimited, m.actuator_ctrlrange[:, 1], np.inf)
+        self._M = np.zeros((m.nv, m.nv))
+        self.clipped = 0
+
+    def apply(self, d: mujoco.MjData, ff: np.ndarray, qr: np.ndarray, vr: np.ndarray):
+        """Set ``d.ctrl`` (clipped to the control range); returns the applied joint torques."""
+        mujoco.mj_fullM(self.m, d, self._M)
+        cmd = ff + self._M @ (self.kp * (qr - d.qpos) + self.kd * (vr - d.qvel))
+        ctrl = cmd[self.dofs] / self.gears
+        self.clipped += bool(np.any((ctrl < self.lo) | (ctrl > self.hi)))
+        d.ctrl[:] = np.clip(ctrl, self.lo, self.hi)
+        applied = np.zeros(self.m.nv)
+        applied[self.dofs] = d.ctrl * self.gears
+        return applied
+
+
 def replay_torques(
     model: mujoco.MjModel,
     times: np.ndarray,
@@ -100,12 +164,15 @@ def replay_torques(
     torque is ``tau_k + M(q) (kp (q_ref − q) + kd (v_ref − v))``, with q_ref, v_ref interpolated
     linearly between nodes and M(q) MuJoCo's joint-space mass matrix, clipped to the actuators'
     control range. Scaling the PD by M(q) gives every joint the same error dynamics
-    (ω = √kp, ζ = kd / (2√kp)); fixed torque gains either do nothing on the heavy proximal
-    joint or make the light distal joint unstable with MuJoCo's explicit control at 2 ms.
+    (ω = √kp, ζ = kd / (2√kp)); fixed torque gains either do nothing on a heavy proximal
+    joint or make a light distal joint unstable with MuJoCo's explicit control at 2 ms.
     After the plan, the last node is held for ``settle`` seconds with no feed-forward.
+    Each step runs ``mj_step1`` first, so M(q), the watched distances and the contacts are
+    those of the current state (not of the previous one, as straight after ``mj_step``), then
+    sets the controls and integrates with ``mj_step2`` (Euler and implicit integrators).
 
     Args:
-        model: MuJoCo model (one motor per dof, e.g. models/arm3); q, v as its qpos, qvel.
+        model: MuJoCo model (one motor per dof); q, v as its qpos, qvel.
         times: (K+1,) node times [s].
         q: (K+1, nv) planned joint positions [rad].
         v: (K+1, nv) planned joint velocities [rad/s].
@@ -117,69 +184,38 @@ def replay_torques(
         distmax: distances beyond this are reported as this value [m].
 
     Raises:
-        SimulationError: wrong shapes, unsupported actuators, unknown geoms, or divergence.
+        SimulationError: wrong shapes, unsupported actuators or integrator (RK4), unknown
+            geoms, or divergence.
     """
     m = model
-    t = np.asarray(times, dtype=float).ravel()
-    Q, V, U = (np.asarray(a, dtype=float) for a in (q, v, tau))
+    t, Q, V, U = _plan_arrays(m, times, q, v, tau)
     K = t.size - 1
-    if K < 1 or np.any(np.diff(t) <= 0):
-        raise SimulationError("times must be increasing with at least 2 nodes")
-    if Q.shape != (K + 1, m.nv) or V.shape != (K + 1, m.nv) or U.shape != (K, m.nv):
-        raise SimulationError(
-            f"shapes q {Q.shape}, v {V.shape}, tau {U.shape} do not fit {K + 1} nodes, nv {m.nv}"
-        )
-    if m.nq != m.nv:
-        raise SimulationError("torque replay supports hinge/slide joints only (nq == nv)")
-    dofs, gears = _actuator_map(m)
-    kp_, kd_ = (
-        np.broadcast_to(kp, (m.nv,)).astype(float),
-        np.broadcast_to(kd, (m.nv,)).astype(float),
-    )
-    lo = np.where(m.actuator_ctrllimited, m.actuator_ctrlrange[:, 0], -np.inf)
-    hi = np.where(m.actuator_ctrllimited, m.actuator_ctrlrange[:, 1], np.inf)
-    ids = _geom_ids(m, watch)
-    keys = [f"{a}|{b}" for a, b in watch]
-    d = mujoco.MjData(m)
-    d.qpos[:], d.qvel[:] = Q[0], V[0]
-    mujoco.mj_forward(m, d)
+    ctl = _Controller(m, kp, kd)
     dt, T = m.opt.timestep, t[-1] - t[0]
     steps = int(round((T + settle) / dt)) + 1
+    watched = _Watch(m, watch, steps, distmax)
+    d = mujoco.MjData(m)
+    d.qpos[:], d.qvel[:] = Q[0], V[0]
     rec = {k: np.zeros((steps, m.nv)) for k in ("qpos", "qvel", "q_ref", "tau", "tau_ff")}
-    dist = {k: np.zeros(steps) for k in keys}
-    fromto = np.zeros(6)
-    M = np.zeros((m.nv, m.nv))
-    contacts = clipped = 0
-    watched = np.sort(np.array(ids, dtype=int).reshape(-1, 2), axis=1)
     # references on the step times, once (np.interp per joint per step dominated the loop)
     tps = np.minimum(np.arange(steps) * dt, T) + t[0]
     Q_ref = np.column_stack([np.interp(tps, t, Q[:, j]) for j in range(m.nv)])
     V_ref = np.column_stack([np.interp(tps, t, V[:, j]) for j in range(m.nv)])
+    zero = np.zeros(m.nv)
     for s in range(steps):
-        ts, tp = s * dt, tps[s]
-        qr = Q_ref[s]
-        vr = V_ref[s] if ts < T else np.zeros(m.nv)
-        k = min(int(np.searchsorted(t, tp, side="right")) - 1, K - 1)
-        ff = U[k] if ts < T else np.zeros(m.nv)
-        mujoco.mj_fullM(m, d, M)
-        cmd = ff + M @ (kp_ * (qr - d.qpos) + kd_ * (vr - d.qvel))
-        ctrl = cmd[dofs] / gears
-        clipped += bool(np.any((ctrl < lo) | (ctrl > hi)))
-        d.ctrl[:] = np.clip(ctrl, lo, hi)
-        for i, key in enumerate(keys):
-            dist[key][s] = mujoco.mj_geomDistance(m, d, ids[i][0], ids[i][1], distmax, fromto)
-        if d.ncon and len(watched):
-            g = np.sort(np.column_stack([d.contact.geom1, d.contact.geom2]), axis=1)
-            contacts += bool((g[:, None, :] == watched[None]).all(-1).any())
-        applied = np.zeros(m.nv)
-        applied[dofs] = d.ctrl * gears
-        for name, val in (("qpos", d.qpos), ("qvel", d.qvel), ("q_ref", qr), ("tau", applied),
-                          ("tau_ff", ff)):  # fmt: skip
+        mujoco.mj_step1(m, d)  # kinematics, M(q) and contacts of the current state
+        ts = s * dt
+        k = min(int(np.searchsorted(t, tps[s], side="right")) - 1, K - 1)
+        ff, vr = (U[k], V_ref[s]) if ts < T else (zero, zero)
+        applied = ctl.apply(d, ff, Q_ref[s], vr)
+        watched.record(d, s)
+        for name, val in (("qpos", d.qpos), ("qvel", d.qvel), ("q_ref", Q_ref[s]),
+                          ("tau", applied), ("tau_ff", ff)):  # fmt: skip
             rec[name][s] = val
-        mujoco.mj_step(m, d)
+        mujoco.mj_step2(m, d)
         if not np.all(np.isfinite(d.qpos)):
             raise SimulationError(f"MuJoCo diverged at t = {ts:.3f} s")
     return TorqueRollout(
         np.arange(steps) * dt, rec["qpos"], rec["qvel"], rec["q_ref"], rec["tau"], rec["tau_ff"],
-        dist, contacts, clipped,
+        watched.dist, watched.contacts, ctl.clipped,
     )  # fmt: skip

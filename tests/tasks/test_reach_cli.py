@@ -1,0 +1,46 @@
+"""The reach runner: report, plan, playback and plots written; bad input is one error line."""
+
+import json
+
+import pytest
+
+from tasks.reach.cli import main
+from toolkit.plan import Plan
+from toolkit.viz.session import read_html_commands
+
+
+def test_the_runner_writes_report_plan_html_and_plots(tmp_path, capsys):
+    assert main(["--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "reach/two_boxes (signed_distance): solved" in out and "MuJoCo: final ee error" in out
+    r = json.loads((tmp_path / "report.json").read_text())
+    keys = ("task", "scenario", "formulation", "status", "solve_time_s", "build_time_s",
+            "iterations", "homotopy_steps", "max_dynamics_defect",
+            "max_complementarity_residual", "min_clearance_m", "objective", "start_xy",
+            "goal_xy", "planned_margin_m", "audit", "sim")  # fmt: skip
+    assert list(r) == list(keys)
+    assert r["status"] == "solved" and r["min_clearance_m"] >= 0
+    for key in ("final_position_error_m", "rms_position_error_m", "max_penetration_m"):
+        assert key in r["sim"]
+    saved = Plan.load(tmp_path / "plan.npz")
+    assert saved.meta["task"] == "reach" and saved.x("q").shape == (41, 3)
+    for f in ("plan.npz", "playback.html", "plots.png"):
+        assert (tmp_path / f).stat().st_size > 1000
+    paths = {c.get("path", "") for c in read_html_commands(tmp_path / "playback.html")}
+    for name in ("obstacle_1", "obstacle_2", "link3", "ghosts/plan"):
+        assert any(name in p for p in paths), name
+
+
+def test_an_unwritable_output_path_is_one_error_line_and_exit_2(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a directory")
+    assert main(["--out", str(blocker / "sub")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error:")
+
+
+def test_an_unknown_scenario_exits_2_naming_the_choices(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["--scenario", "nowhere"])
+    assert exc.value.code == 2
+    assert "two_boxes" in capsys.readouterr().err
