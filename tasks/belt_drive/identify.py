@@ -2,13 +2,21 @@
 
 from __future__ import annotations
 
+import copy
+import math
 from dataclasses import asdict, dataclass
 
 import mujoco
 import numpy as np
 
-from tasks.belt_drive.scene import BeltLayout, scene_xml
 from toolkit.errors import ProblemError, SimulationError
+
+#: Duration of the first (settling) pull and of each later steady stage [s].
+SETTLE_S, STAGE_S = 3.0, 1.0
+#: Averaging window of a steady stage [s] and the observation window of the step response [s].
+AVERAGE_S, RISE_S = 0.2, 0.3
+#: Velocity decay per step while settling (damps the belt's oscillation, not its length).
+SETTLE_DAMPING = 0.98
 
 
 @dataclass(frozen=True)
@@ -42,13 +50,48 @@ class KeypointBeltParams:
         return asdict(self)
 
 
-def _length(data: mujoco.MjData) -> float:
+def belt_length(data: mujoco.MjData) -> float:
+    """Length of the closed polygon through the belt's vertices [m] (the scene's only flex)."""
     v = data.flexvert_xpos
     return float(np.linalg.norm(np.roll(v, -1, axis=0) - v, axis=1).sum())
 
 
+class BeltPuller:
+    """Pulls a scene's belt apart at vertex 0 and the opposite vertex along x, without gravity.
+
+    Args:
+        model: A compiled belt scene (copied; gravity is switched off in the copy).
+    """
+
+    def __init__(self, model: mujoco.MjModel):
+        self.model = copy.deepcopy(model)
+        self.model.opt.gravity[:] = 0.0  # a pure stretch test
+        self.data = mujoco.MjData(self.model)
+        n = int(self.model.flex_vertnum[0])
+        self.bodies = (self.model.body("belt_0").id, self.model.body(f"belt_{n // 2}").id)
+
+    def pull(self, force: float, duration: float, damp: bool) -> list[float]:
+        """Pull with ``force`` [N] at each end for ``duration`` [s]; belt length [m] per step.
+
+        Raises:
+            SimulationError: The belt diverged.
+        """
+        out = []
+        b0, b1 = self.bodies
+        for _ in range(int(duration / self.model.opt.timestep)):
+            self.data.xfrc_applied[b0, 0] = force
+            self.data.xfrc_applied[b1, 0] = -force
+            if damp:
+                self.data.qvel[:] *= SETTLE_DAMPING
+            mujoco.mj_step(self.model, self.data)
+            out.append(belt_length(self.data))
+        if not np.isfinite(out[-1]):
+            raise SimulationError("belt stretch test diverged")
+        return out
+
+
 def stretch_test(
-    layout: BeltLayout,
+    model: mujoco.MjModel,
     n_keypoints: int = 8,
     forces: tuple[float, ...] = (0.5, 1.0, 2.0, 3.0),
 ) -> KeypointBeltParams:
@@ -60,7 +103,7 @@ def stretch_test(
     length L0 = L / K then has k = EA / L0 and damping c = k * tau.
 
     Args:
-        layout: Scene layout (the belt's numbers come from here, nowhere else).
+        model: The compiled belt scene (its belt's numbers come from here, nowhere else).
         n_keypoints: Number of keypoints K of the planner's belt.
         forces: Pull forces [N] of the steady stages.
 
@@ -71,42 +114,23 @@ def stretch_test(
         ProblemError: Bad arguments.
         SimulationError: The test diverged.
     """
-    if n_keypoints < 3 or layout.n_vertices % n_keypoints:
-        raise ProblemError(
-            f"n_keypoints must be >= 3 and divide the {layout.n_vertices} belt vertices"
-        )
+    n = int(model.flex_vertnum[0])
+    if n_keypoints < 3 or n % n_keypoints:
+        raise ProblemError(f"n_keypoints must be >= 3 and divide the {n} belt vertices")
     if len(forces) < 2 or min(forces) <= 0:
         raise ProblemError("need at least two positive pull forces")
-    model = mujoco.MjModel.from_xml_string(scene_xml(layout, ()))
-    model.opt.gravity[:] = 0.0  # a pure stretch test
-    data = mujoco.MjData(model)
-    n = layout.n_vertices
-    b0, b1 = model.body("belt_0").id, model.body(f"belt_{n // 2}").id
+    puller = BeltPuller(model)
     dt = model.opt.timestep
-
-    def pull(force: float, duration: float, damp: bool) -> list[float]:
-        out = []
-        for _ in range(int(duration / dt)):
-            data.xfrc_applied[b0, 0] = force
-            data.xfrc_applied[b1, 0] = -force
-            if damp:
-                data.qvel[:] *= 0.98
-            mujoco.mj_step(model, data)
-            out.append(_length(data))
-        if not np.isfinite(out[-1]):
-            raise SimulationError("belt stretch test diverged")
-        return out
-
-    pull(forces[0], 3.0, damp=True)
+    puller.pull(forces[0], SETTLE_S, damp=True)
     tensions, lengths = [], []
-    rise = None
+    base, rise = 0.0, np.zeros(0)
     for i, f in enumerate(forces):
         if i == 1:
-            base = _length(data)
-            rise = np.array(pull(f, 0.3, damp=False))
-        pull(f, 1.0, damp=True)
+            base = belt_length(puller.data)
+            rise = np.array(puller.pull(f, RISE_S, damp=False))
+        puller.pull(f, STAGE_S, damp=True)
         tensions.append(f / 2.0)
-        lengths.append(float(np.mean(pull(f, 0.2, damp=True))))
+        lengths.append(float(np.mean(puller.pull(f, AVERAGE_S, damp=True))))
     t, ell = np.array(tensions), np.array(lengths)
     slope, length0 = np.polyfit(t, ell, 1)
     strain = (ell - length0) / length0
@@ -117,9 +141,10 @@ def stretch_test(
     tau = max((idx + 1) * dt, dt)
     seg = length0 / n_keypoints
     k = ea / seg
+    vert = model.flex_vertbodyid[model.flex_vertadr[0] : model.flex_vertadr[0] + n]
     return KeypointBeltParams(
         n_keypoints=n_keypoints,
-        mass=layout.belt_mass / n_keypoints,
+        mass=math.fsum(model.body_mass[vert]) / n_keypoints,
         rest_length=float(seg),
         stiffness=float(k),
         damping=float(k * tau),

@@ -7,14 +7,30 @@ from pathlib import Path
 
 import numpy as np
 
-from tasks.belt_drive.scene import BeltLayout
-from tasks.belt_drive.sim import build_model
+from tasks.belt_drive.keypoints import KeypointBelt
+from tasks.belt_drive.model import BeltModel
 from toolkit.errors import DataError
+from toolkit.plan import Plan
+
+
+def plan_forces(belt: KeypointBelt, plan: Plan) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Belt tension, table and pulley forces of a plan over time [N] (for :func:`plot_belt_plan`).
+
+    Returns:
+        label -> (interval end times (S,) [s], forces (S, n) [N]).
+    """
+    W = belt.force_unit
+    t = plan.t_intervals()
+    out = {}
+    for key, label in (("f_el", "belt tension"), ("f_z", "table"), ("f_n", "pulley")):
+        v = np.vstack([plan.y(f"{key}_{ph}", ph) for ph in plan.phases])
+        out[label] = (t, W * v)
+    return out
 
 
 def write_belt_playback(
     path: str | os.PathLike,
-    layout: BeltLayout,
+    model: BeltModel,
     grasp_vertices: tuple[int, ...],
     recording: dict,
     plan_times: np.ndarray | None = None,
@@ -30,7 +46,7 @@ def write_belt_playback(
 
     Args:
         path: Destination .html file.
-        layout: Scene layout of the replay.
+        model: The belt model of the replay.
         grasp_vertices: Grasped vertices of the replay (the scene's connect equalities).
         recording: ``BeltReplayReport.recording`` (times, xpos, xquat, body_names).
         plan_times: (T,) node times of the plan [s].
@@ -45,7 +61,7 @@ def write_belt_playback(
 
     if not recording or len(recording.get("times", ())) < 2:
         raise DataError("playback needs a replay recorded with record_dt")
-    scene = load_scene(build_model(layout, tuple(grasp_vertices)))
+    scene = load_scene(model.compile(tuple(grasp_vertices)))
     names = recording["body_names"]
     sim = BodyTrajectory.from_body_arrays(
         recording["times"], names[1:], recording["xpos"][:, 1:], recording["xquat"][:, 1:], "sim"
@@ -72,7 +88,7 @@ def write_belt_playback(
 
 def plot_belt_plan(
     path: str | os.PathLike,
-    layout: BeltLayout,
+    model: BeltModel,
     times: np.ndarray,
     hands: np.ndarray,
     keypoints: np.ndarray | None = None,
@@ -83,7 +99,7 @@ def plot_belt_plan(
 
     Args:
         path: Destination .png.
-        layout: Scene layout.
+        model: The belt model (pulleys).
         times: (T,) node times [s].
         hands: (T, 2, 3) hand positions [m].
         keypoints: (T, K, 3) keypoint positions [m] (None: hands only).
@@ -101,14 +117,13 @@ def plot_belt_plan(
     from toolkit.viz import save_figure
 
     fig, ax = plt.subplots(1, 3, figsize=(15, 4.5))
-    for c, r, fe in ((layout.pulley1_xy, layout.r1, layout.flange_extra),
-                     (layout.pulley2_xy, layout.r2, layout.flange_extra)):  # fmt: skip
+    for pul in model.pulleys:
+        c, r, rf = pul.center, pul.radius, pul.flange_radius
         ax[0].add_patch(plt.Circle(c, r, color="0.6"))
-        ax[0].add_patch(plt.Circle(c, r + fe, color="0.6", fill=False))
+        ax[0].add_patch(plt.Circle(c, rf, color="0.6", fill=False))
         ax[1].add_patch(
-            plt.Rectangle((c[0] - r - fe, 0), 2 * (r + fe), layout.pulley_height
-                          + layout.flange_thickness, color="0.7")
-        )  # fmt: skip
+            plt.Rectangle((c[0] - rf, model.table_z), 2 * rf, pul.flange_top, color="0.7")
+        )
     if keypoints is not None:
         snaps = np.linspace(0, len(times) - 1, 5).astype(int)
         cmap = plt.get_cmap("viridis")

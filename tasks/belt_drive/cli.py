@@ -1,0 +1,154 @@
+"""Plan the belt routing for a layout, replay it in MuJoCo, write plan, report, playback, plots."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from tasks.belt_drive.geometry import audit_hands
+from tasks.belt_drive.keypoints import hand_path, keypoint_path
+from tasks.belt_drive.model import BeltModel, load_model
+from tasks.belt_drive.outputs import plan_forces, plot_belt_plan, write_belt_playback
+from tasks.belt_drive.problem import plan as make_plan
+from tasks.belt_drive.routing import spread_routing_path
+from tasks.belt_drive.scenarios import SCENARIOS
+from tasks.belt_drive.tuning import TOL
+from tasks.belt_drive.validate import keypoint_agreement, plan_belt, replay_path, sim_entry
+from toolkit.errors import InfeasibleError, ToolkitError
+from toolkit.fileio import write_json
+from toolkit.plan import Plan
+
+#: Frame period of the recorded replay for playback [s].
+RECORD_DT = 1 / 30
+
+
+def parse(argv: list[str] | None = None) -> argparse.Namespace:
+    """The runner's command line."""
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--layout", default="nominal", choices=sorted(SCENARIOS))
+    ap.add_argument("--out", default=None, help="output folder (default out/belt_drive/LAYOUT)")
+    ap.add_argument("--max-iter", type=int, default=400, help="Ipopt iterations per δ step")
+    ap.add_argument(
+        "--fallback-scripted",
+        action="store_true",
+        help="if the plan does not solve, replay the hand-scripted routing (labelled as such)",
+    )
+    ap.add_argument("--png", action="store_true", help="also render playback.html to PNG")
+    return ap.parse_args(argv)
+
+
+def _plan_report(plan: Plan, model: BeltModel, audit, accepted: bool) -> dict:
+    """Status, acceptance, solver figures, the clearance audit and the keypoint model of a plan."""
+    st = plan.stats
+    return dict(
+        status=plan.status,
+        accepted=bool(accepted),
+        solve_time_s=st.get("solve_time_s"),
+        build_time_s=st.get("build_time_s"),
+        iterations=st.get("iterations"),
+        homotopy_steps=st.get("homotopy_steps"),
+        final_delta=st.get("final_delta"),
+        objective=st.get("objective"),
+        max_dynamics_defect=st.get("max_dynamics_defect"),
+        max_complementarity_residual=st.get("max_complementarity_residual"),
+        max_constraint_violation=st.get("max_constraint_violation"),
+        min_clearance_m=audit.min_distance,
+        clearance=audit.to_dict() | {"what": "hand spheres vs pulley cores and flanges (Coal)"},
+        keypoint_params=model.keypoints.to_dict(),
+        keypoint_vertices=plan.meta["keypoint_vertices"],
+    )
+
+
+def _replay(args, out: Path, model: BeltModel, plan: Plan, accepted: bool, report: dict):
+    """Replay the plan (or, if asked, the scripted routing), write the playback; the source."""
+    belt = plan_belt(plan, model)
+    keys = keypoint_path(belt, plan)
+    times, hands = hand_path(plan)
+    if accepted:
+        source, r_times, r_hands = "plan", times, hands
+    elif args.fallback_scripted:
+        source = "scripted (the plan was not accepted)"
+        r_times, r_hands, _, _ = spread_routing_path(model, k=belt.grasp_vertices[0])
+        r_times, r_hands = r_times[:-1], r_hands[:-1]  # the scripted hold is re-added
+    else:
+        report["sim"] = None
+        return None
+    rep, rel = replay_path(model, r_times, r_hands, belt.grasp_vertices, record_dt=RECORD_DT)
+    report["sim"] = sim_entry(rep, source, rel)
+    if accepted:
+        report["model_vs_sim"] = keypoint_agreement(belt, times, keys, rep.recording)
+    label = "plan" if accepted else "scripted"
+    write_belt_playback(
+        out / "playback.html", model, belt.grasp_vertices, rep.recording,
+        r_times, keys if accepted else None, r_hands, label,
+    )  # fmt: skip
+    report["playback"] = str(out / "playback.html")
+    if args.png:
+        from toolkit.viz import render_html_to_png
+
+        render_html_to_png(out / "playback.html", out / "playback.png", budget_ms=3500)
+    return source
+
+
+def run(args: argparse.Namespace) -> int:
+    """Plan, audit, replay and write the outputs of one layout; the exit code."""
+    scen = SCENARIOS[args.layout]
+    out = Path(args.out or f"out/belt_drive/{scen.name}")
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.time()
+    report: dict = {"task": "belt_drive", "scenario": scen.name, "layout": scen.to_dict()}
+    try:
+        model = load_model(scen)
+        plan = make_plan(scen, model, max_iter=args.max_iter)
+    except InfeasibleError as err:
+        report.update(status="infeasible", message=str(err), solve_time_s=0.0, sim=None)
+        report["wall_time_s"] = time.time() - t0
+        write_json(out / "report.json", report)
+        print(f"{scen.name}: infeasible: {err}")
+        return 2
+    plan.save(out / "plan.npz")
+    st = plan.stats
+    times, hands = hand_path(plan)
+    audit = audit_hands(model, times, hands, factor=10)
+    accepted = (
+        plan.success
+        and st["max_complementarity_residual"] <= TOL
+        and st["max_dynamics_defect"] <= TOL
+        and audit.ok
+    )
+    report.update(_plan_report(plan, model, audit, accepted))
+    source = _replay(args, out, model, plan, accepted, report)
+    belt = plan_belt(plan, model)
+    plot_belt_plan(
+        out / "plots.png", model, times, hands, keypoint_path(belt, plan),
+        plan_forces(belt, plan), f"belt_drive {scen.name}: keypoint plan ({plan.status})",
+    )  # fmt: skip
+    report["wall_time_s"] = time.time() - t0
+    write_json(out / "report.json", report)
+    sim = report.get("sim") or {}
+    print(
+        f"{scen.name}: plan {plan.status} (residual {st['max_complementarity_residual']:.1e}, "
+        f"defect {st['max_dynamics_defect']:.1e}, clearance {audit.min_distance * 1e3:.1f} mm, "
+        f"{st['solve_time_s']:.1f} s); sim ({source}): success={sim.get('success')} "
+        f"wrap={np.round(sim.get('wrap_angle_deg', []), 1).tolist()} "
+        f"ratio={sim.get('transmission_ratio')} ({report['wall_time_s']:.1f} s) -> {out}"
+    )
+    return 0 if accepted and sim.get("success") else 1
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point: ``plan_belt_drive [--layout NAME] [--out DIR] ...``; the exit code.
+
+    0: the plan was accepted and routed the belt in MuJoCo; 1: it was not; 2: bad input or a
+    layout out of the belt's reach (``error: ...`` / ``LAYOUT: infeasible: ...``).
+    """
+    args = parse(argv)
+    try:
+        return run(args)
+    except ToolkitError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2

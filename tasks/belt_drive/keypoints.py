@@ -1,0 +1,128 @@
+"""The planner's keypoint belt: which belt vertices are keypoints, their segments and masses."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from tasks.belt_drive.model import BeltModel
+from toolkit.errors import ProblemError
+from toolkit.plan import Plan
+
+#: Hand a holds vertex GRASP_OFFSET, hand b vertex n - GRASP_OFFSET.
+GRASP_OFFSET = 5
+#: Belt vertices between neighbouring keypoints on the long (slack) side of the belt.
+KEYPOINT_STEP = 10
+
+
+@dataclass(frozen=True, eq=False)
+class KeypointBelt:
+    """The belt as the planner sees it: keypoints joined by one-sided springs.
+
+    Keypoint 0 and keypoint ``hand_b`` (= K - 2) are held by the hands; keypoint K - 1 is vertex
+    0, the middle of the grasped strand that goes round pulley 2.
+
+    Attributes:
+        vertices: Belt vertex of each keypoint, in loop order.
+        segment_length: Rest length of each segment [m] (segment s joins keypoint s and s + 1).
+        segment_stiffness: Stiffness of each segment [N/m].
+        mass: Mass of each keypoint [kg] (half of each adjacent span).
+        free: Keypoint indices that are not held.
+        force_unit: Unit of the planned forces: the weight of the heaviest free keypoint [N].
+    """
+
+    vertices: list[int]
+    segment_length: np.ndarray
+    segment_stiffness: np.ndarray
+    mass: np.ndarray
+    free: list[int]
+    force_unit: float
+
+    @property
+    def n(self) -> int:
+        """Number of keypoints K."""
+        return len(self.vertices)
+
+    @property
+    def hand_b(self) -> int:
+        """Keypoint held by hand b."""
+        return self.n - 2
+
+    @property
+    def middle(self) -> int:
+        """Keypoint at the middle of the grasped strand (belt vertex 0)."""
+        return self.n - 1
+
+    @property
+    def grasp_vertices(self) -> tuple[int, int]:
+        """Belt vertices held by hand a and hand b."""
+        return self.vertices[0], self.vertices[self.hand_b]
+
+    @property
+    def free_mass(self) -> np.ndarray:
+        """Mass of each free keypoint [kg], in the order of :attr:`free`."""
+        return self.mass[self.free]
+
+
+def keypoint_vertices(n: int, k: int = GRASP_OFFSET, step: int = KEYPOINT_STEP) -> list[int]:
+    """Keypoint vertices in loop order: k, k + step, ..., n - k, then vertex 0 (mid-strand).
+
+    Hand a holds vertex k, hand b vertex n - k; the strand between them (through vertex 0) is
+    the one that goes round pulley 2, so it gets its own keypoint at vertex 0.
+
+    Args:
+        n: Number of belt vertices.
+        k: Grasped vertex of hand a.
+        step: Vertices between keypoints on the long side.
+
+    Raises:
+        ProblemError: the spacing does not fit the belt.
+    """
+    if not 0 < k < n // 4 or (n - 2 * k) % step:
+        raise ProblemError(f"grasp vertex {k} and step {step} do not fit {n} belt vertices")
+    return list(range(k, n - k + 1, step)) + [0]
+
+
+def keypoint_belt(
+    model: BeltModel, k: int = GRASP_OFFSET, step: int = KEYPOINT_STEP
+) -> KeypointBelt:
+    """The keypoint belt on a model: segment lengths and stiffnesses from the stretch test.
+
+    A segment spanning e belt edges has rest length L e / n and stiffness EA / (L e / n), with
+    the identified belt length L and axial stiffness EA; a keypoint carries half of the mass of
+    each adjacent span.
+
+    Raises:
+        ProblemError: k and step do not fit the belt.
+    """
+    n = model.n_vertices
+    kv = keypoint_vertices(n, k, step)
+    K = len(kv)
+    edges = np.array([(kv[(s + 1) % K] - kv[s]) % n for s in range(K)], dtype=float)
+    seg_len = model.keypoints.belt_length * edges / n
+    mass = model.belt_mass * 0.5 * (edges + np.roll(edges, 1)) / n
+    free = [j for j in range(K) if j not in (0, K - 2)]
+    return KeypointBelt(
+        vertices=kv,
+        segment_length=seg_len,
+        segment_stiffness=model.keypoints.axial_stiffness / seg_len,
+        mass=mass,
+        free=free,
+        force_unit=float(np.max(mass[free])) * model.gravity,
+    )
+
+
+def hand_path(plan: Plan) -> tuple[np.ndarray, np.ndarray]:
+    """Node times [s] and hand positions (T, 2, 3) [m] of a plan."""
+    return plan.t(), np.stack([plan.x("hand_a"), plan.x("hand_b")], axis=1)
+
+
+def keypoint_path(belt: KeypointBelt, plan: Plan) -> np.ndarray:
+    """Keypoint positions (T, K, 3) [m] of a plan, in loop order (hands included)."""
+    p = plan.x("p").reshape(len(plan.t()), -1, 3)
+    out = np.zeros((p.shape[0], belt.n, 3))
+    out[:, belt.free] = p
+    out[:, 0] = plan.x("hand_a")
+    out[:, belt.hand_b] = plan.x("hand_b")
+    return out

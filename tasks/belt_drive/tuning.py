@@ -1,0 +1,38 @@
+"""Planner tuning of the belt routing: bounds, margins, weights, grid (physics is in model.py)."""
+
+#: Largest belt tension the plan may use [N] (the MuJoCo belt holds ~1 % stretch up to ~5 N).
+F_MAX = 10.0
+#: Largest table and pulley contact force [N].
+F_CONTACT_MAX = 50.0
+#: Hand speed bound [m/s] (the soft connect lags beyond ~0.5 m/s, REFERENCE.md).
+V_MAX = 0.3
+#: Hand acceleration bound per axis [m/s^2].
+A_MAX = 3.0
+#: Keypoint speed bound per axis [m/s] (quasi-static model: keeps keypoints from jumping).
+V_KEY = 1.0
+#: Hands' clearance to the pulleys [m].
+HAND_MARGIN = 0.005
+#: Exponent of the hands' rounded-cylinder obstacles (12 contains the rim's inflation).
+HAND_EXPONENT = 12
+#: Highest hand position above the table [m].
+HAND_Z_MAX = 0.3
+#: Clearance of the grasped strand over pulley 2 while it is carried over (model error) [m].
+STRAND_MARGIN = 0.015
+#: Height of the hands at release [m] (below pulley 2's flange).
+RELEASE_Z = 0.015
+#: Hands end at most this far beyond pulley 2's axis [m] (they pull the strand round it).
+PULL_BACK = 0.005
+#: Hands end at least this far to either side of pulley 2's axis in y [m].
+RELEASE_SPREAD = 0.02
+#: Complementarity gaps are in cm (forces in keypoint weights) so both sides are O(1).
+GAP_SCALE = 100.0
+#: Phase durations [s]: "over" (subtask 1) and "wrap" (subtask 2).
+DURATIONS = (1.2, 0.8)
+#: Grid step [s].
+DT = 0.04
+#: Chord points (fractions) of the grasped strand kept out of pulley 2's core.
+CHORD_POINTS = (0.25, 0.5, 0.75)
+#: Cost weights: keypoint speed (per free keypoint) and belt tension (in keypoint weights).
+W_KEY_SPEED, W_TENSION = 10.0, 1e-3
+#: Complementarity residual and dynamics defect of an accepted plan.
+TOL = 1e-6

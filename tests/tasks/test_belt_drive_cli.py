@@ -1,0 +1,54 @@
+"""The belt-drive runner: report, exit codes and outputs."""
+
+import json
+
+import pytest
+
+import tasks.belt_drive.cli as cli
+from toolkit.errors import ModelError
+
+
+def test_too_far_layout_gives_a_clear_infeasibility_report_and_exit_code_2(tmp_path, capsys):
+    assert cli.main(["--layout", "too_far", "--out", str(tmp_path)]) == 2
+    rep = json.loads((tmp_path / "report.json").read_text())
+    assert rep["status"] == "infeasible" and "too far" in rep["message"]
+    assert rep["task"] == "belt_drive" and rep["scenario"] == "too_far"
+    assert rep["layout"]["x2"] == pytest.approx(0.40)
+    assert rep["sim"] is None and rep["solve_time_s"] == 0.0
+    assert not (tmp_path / "plan.npz").exists()
+    assert capsys.readouterr().out.startswith("too_far: infeasible: layout 'too_far'")
+
+
+def test_bad_input_prints_one_error_line_and_exits_2(tmp_path, capsys, monkeypatch):
+    def broken(scenario):
+        raise ModelError("belt scene has no geom 'hand'")
+
+    monkeypatch.setattr(cli, "load_model", broken)
+    assert cli.main(["--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err == "error: belt scene has no geom 'hand'\n"
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["--layout", "nope"])
+    assert exc.value.code == 2
+
+
+@pytest.mark.slow
+def test_runner_writes_plan_report_playback_and_plots_for_the_planned_nominal_routing(tmp_path):
+    from toolkit.plan import Plan
+    from toolkit.viz import read_html_commands
+
+    assert cli.main(["--layout", "nominal", "--out", str(tmp_path)]) == 0
+    rep = json.loads((tmp_path / "report.json").read_text())
+    assert rep["task"] == "belt_drive" and rep["scenario"] == "nominal"
+    assert rep["status"] == "solved" and rep["accepted"]
+    assert rep["max_complementarity_residual"] <= 1e-6 and rep["max_dynamics_defect"] <= 1e-6
+    assert rep["min_clearance_m"] > 0 and rep["homotopy_steps"] >= 1 and rep["iterations"] > 0
+    sim = rep["sim"]
+    assert sim["path_source"] == "plan" and sim["success"] and sim["on_both_pulleys"]
+    assert min(sim["wrap_angle_deg"]) >= 120
+    assert abs(sim["transmission_ratio"] / sim["expected_ratio"] - 1) <= 0.10
+    assert rep["model_vs_sim"]["keypoint_vertices"] == rep["keypoint_vertices"]
+    plan = Plan.load(tmp_path / "plan.npz")
+    assert plan.success and plan.x("hand_a").shape[1] == 3
+    assert len(read_html_commands(tmp_path / "playback.html")) > 10
+    assert (tmp_path / "plots.png").stat().st_size > 10_000
