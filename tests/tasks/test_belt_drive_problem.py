@@ -81,7 +81,7 @@ def test_keypoint_plan_is_a_quasi_static_equilibrium_of_its_springs_and_contacts
         spring[:, s] += F[:, s, None] * u[:, s]
         spring[:, (s + 1) % K] -= F[:, s, None] * u[:, s]
     worst = 0.0
-    g0 = 9.81  # the scene's gravity [m/s^2]
+    g0 = -model.compile().opt.gravity[2]  # MuJoCo's gravity [m/s^2]
     for i, j in enumerate(belt.free):
         res = spring[:, j].copy()
         res[:, 2] += fz[:, i] - belt.free_mass[i] * g0
