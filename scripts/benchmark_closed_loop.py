@@ -9,19 +9,11 @@ prints them.
 from __future__ import annotations
 
 import json
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from tasks.pushing import problem as ps  # noqa: E402
-from tasks.pushing.closed_loop import run_closed_loop  # noqa: E402
-from tasks.pushing.replay import replay  # noqa: E402
-from tasks.pushing.solve import plan_push  # noqa: E402
+from tasks import pushing as ps
 
 SCENARIOS = ("straight", "slipping", "corridor", "min_time", "mode_sequence")
 RANDOM_GOALS = 20
@@ -30,8 +22,8 @@ POS_TOL, HEAD_TOL_DEG = 0.02, 5.0
 
 def row(task) -> dict:
     """Nominal solve, open-loop and closed-loop replay of one task."""
-    scene = task.scene()
-    plan = plan_push(task, scene.params)
+    scene = ps.load_model(task)
+    plan = ps.plan(task, scene)
     out = {
         "task": task.name,
         "goal": list(task.goal),
@@ -40,9 +32,9 @@ def row(task) -> dict:
     }
     if not plan.success:
         return out
-    _, ol = replay(scene, ps.pusher_reference(plan, task, scene.params))
+    _, ol = ps.replay(scene, ps.pusher_reference(plan, task, scene.params))
     t0 = time.perf_counter()
-    _, cl, _ = run_closed_loop(task, scene, plan)
+    _, cl, _ = ps.run_closed_loop(task, scene, plan)
     out.update(
         open_loop_position_error_m=ol["final_position_error_m"],
         open_loop_heading_error_deg=float(np.degrees(ol["final_heading_error_rad"])),
@@ -85,7 +77,7 @@ def run(random_goals: int = RANDOM_GOALS) -> dict:
         scen.append(row(ps.scenario(name)))
         _print(scen[-1])
     rand = []
-    if hasattr(ps, "random_tasks") and random_goals:
+    if random_goals:
         for task in ps.random_tasks(random_goals, seed=0):
             rand.append(row(task))
             _print(rand[-1])

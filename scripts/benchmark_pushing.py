@@ -12,45 +12,49 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import sys
 import time
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+from tasks.pushing import (
+    SCENARIOS,
+    PushingScene,
+    Scenario,
+    calibrate,
+    clearance,
+    load_model,
+    pusher_reference,
+    random_tasks,
+    replay,
+)
+from tasks.pushing import plan as plan_push
+from toolkit.fileio import write_json
 
-from tasks.pushing.calibration import calibrate  # noqa: E402
-from tasks.pushing.outputs import clearance  # noqa: E402
-from tasks.pushing.problem import SCENARIOS, PushTask, pusher_reference, random_tasks  # noqa: E402
-from tasks.pushing.replay import replay  # noqa: E402
-from tasks.pushing.scene import PushingScene  # noqa: E402
-from tasks.pushing.solve import plan_push  # noqa: E402
-from toolkit.fileio import write_json  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
 
 SIM_KEYS = ("final_position_error_m", "final_heading_error_rad", "rms_position_error_m",
             "max_penetration_m", "contact_agreement")  # fmt: skip
 
 
-def _replay(task: PushTask, c: float | None, mu: float | None) -> dict:
+def _replay(task: Scenario, c: float | None, mu: float | None) -> dict:
     """Plan with the given c/mu (None: the scene's), replay open loop in the task's scene."""
     t = replace(task, c=c, mu_pusher=mu)
-    scene = task.scene()
-    plan = plan_push(t, scene.params)
+    scene = load_model(task)
+    plan = plan_push(t, scene)
     if not plan.success:
         return {"status": plan.status}
     _, rep = replay(scene, pusher_reference(plan, t, scene.params))
     return {"status": plan.status, **{k: rep[k] for k in SIM_KEYS}}
 
 
-def scenario_row(task: PushTask, repeats: int, cal) -> dict:
+def scenario_row(task: Scenario, repeats: int, cal) -> dict:
     """Solve figures (median over repeats) and the two open-loop replays of one task."""
-    scene = task.scene()
+    scene = load_model(task)
     times, plan = [], None
     for _ in range(repeats):
-        plan = plan_push(task, scene.params)
+        plan = plan_push(task, scene)
         times.append(plan.stats["solve_time_s"])
     st = plan.stats
     row = {
@@ -88,8 +92,8 @@ def random_section(n: int, seed: int, cal) -> dict:
     """Solve rate, solve times and open-loop errors (scene and calibrated c/mu) of random goals."""
     rows = []
     for task in random_tasks(n, seed):
-        scene = task.scene()
-        plan = plan_push(task, scene.params)
+        scene = load_model(task)
+        plan = plan_push(task, scene)
         st = plan.stats
         ok = plan.success and st["max_complementarity_residual"] <= 1e-6
         row = {"name": task.name, "goal": list(task.goal), "face": task.faces[0],

@@ -1,8 +1,8 @@
 <!-- Pusher-slider world: the single source of the slider's size, mass, support and friction.
 
-The planner (tasks/pusher_slider.py) reads every physical number from this file through
-toolkit.sim.pushing_scene, and adds its obstacles through mujoco.MjSpec, so the planner and
-MuJoCo always see the same world.
+The planner (tasks/pushing/) reads every physical number from this file through
+tasks/pushing/model.py, and adds its obstacles through mujoco.MjSpec, so the planner and
+MuJoCo always see the same world (see README.md next to this file).
 
 Modelling choices (see /work/shared/REFERENCE.md, "Pushing in MuJoCo 4"):
 - the slider moves in the plane (slide x, y, z and a yaw hinge: it cannot tip), so the load is

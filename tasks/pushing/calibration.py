@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import least_squares
 
+from tasks.pushing.model import PushingScene, SliderParams
 from tasks.pushing.quasi_static import simulate_quasi_static
-from tasks.pushing.scene import PushingScene, SliderParams
 from tasks.pushing.sim import PusherCommand, PushingSim
 from toolkit.errors import DataError
 from toolkit.fileio import write_json

@@ -14,9 +14,12 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from tasks.pushing.problem import PushTask, build_problem, face, pusher_reference
+from tasks.pushing.geometry import face
+from tasks.pushing.model import PushingScene, SliderParams
+from tasks.pushing.problem import build_problem
+from tasks.pushing.reference import pusher_reference
 from tasks.pushing.replay import OpenLoopController, replay_report
-from tasks.pushing.scene import PushingScene, SliderParams
+from tasks.pushing.scenarios import Scenario
 from tasks.pushing.sim import PusherCommand, PushingSim, Rollout, SimState
 from toolkit.complementarity import Homotopy
 from toolkit.control.mpc import HorizonRequest, RecedingHorizon
@@ -97,7 +100,7 @@ class PushMPC:
 
     def __init__(
         self,
-        task: PushTask,
+        task: Scenario,
         params: SliderParams,
         nominal: Plan,
         options: ClosedLoopOptions | None = None,
@@ -118,7 +121,7 @@ class PushMPC:
         self._primed = False
 
     # ------------------------------------------------------------------ problems
-    def _stage_task(self, i: int) -> PushTask:
+    def _stage_task(self, i: int) -> Scenario:
         t = self.task
         if t.duration is not None:
             return replace(t, N=self.opt.N, horizon_constant=True)
@@ -162,7 +165,7 @@ class PushMPC:
         return prob
 
     # ------------------------------------------------------------------ following
-    def _follow(self, plan: Plan, task: PushTask, t0: float) -> None:
+    def _follow(self, plan: Plan, task: Scenario, t0: float) -> None:
         """Follow a plan of ``task`` that starts at sim time t0 [s]."""
         self.reference = pusher_reference(plan, task, self.params)
         self.ref_t0 = t0
@@ -196,7 +199,7 @@ class PushMPC:
         new_task = self.stages[self.stage]
         new = list(dict.fromkeys(new_task.faces))
         cols = [0, 1, 2] + [3 + old.index(f) for f in new]
-        names = list(new_task.faces) if len(new_task.faces) > 1 else ["push"]
+        names = new_task.phase_names
         phases, durations = {}, {}
         for old_ph, new_ph in zip(plan.phases[1:], names, strict=True):
             vals = {"x": plan.x("x", old_ph)[:, cols]}
@@ -240,7 +243,7 @@ class PushMPC:
 
 
 def run_closed_loop(
-    task: PushTask,
+    task: Scenario,
     scene: PushingScene,
     nominal: Plan,
     options: ClosedLoopOptions | None = None,

@@ -1,4 +1,4 @@
-"""Outputs of a pushing run: clearance audit (Coal), meshcat playback HTML and matplotlib plots."""
+"""Outputs of a pushing run: plan metadata, report, meshcat playback HTML, matplotlib plots."""
 
 from __future__ import annotations
 
@@ -6,37 +6,12 @@ from pathlib import Path
 
 import numpy as np
 
-from tasks.pushing.problem import PushTask
-from tasks.pushing.replay import PushReference
-from tasks.pushing.scene import OBSTACLE_HEIGHT, PushingScene, SliderParams
+from tasks.pushing.geometry import as_row
+from tasks.pushing.model import PushingScene, SliderParams
+from tasks.pushing.reference import PushReference
+from tasks.pushing.scenarios import Scenario
 from tasks.pushing.sim import Rollout
-from toolkit.geometry.audit import PoseTrack, audit_tracks
-from toolkit.geometry.shapes import Obstacle as CoalObstacle
-from toolkit.geometry.shapes import box, rot_z
-
-
-def clearance(ref: PushReference, task: PushTask, params: SliderParams) -> float | None:
-    """Smallest planned slider-obstacle signed distance (Coal, 10x finer than the grid) [m]."""
-    if not task.obstacles:
-        return None
-    tall = 2 * OBSTACLE_HEIGHT
-    track = PoseTrack(
-        "slider",
-        box([2 * params.half_x, 2 * params.half_y, tall]),
-        times=ref.t,
-        positions=np.column_stack([ref.slider_pose[:, :2], np.zeros(len(ref.t))]),
-        rotations=np.stack([rot_z(a) for a in ref.slider_pose[:, 2]]),
-    )
-    obs = [
-        CoalObstacle(
-            f"obstacle_{i}",
-            box([2 * o.half_x, 2 * o.half_y, tall]),
-            np.array([o.x, o.y, 0.0]),
-            rot_z(o.yaw),
-        )  # fmt: skip
-        for i, o in enumerate(task.obstacles)
-    ]
-    return float(audit_tracks([track], obs, ref.t).min_distance)
+from toolkit.plan import Plan
 
 
 def write_playback(
@@ -79,7 +54,7 @@ def write_playback(
 def write_plots(
     path: Path,
     plan,
-    task: PushTask,
+    task: Scenario,
     ref: PushReference,
     rollout: Rollout | None,
     closed: Rollout | None = None,
@@ -116,3 +91,36 @@ def write_plots(
     return plot_time_series(path, series, residuals=res or None, deltas=deltas or None,
                             residual_tol=1e-6, title=f"pusher-slider: {task.name}",
                             **extra)  # fmt: skip
+
+
+def plan_meta(task: Scenario, params: SliderParams) -> dict:
+    """What a plan file records of its scenario (read back by the playback runner)."""
+    return {
+        "task": "pusher_slider",
+        "scenario": task.name,
+        "goal": list(task.goal),
+        "obstacles": [as_row(o) for o in task.obstacles],
+        "faces": list(task.faces),
+        "c": task.c or params.c,
+        "mu_pusher": task.mu_pusher or params.mu_pusher,
+    }
+
+
+def report(plan: Plan, task: Scenario, calibration: dict | None, checks: dict) -> dict:
+    """The report.json of a run: solve figures, calibration and the validation blocks."""
+    st = plan.stats
+    return {
+        "task": "pusher_slider",
+        "scenario": task.name,
+        "status": plan.status,
+        "solve_time_s": st.get("solve_time_s"),
+        "iterations": st.get("iterations"),
+        "homotopy_steps": st.get("homotopy_steps"),
+        "attempts": st.get("attempts"),
+        "max_dynamics_defect": st.get("max_dynamics_defect"),
+        "max_complementarity_residual": st.get("max_complementarity_residual"),
+        "min_clearance_m": checks["min_clearance_m"],
+        "calibration": calibration,
+        "sim": checks["sim"],
+        "closed_loop": checks["closed_loop"],
+    }

@@ -4,22 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from tasks.pushing.limit_surface import limit_surface_twist, point_mobility
 from toolkit.errors import DataError
-
-
-def limit_surface_twist(p: np.ndarray, f: np.ndarray, c: float | np.ndarray) -> np.ndarray:
-    """Return the slider twist direction L J^T f for a force f at contact point p (slider frame).
-
-    Args:
-        p: Contact points in the slider frame, shape (..., 2) [m].
-        f: Forces on the slider in the slider frame, shape (..., 2) [N].
-        c: Limit-surface ratio m_max / f_max [m].
-
-    Returns:
-        (vx, vy, omega) in the slider frame, shape (..., 3), up to a positive scale.
-    """
-    m = p[..., 0] * f[..., 1] - p[..., 1] * f[..., 0]
-    return np.stack([f[..., 0], f[..., 1], m / np.square(c)], axis=-1)
 
 
 def _closest_on_box(q: np.ndarray, hx: float, hy: float) -> tuple[np.ndarray, np.ndarray]:
@@ -74,6 +60,24 @@ def simulate_quasi_static(
     Raises:
         DataError: On wrong shapes, non-finite inputs or non-positive parameters.
     """
+    path, pose, single = _check_inputs(pusher_xy, pose0, half_x, half_y, c, mu_pusher,
+                                       pusher_radius)  # fmt: skip
+    n_push, n_t = path.shape[:2]
+    poses = np.empty((n_push, n_t, 3))
+    contact = np.zeros((n_push, n_t), dtype=bool)
+    poses[:, 0] = pose
+    for k in range(n_t - 1):
+        pose, act = _step(pose, path[:, k], path[:, k + 1], (half_x, half_y), c, mu_pusher,
+                          pusher_radius)  # fmt: skip
+        poses[:, k + 1] = pose
+        contact[act, k + 1] = True
+    if single:
+        return poses[0], contact[0]
+    return poses, contact
+
+
+def _check_inputs(pusher_xy, pose0, half_x, half_y, c, mu_pusher, pusher_radius):
+    """Paths (P, T, 2), initial poses (P, 3) and whether a single push was given."""
     path = np.asarray(pusher_xy, dtype=float)
     single = path.ndim == 2
     if single:
@@ -88,61 +92,53 @@ def simulate_quasi_static(
         raise DataError("pusher path and initial pose must be finite")
     if min(half_x, half_y, c, mu_pusher) <= 0 or pusher_radius < 0:
         raise DataError("half sizes, c and mu must be positive and the radius non-negative")
-    n_push, n_t = path.shape[:2]
-    poses = np.empty((n_push, n_t, 3))
-    contact = np.zeros((n_push, n_t), dtype=bool)
-    poses[:, 0] = pose
-    eye = np.eye(2)
-    for k in range(n_t - 1):
-        cth, sth = np.cos(pose[:, 2]), np.sin(pose[:, 2])
-        rot_t = np.stack([np.stack([cth, sth], 1), np.stack([-sth, cth], 1)], 1)  # R^T
-        q = np.einsum("pij,pj->pi", rot_t, path[:, k] - pose[:, :2])
-        delta = np.einsum("pij,pj->pi", rot_t, path[:, k + 1] - path[:, k])
-        p, dist = _closest_on_box(q, half_x, half_y)
-        dn = p - q
-        norm = np.linalg.norm(dn, axis=1, keepdims=True)
-        n = np.where(norm > 1e-12, dn / np.maximum(norm, 1e-300), 0.0)
-        inside = dist < 0
-        if np.any(inside):  # centre inside the box: push out through the nearest face
-            n[inside] = -_face_normal(p[inside], half_x, half_y)
-        t = np.stack([-n[:, 1], n[:, 0]], axis=1)
-        gap = dist - pusher_radius
-        advance = np.einsum("pi,pi->p", n, delta) - gap
-        act = advance > 0
-        if not np.any(act):
-            poses[:, k + 1] = pose
-            continue
-        pa, na, ta = p[act], n[act], t[act]
-        disp = delta[act] - gap[act, None] * na  # displacement of the slider point at p
-        a = eye + (1 / c**2) * np.stack(
-            [
-                np.stack([pa[:, 1] ** 2, -pa[:, 0] * pa[:, 1]], 1),
-                np.stack([-pa[:, 0] * pa[:, 1], pa[:, 0] ** 2], 1),
-            ],
-            1,
-        )
-        f = np.linalg.solve(a, disp[..., None])[..., 0]
-        fn = np.einsum("pi,pi->p", f, na)
-        ft = np.einsum("pi,pi->p", f, ta)
-        slide = np.abs(ft) > mu_pusher * fn
-        if np.any(slide):
-            g = na[slide] + (np.sign(ft[slide]) * mu_pusher)[:, None] * ta[slide]
-            ag = np.einsum("pij,pj->pi", a[slide], g)
-            lam = advance[act][slide] / np.einsum("pi,pi->p", na[slide], ag)
-            f[slide] = lam[:, None] * g
-        tw = limit_surface_twist(pa, f, c)
-        th_mid = pose[act, 2] + 0.5 * tw[:, 2]
-        cm, sm = np.cos(th_mid), np.sin(th_mid)
-        new = pose.copy()
-        new[act, 0] += cm * tw[:, 0] - sm * tw[:, 1]
-        new[act, 1] += sm * tw[:, 0] + cm * tw[:, 1]
-        new[act, 2] += tw[:, 2]
-        pose = new
-        poses[:, k + 1] = pose
-        contact[act, k + 1] = True
-    if single:
-        return poses[0], contact[0]
-    return poses, contact
+    return path, pose, single
+
+
+def _contact(q: np.ndarray, hx: float, hy: float):
+    """Closest box point p, signed distance, unit normal n from q towards p, tangent t."""
+    p, dist = _closest_on_box(q, hx, hy)
+    dn = p - q
+    norm = np.linalg.norm(dn, axis=1, keepdims=True)
+    n = np.where(norm > 1e-12, dn / np.maximum(norm, 1e-300), 0.0)
+    inside = dist < 0
+    if np.any(inside):  # centre inside the box: push out through the nearest face
+        n[inside] = -_face_normal(p[inside], hx, hy)
+    return p, dist, n, np.stack([-n[:, 1], n[:, 0]], axis=1)
+
+
+def _step(pose, a_xy, b_xy, half, c, mu, radius):
+    """Move the slider poses (P, 3) as the pusher goes from a_xy to b_xy (P, 2) [m]."""
+    cth, sth = np.cos(pose[:, 2]), np.sin(pose[:, 2])
+    rot_t = np.stack([np.stack([cth, sth], 1), np.stack([-sth, cth], 1)], 1)  # R^T
+    q = np.einsum("pij,pj->pi", rot_t, a_xy - pose[:, :2])
+    delta = np.einsum("pij,pj->pi", rot_t, b_xy - a_xy)
+    p, dist, n, t = _contact(q, *half)
+    gap = dist - radius
+    advance = np.einsum("pi,pi->p", n, delta) - gap
+    act = advance > 0
+    if not np.any(act):
+        return pose, act
+    pa, na, ta = p[act], n[act], t[act]
+    disp = delta[act] - gap[act, None] * na  # displacement of the slider point at p
+    a = point_mobility(pa, c)
+    f = np.linalg.solve(a, disp[..., None])[..., 0]
+    fn = np.einsum("pi,pi->p", f, na)
+    ft = np.einsum("pi,pi->p", f, ta)
+    slide = np.abs(ft) > mu * fn
+    if np.any(slide):  # on the cone's edge, scaled to the same advance along the normal
+        g = na[slide] + (np.sign(ft[slide]) * mu)[:, None] * ta[slide]
+        ag = np.einsum("pij,pj->pi", a[slide], g)
+        lam = advance[act][slide] / np.einsum("pi,pi->p", na[slide], ag)
+        f[slide] = lam[:, None] * g
+    tw = limit_surface_twist(pa, f, c)
+    th_mid = pose[act, 2] + 0.5 * tw[:, 2]
+    cm, sm = np.cos(th_mid), np.sin(th_mid)
+    new = pose.copy()
+    new[act, 0] += cm * tw[:, 0] - sm * tw[:, 1]
+    new[act, 1] += sm * tw[:, 0] + cm * tw[:, 1]
+    new[act, 2] += tw[:, 2]
+    return new, act
 
 
 def _face_normal(p: np.ndarray, hx: float, hy: float) -> np.ndarray:

@@ -1,68 +1,12 @@
-"""Replay a planned push in MuJoCo: reference pusher path, open-loop controller, report vs plan."""
+"""Replay a planned push in MuJoCo open loop and compare the rollout with the plan."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
-from tasks.pushing.scene import PushingScene
+from tasks.pushing.model import PushingScene
+from tasks.pushing.reference import PushReference
 from tasks.pushing.sim import Controller, PusherCommand, PushingSim, Rollout, SimState
-from toolkit.errors import DataError
-
-
-@dataclass
-class PushReference:
-    """A planned push in the world frame, sampled on a time grid.
-
-    Attributes:
-        t: Times [s], strictly increasing, shape (K,).
-        slider_pose: Planned slider (x, y, theta), (K, 3) [m, m, rad].
-        pusher_xy: Planned pusher centre, (K, 2) [m].
-        normal: Planned inward face normal in the world (zero when not pushing), (K, 2).
-        contact: Whether the plan pushes at each time, (K,).
-    """
-
-    t: np.ndarray
-    slider_pose: np.ndarray
-    pusher_xy: np.ndarray
-    normal: np.ndarray
-    contact: np.ndarray
-
-    def __post_init__(self) -> None:
-        self.t = np.asarray(self.t, float)
-        K = self.t.size
-        shapes = {"slider_pose": 3, "pusher_xy": 2, "normal": 2}
-        for name, n in shapes.items():
-            arr = np.asarray(getattr(self, name), float)
-            if arr.shape != (K, n) or not np.all(np.isfinite(arr)):
-                raise DataError(f"reference {name} must be finite with shape ({K}, {n})")
-            setattr(self, name, arr)
-        self.contact = np.asarray(self.contact, bool).reshape(K)
-        if K < 2 or np.any(np.diff(self.t) <= 0):
-            raise DataError("reference times must be strictly increasing (at least 2)")
-
-    @property
-    def duration(self) -> float:
-        """Length of the reference [s]."""
-        return float(self.t[-1] - self.t[0])
-
-    def sample(self, t: float | np.ndarray, name: str) -> np.ndarray:
-        """Linear interpolation of a field at times t (clamped to the grid)."""
-        arr = getattr(self, name)
-        t = np.atleast_1d(np.asarray(t, float))
-        out = np.column_stack([np.interp(t, self.t, arr[:, j]) for j in range(arr.shape[1])])
-        return out
-
-    def velocity(self, t: float) -> np.ndarray:
-        """Pusher velocity of the reference on the interval containing t [m/s]."""
-        k = int(np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, self.t.size - 2))
-        return (self.pusher_xy[k + 1] - self.pusher_xy[k]) / (self.t[k + 1] - self.t[k])
-
-    def contact_at(self, t: np.ndarray) -> np.ndarray:
-        """Planned contact flag at times t (value of the interval containing each t)."""
-        k = np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, self.t.size - 1)
-        return self.contact[k]
 
 
 class OpenLoopController:

@@ -1,4 +1,4 @@
-"""MuJoCo rollout of a pusher-slider with a controller called every control period."""
+"""MuJoCo pusher-slider driven through the pusher's PD actuators by a controller callback."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from tasks.pushing.scene import (
+from tasks.pushing.model import (
     PUSHER_ACTUATORS,
     PUSHER_BODY,
     PUSHER_GEOM,
@@ -19,6 +19,8 @@ from tasks.pushing.scene import (
     PushingScene,
 )
 from toolkit.errors import SimulationError
+from toolkit.sim import rollout as sim_rollout
+from toolkit.sim.contacts import contact_force, contact_index, min_distance, world_force
 
 FRICTIONLESS = 1e-5
 """Friction put on the vertical tangent of the pusher contact (MuJoCo's smallest is 1e-5)."""
@@ -90,6 +92,10 @@ class Rollout:
     vertical_friction_ratio: np.ndarray
 
 
+def _ids(m: mujoco.MjModel, kind, names) -> list[int]:
+    return [mujoco.mj_name2id(m, kind, n) for n in names]
+
+
 class PushingSim:
     """A MuJoCo pusher-slider that a controller drives through the pusher's PD actuators.
 
@@ -107,14 +113,13 @@ class PushingSim:
         contact_threshold: float = 0.02,
     ) -> None:
         self.scene = scene
-        self.model = scene.model
-        self.data = mujoco.MjData(self.model)
+        self.model = m = scene.model
+        self.data = mujoco.MjData(m)
         self.frictionless_vertical = frictionless_vertical
         self.contact_threshold = contact_threshold
-        m = self.model
-        jid = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) for n in SLIDER_JOINTS]
-        pid = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) for n in PUSHER_JOINTS]
-        aid = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, n) for n in PUSHER_ACTUATORS]
+        jid = _ids(m, mujoco.mjtObj.mjOBJ_JOINT, SLIDER_JOINTS)
+        pid = _ids(m, mujoco.mjtObj.mjOBJ_JOINT, PUSHER_JOINTS)
+        aid = _ids(m, mujoco.mjtObj.mjOBJ_ACTUATOR, PUSHER_ACTUATORS)
         if min(jid + pid + aid) < 0:
             raise SimulationError("scene lacks the slider/pusher joints or pusher actuators")
         self._qs = np.array([m.jnt_qposadr[j] for j in jid])
@@ -148,7 +153,7 @@ class PushingSim:
         d.qpos[self._qp] = np.asarray(pusher_xy, dtype=float) - self._pusher_origin
         self._last_normal = None
         target = np.asarray(pusher_xy, dtype=float)
-        for _ in range(int(round(settle_s / m.opt.timestep))):
+        for _ in range(sim_rollout.steps_per(settle_s, m.opt.timestep)):
             self._apply(target, np.zeros(2))
             mujoco.mj_step(m, d)
         d.qpos[self._qs[:2]] = slider_pose[:2]
@@ -165,33 +170,16 @@ class PushingSim:
         """Return the pusher centre in the world [m]."""
         return self.data.qpos[self._qp] + self._pusher_origin
 
-    def _contact_index(self) -> int:
-        """Index of the pusher-slider contact in ``data.contact`` (-1 if none)."""
-        d = self.data
-        if not d.ncon:
-            return -1
-        g1, g2 = d.contact.geom1, d.contact.geom2
-        hit = ((g1 == self._tip) & (g2 == self._box)) | ((g1 == self._box) & (g2 == self._tip))
-        idx = np.flatnonzero(hit)
-        return int(idx[0]) if idx.size else -1
-
     def _pusher_contact(self) -> tuple[int, np.ndarray]:
         """Index of the pusher-slider contact (-1 if none) and its force in the contact frame."""
-        i = self._contact_index()
-        f = np.zeros(6)
-        if i >= 0:
-            mujoco.mj_contactForce(self.model, self.data, i, f)
-        return i, f
+        i = contact_index(self.data, self._tip, self._box)
+        return i, contact_force(self.model, self.data, i)
 
     def state(self) -> SimState:
         """Return the current state as a controller sees it."""
         d = self.data
         i, f = self._pusher_contact()
-        fw = np.zeros(3)
-        if i >= 0:
-            frame = d.contact[i].frame.reshape(3, 3)
-            sign = 1.0 if d.contact[i].geom1 == self._tip else -1.0
-            fw = sign * frame.T @ f[:3]
+        fw = world_force(d, i, f, self._tip) if i >= 0 else np.zeros(3)
         return SimState(
             t=float(d.time),
             slider_pose=self.slider_pose(),
@@ -218,7 +206,7 @@ class PushingSim:
         normal that makes one tangent horizontal and the other vertical, in an order that flips
         at |n_y| = 0.5; the normal of the last step predicts the next frame.
         """
-        i = self._contact_index()  # every step: the index only, no force
+        i = contact_index(self.data, self._tip, self._box)  # every step: the index, no force
         if i >= 0:
             n = self.data.contact[i].frame[:3]
             self._last_normal = n.copy()
@@ -243,12 +231,7 @@ class PushingSim:
 
     def obstacle_distance(self) -> float:
         """Smallest signed distance between the slider box and any obstacle [m] (+inf if none)."""
-        best = np.inf
-        fromto = np.zeros(6)
-        for g in self._obstacles:
-            dist = mujoco.mj_geomDistance(self.model, self.data, self._box, g, 1.0, fromto)
-            best = min(best, float(dist))
-        return best
+        return min_distance(self.model, self.data, self._box, self._obstacles)
 
     def rollout(
         self,
@@ -274,35 +257,23 @@ class PushingSim:
         Raises:
             SimulationError: On bad periods, a non-finite command or a diverging simulation.
         """
-        m, d = self.model, self.data
-        dt = m.opt.timestep
-        k_ctrl = int(round(control_period / dt))
-        k_rec = int(round(record_period / dt))
-        if k_ctrl < 1 or k_rec < 1 or duration <= 0:
-            raise SimulationError(
-                f"bad rollout timing: duration {duration}, control period {control_period}, "
-                f"record period {record_period} (time step {dt})"
-            )
-        n_steps = int(round(duration / dt))
-        rows: list[tuple] = []
-        cmd, t_cmd = None, 0.0
-        for k in range(n_steps + 1):
-            if k % k_ctrl == 0 and k < n_steps:
-                cmd = controller(self.state())
-                pos = np.asarray(cmd.position, dtype=float)
-                vel = np.asarray(cmd.velocity, dtype=float)
-                if pos.shape != (2,) or vel.shape != (2,) or not np.all(np.isfinite([pos, vel])):
-                    raise SimulationError(f"controller returned a bad command at t = {d.time}")
-                t_cmd = d.time
-            target = pos + vel * (d.time - t_cmd)
-            if k % k_rec == 0:
-                rows.append(self._record(target))
-            if k == n_steps:
-                break
-            self._apply(target, vel)
-            mujoco.mj_step(m, d)
-            if not np.all(np.isfinite(d.qpos)):
-                raise SimulationError(f"MuJoCo diverged at t = {d.time:.3f} s")
+
+        def control() -> tuple[np.ndarray, np.ndarray]:
+            cmd = controller(self.state())
+            pos = np.asarray(cmd.position, dtype=float)
+            vel = np.asarray(cmd.velocity, dtype=float)
+            if pos.shape != (2,) or vel.shape != (2,) or not np.all(np.isfinite([pos, vel])):
+                raise SimulationError(f"controller returned a bad command at t = {self.data.time}")
+            return pos, vel
+
+        def apply(cmd, elapsed: float) -> None:
+            self._apply(cmd[0] + cmd[1] * elapsed, cmd[1])
+
+        def record(cmd, elapsed: float) -> tuple:
+            return self._record(cmd[0] + cmd[1] * elapsed)
+
+        rows = sim_rollout.run(self.model, self.data, duration, control, apply, record,
+                               control_period, record_period)  # fmt: skip
         cols = list(zip(*rows, strict=True))
         pose = np.array(cols[1])
         pose[:, 2] = np.unwrap(pose[:, 2])

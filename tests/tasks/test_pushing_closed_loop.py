@@ -1,20 +1,32 @@
-"""Closed-loop pushing in MuJoCo: re-planning beats open loop, falls back, is deterministic."""
+"""Closed-loop pushing in MuJoCo, without wall-time budgets: re-planning beats open loop."""
+
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
-from tasks.pushing.closed_loop import ClosedLoopOptions, contact_coordinate, run_closed_loop
-from tasks.pushing.problem import face, pusher_reference, scenario
+from tasks.pushing.closed_loop import (
+    ClosedLoopOptions,
+    contact_coordinate,
+    mpc_solve_options,
+    run_closed_loop,
+)
+from tasks.pushing.geometry import face
+from tasks.pushing.model import load_model
+from tasks.pushing.reference import pusher_reference
 from tasks.pushing.replay import replay
-from tasks.pushing.solve import plan_push
+from tasks.pushing.scenarios import scenario
+from tasks.pushing.solve import plan
+
+UNTIMED = ClosedLoopOptions(time_budget_s=None)
 
 
 def nominal(name, **overrides):
     task = scenario(name, **overrides)
-    scene = task.scene()
-    plan = plan_push(task, scene.params)
-    assert plan.success, plan.summary()
-    return task, scene, plan
+    model = load_model(task)
+    p = plan(task, model)
+    assert p.success, p.summary()
+    return task, model, p
 
 
 @pytest.fixture(scope="module")
@@ -23,9 +35,9 @@ def corridor():
 
 
 def test_closed_loop_beats_open_loop_on_the_rotating_corridor_push(corridor):
-    task, scene, plan = corridor
-    _, open_loop = replay(scene, pusher_reference(plan, task, scene.params))
-    _, closed, ctrl = run_closed_loop(task, scene, plan)
+    task, model, p = corridor
+    _, open_loop = replay(model, pusher_reference(p, task, model.params))
+    _, closed, ctrl = run_closed_loop(task, model, p, UNTIMED)
     assert (
         open_loop["final_position_error_m"] > 0.05
         or np.degrees(open_loop["final_heading_error_rad"]) > 10
@@ -34,39 +46,41 @@ def test_closed_loop_beats_open_loop_on_the_rotating_corridor_push(corridor):
     assert np.degrees(closed["final_heading_error_rad"]) <= 3.0
     assert closed["max_penetration_m"] == 0.0
     assert closed["replans"] >= 80 and closed["control_rate_hz"] == 10.0
-    assert closed["fallbacks"] <= 0.2 * closed["replans"]
+    assert closed["fallbacks"] == 0  # no budget: every re-plan converges
     iters = [r.iterations for r in ctrl.rh.records if r.status == "solved"]
     assert np.median(iters) < 60  # warm starts: a few tens of iterations per re-plan
 
 
-def test_an_impossible_time_budget_falls_back_and_the_run_goes_on(corridor):
-    task, scene, plan = corridor
-    opts = ClosedLoopOptions(time_budget_s=1e-6)
-    rollout, report, ctrl = run_closed_loop(task, scene, plan, opts)
+def test_failed_replans_fall_back_to_the_plan_being_followed_and_the_run_goes_on(corridor):
+    task, model, p = corridor
+    failing = replace(mpc_solve_options(), ipopt={"max_iter": 1, "print_level": 0, "sb": "yes"})
+    opts = ClosedLoopOptions(time_budget_s=None, solve_options=failing)
+    rollout, report, ctrl = run_closed_loop(task, model, p, opts)
     assert report["replans"] >= 80
     assert report["fallbacks"] == report["replans"]
-    assert all(r.fallback and r.reason for r in ctrl.rh.records)
-    assert rollout.t[-1] >= plan.duration  # the rollout ran to the end on the nominal plan
-    _, open_loop = replay(scene, pusher_reference(plan, task, scene.params))
+    assert all(r.fallback and r.reason.startswith("solve") for r in ctrl.rh.records)
+    assert rollout.t[-1] >= p.duration  # the rollout ran to the end on the nominal plan
+    ol_rollout, open_loop = replay(model, pusher_reference(p, task, model.params))
+    np.testing.assert_allclose(rollout.slider_pose, ol_rollout.slider_pose, atol=1e-9)
     assert report["final_position_error_m"] == pytest.approx(
-        open_loop["final_position_error_m"], abs=2e-3
+        open_loop["final_position_error_m"], abs=1e-9
     )
 
 
 def test_the_closed_loop_is_deterministic_without_a_wall_time_budget():
-    task, scene, plan = nominal("slipping", N=40)
+    task, model, p = nominal("slipping", N=40)
     opts = ClosedLoopOptions(time_budget_s=None, replan_period=0.5)
-    a, ra, _ = run_closed_loop(task, scene, plan, opts)
-    b, rb, _ = run_closed_loop(task, scene, plan, opts)
+    a, ra, _ = run_closed_loop(task, model, p, opts)
+    b, rb, _ = run_closed_loop(task, model, p, opts)
     np.testing.assert_array_equal(a.slider_pose, b.slider_pose)
     assert ra["final_position_error_m"] == rb["final_position_error_m"]
 
 
 def test_contact_coordinate_inverts_the_planned_pusher_position(corridor):
-    task, scene, plan = corridor
-    par = scene.params
-    ref = pusher_reference(plan, task, par)
-    s_plan = plan.x("x")[:, 3]
+    task, model, p = corridor
+    par = model.params
+    ref = pusher_reference(p, task, par)
+    s_plan = p.x("x")[:, 3]
     for k in (0, 37, 100):
         s = contact_coordinate(ref.slider_pose[k], ref.pusher_xy[k], "left", par)
         assert s == pytest.approx(s_plan[k], abs=1e-9)
@@ -79,18 +93,26 @@ def test_contact_coordinate_inverts_the_planned_pusher_position(corridor):
 
 
 @pytest.mark.slow
+def test_the_mode_sequence_closes_the_loop_across_its_face_change():
+    task, model, p = nominal("mode_sequence")
+    _, rep, _ = run_closed_loop(task, model, p, UNTIMED)
+    assert rep["final_position_error_m"] <= 0.02
+    assert np.degrees(rep["final_heading_error_rad"]) <= 5.0
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "mu, mass", [(1.2, 1.0), (0.8, 1.0), (1.0, 1.2), (1.0, 0.8), (1.2, 1.2), (0.8, 0.8)]
 )
 def test_corridor_survives_plus_minus_20_percent_friction_and_mass(corridor, mu, mass):
     import mujoco
 
-    task, nominal_scene, plan = corridor
-    scene = task.scene(mu_ground=nominal_scene.params.mu_ground * mu)
-    body = mujoco.mj_name2id(scene.model, mujoco.mjtObj.mjOBJ_BODY, "slider")
-    scene.model.body_mass[body] *= mass
-    scene.model.body_inertia[body] *= mass
-    _, rep, _ = run_closed_loop(task, scene, plan, params=nominal_scene.params)
+    task, nominal_model, p = corridor
+    model = load_model(task, mu_ground=nominal_model.params.mu_ground * mu)
+    body = mujoco.mj_name2id(model.model, mujoco.mjtObj.mjOBJ_BODY, "slider")
+    model.model.body_mass[body] *= mass
+    model.model.body_inertia[body] *= mass
+    _, rep, _ = run_closed_loop(task, model, p, UNTIMED, params=nominal_model.params)
     assert rep["final_position_error_m"] <= 0.02
     assert np.degrees(rep["final_heading_error_rad"]) <= 5.0
     assert rep["max_penetration_m"] == 0.0

@@ -211,6 +211,23 @@ class Obstacle:
         """World vertices (m, 3) [m] of a Box/Convex obstacle."""
         return shape_vertices(self.shape) @ self.rotation.T + self.position
 
+    def planar_footprint(self) -> tuple[np.ndarray, np.ndarray, float]:
+        """Footprint of an upright box obstacle (as :meth:`planar_box` makes it).
+
+        Returns:
+            Centre (2,) [m], half sizes (2,) [m] and yaw about z [rad].
+
+        Raises:
+            GeometryError: If the shape is not a box or its z axis is not vertical.
+        """
+        if not isinstance(self.shape, coal.Box):
+            raise GeometryError(f"obstacle '{self.name}': footprint needs a box shape")
+        R = self.rotation
+        if abs(R[2, 2] - 1.0) > 1e-9:
+            raise GeometryError(f"obstacle '{self.name}': box is not upright (z axis tilted)")
+        half = np.asarray(self.shape.halfSide, dtype=float)[:2].copy()
+        return self.position[:2].copy(), half, float(np.arctan2(R[1, 0], R[0, 0]))
+
     @classmethod
     def planar_box(cls, name, center_xy, size_xy, yaw: float = 0.0, height: float = TALL):
         """Rectangle in the plane, tall in z: centre (2,) [m], full sizes (2,) [m], yaw [rad]."""

@@ -1,17 +1,31 @@
-"""Pusher-slider world in MuJoCo: load the MJCF, add obstacles via MjSpec, read physical numbers."""
+"""Pusher-slider model: the MJCF scene with obstacles (MjSpec) and the numbers read from it."""
 
 from __future__ import annotations
 
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
 
 from tasks.models import path as model_path
+from tasks.pushing.geometry import footprint
 from toolkit.errors import GeometryError, ModelError
 from toolkit.fileio import atomic_write_text
+from toolkit.geometry.shapes import Obstacle
+from toolkit.sim.scene import (
+    add_box,
+    compile_spec,
+    geom_id,
+    load_spec,
+    set_pair_friction,
+    set_sliding_friction,
+)
+
+if TYPE_CHECKING:
+    from tasks.pushing.scenarios import Scenario
 
 DEFAULT_SCENE = model_path("pusher_slider")
 """The shipped scene: the one source of the slider's size, mass, support and friction."""
@@ -29,48 +43,6 @@ PUSHER_JOINTS = ("pusher_x", "pusher_y")
 PUSHER_ACTUATORS = ("pusher_x_pos", "pusher_y_pos", "pusher_x_vel", "pusher_y_vel")
 OBSTACLE_HEIGHT = 0.1
 """Full height of obstacle boxes [m]: tall, so that no contact normal points along z."""
-
-
-@dataclass(frozen=True)
-class Obstacle:
-    """A static box obstacle on the table.
-
-    Attributes:
-        x: Centre x [m].
-        y: Centre y [m].
-        half_x: Half size along the obstacle's own x axis [m].
-        half_y: Half size along its y axis [m]; equal to half_x when None (a square).
-        yaw: Orientation about z [rad].
-    """
-
-    x: float
-    y: float
-    half_x: float
-    half_y: float | None = None
-    yaw: float = 0.0
-
-    def __post_init__(self) -> None:
-        hy = self.half_x if self.half_y is None else self.half_y
-        object.__setattr__(self, "half_y", float(hy))
-        vals = (self.x, self.y, self.half_x, self.half_y, self.yaw)
-        if not all(np.isfinite(v) for v in vals):
-            raise GeometryError(f"obstacle has non-finite values: {vals}")
-        if self.half_x <= 0 or self.half_y <= 0:
-            raise GeometryError(
-                f"obstacle half sizes must be positive, got {self.half_x}, {self.half_y}"
-            )
-
-    def vertices(self) -> np.ndarray:
-        """Return the 4 footprint corners in the world, counter-clockwise, shape (4, 2) [m]."""
-        return box_vertices((self.x, self.y, self.yaw), self.half_x, self.half_y)
-
-
-def box_vertices(pose: tuple[float, float, float], hx: float, hy: float) -> np.ndarray:
-    """Return the corners of a rectangle of half sizes (hx, hy) at a planar pose, (4, 2) [m]."""
-    x, y, th = pose
-    local = np.array([[hx, hy], [-hx, hy], [-hx, -hy], [hx, -hy]])
-    c, s = np.cos(th), np.sin(th)
-    return local @ np.array([[c, s], [-s, c]]) + np.array([x, y])
 
 
 @dataclass(frozen=True)
@@ -110,19 +82,48 @@ class SliderParams:
         return self.mu_ground * self.mass * self.gravity
 
 
-def _geom_id(model: mujoco.MjModel, name: str) -> int:
-    gid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, name)
-    if gid < 0:
-        raise ModelError(f"pusher-slider model has no geom named {name!r}")
-    return gid
-
-
 def _in_subtree(model: mujoco.MjModel, b: int, root: int) -> bool:
     while b > 0:
         if b == root:
             return True
         b = int(model.body_parentid[b])
     return b == root
+
+
+def _support_geoms(model: mujoco.MjModel, body: int) -> list[int]:
+    """Ids of the support geoms (named support*) in the slider's subtree."""
+    return [
+        g
+        for g in range(model.ngeom)
+        if _in_subtree(model, int(model.geom_bodyid[g]), body)
+        and (mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) or "").startswith(SUPPORT_PREFIX)
+    ]
+
+
+def _ground_friction(model: mujoco.MjModel, sup: list[int], table: int) -> float:
+    """Slider-table friction as MuJoCo mixes it (maximum of equal-priority geoms) [-]."""
+    if len(sup) < 3:
+        raise ModelError(f"slider needs at least 3 support geoms, found {len(sup)}")
+    frictions = {float(model.geom_friction[g, 0]) for g in sup}
+    if len(frictions) != 1:
+        raise ModelError(f"support geoms have different frictions {sorted(frictions)}")
+    if any(model.geom_priority[g] != model.geom_priority[table] for g in sup):
+        raise ModelError("support geoms and table must have equal priority (max friction mix)")
+    return max(frictions.pop(), float(model.geom_friction[table, 0]))
+
+
+def _support_points(model: mujoco.MjModel, sup: list[int], body: int) -> np.ndarray:
+    """Support points (n, 2) in the slider frame [m]; they must touch one plane."""
+    legs = model.geom_bodyid[sup]
+    xy = model.geom_pos[sup, :2] + np.where((legs != body)[:, None], model.body_pos[legs, :2], 0)
+    z = (
+        model.geom_pos[sup, 2]
+        - model.geom_size[sup, 0]
+        + np.where(legs != body, model.body_pos[legs, 2], 0)
+    )
+    if np.ptp(z) > 1e-9:
+        raise ModelError("support spheres do not all touch one plane")
+    return np.array(xy, dtype=float)
 
 
 def read_slider_params(model: mujoco.MjModel) -> SliderParams:
@@ -137,41 +138,17 @@ def read_slider_params(model: mujoco.MjModel) -> SliderParams:
     Raises:
         ModelError: If a named element is missing or the support is inconsistent.
     """
-    box = _geom_id(model, SLIDER_GEOM)
-    tip = _geom_id(model, PUSHER_GEOM)
-    table = _geom_id(model, TABLE_GEOM)
+    box, tip, table = (geom_id(model, n) for n in (SLIDER_GEOM, PUSHER_GEOM, TABLE_GEOM))
     body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, SLIDER_BODY)
     if body < 0 or model.geom_bodyid[box] != body:
         raise ModelError(f"geom {SLIDER_GEOM!r} must belong to body {SLIDER_BODY!r}")
-    sup = [
-        g
-        for g in range(model.ngeom)
-        if _in_subtree(model, int(model.geom_bodyid[g]), body)
-        and (mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) or "").startswith(SUPPORT_PREFIX)
-    ]
-    if len(sup) < 3:
-        raise ModelError(f"slider needs at least 3 support geoms, found {len(sup)}")
-    frictions = {float(model.geom_friction[g, 0]) for g in sup}
-    if len(frictions) != 1:
-        raise ModelError(f"support geoms have different frictions {sorted(frictions)}")
-    if any(model.geom_priority[g] != model.geom_priority[table] for g in sup):
-        raise ModelError("support geoms and table must have equal priority (max friction mix)")
-    mu_ground = max(frictions.pop(), float(model.geom_friction[table, 0]))
+    sup = _support_geoms(model, body)
+    mu_ground = _ground_friction(model, sup, table)
     pair = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_PAIR, PUSHER_PAIR)
     if pair < 0:
         raise ModelError(f"pusher-slider model has no contact pair named {PUSHER_PAIR!r}")
-    names = {model.pair_geom1[pair], model.pair_geom2[pair]}
-    if names != {box, tip}:
+    if {model.pair_geom1[pair], model.pair_geom2[pair]} != {box, tip}:
         raise ModelError(f"pair {PUSHER_PAIR!r} must join {PUSHER_GEOM!r} and {SLIDER_GEOM!r}")
-    legs = model.geom_bodyid[sup]
-    xy = model.geom_pos[sup, :2] + np.where((legs != body)[:, None], model.body_pos[legs, :2], 0)
-    z = (
-        model.geom_pos[sup, 2]
-        - model.geom_size[sup, 0]
-        + np.where(legs != body, model.body_pos[legs, 2], 0)
-    )
-    if np.ptp(z) > 1e-9:
-        raise ModelError("support spheres do not all touch one plane")
     return SliderParams(
         half_x=float(model.geom_size[box, 0]),
         half_y=float(model.geom_size[box, 1]),
@@ -180,7 +157,7 @@ def read_slider_params(model: mujoco.MjModel) -> SliderParams:
         mu_ground=mu_ground,
         mu_pusher=float(model.pair_friction[pair, 0]),
         pusher_radius=float(model.geom_size[tip, 0]),
-        support=np.array(xy, dtype=float),
+        support=_support_points(model, sup, body),
         gravity=float(np.linalg.norm(model.opt.gravity)),
     )
 
@@ -193,7 +170,7 @@ class PushingScene:
 
     Args:
         path: MJCF file to start from (the shipped scene by default).
-        obstacles: Box obstacles to add as static geoms.
+        obstacles: Upright box obstacles (toolkit.geometry Obstacle) to add as static geoms.
         mu_pusher: Override of the pusher-slider pair friction [-] (None keeps the file's).
         mu_ground: Override of the slider-table friction [-] (None keeps the file's).
         support_grid: Replace the support spheres by an n x n grid (None keeps the file's).
@@ -201,7 +178,7 @@ class PushingScene:
 
     Raises:
         ModelError: If the file is missing or is not a pusher-slider model.
-        GeometryError: If an obstacle is malformed.
+        GeometryError: If an obstacle is not an upright box Obstacle.
     """
 
     def __init__(
@@ -214,50 +191,24 @@ class PushingScene:
         support_extent: float = 1.0,
     ) -> None:
         self.path = Path(path) if path is not None else DEFAULT_SCENE
-        if not self.path.is_file():
-            raise ModelError(f"pusher-slider scene {self.path} does not exist")
-        try:
-            self.spec = mujoco.MjSpec.from_file(str(self.path))
-        except Exception as exc:  # mujoco raises ValueError with the parser message
-            raise ModelError(f"cannot parse {self.path}: {exc}") from exc
+        self.spec = load_spec(self.path)
         self.obstacles = tuple(obstacles)
         if mu_pusher is not None:
-            self._set_pair_friction(float(mu_pusher))
+            set_pair_friction(self.spec, PUSHER_PAIR, mu_pusher)
         if mu_ground is not None:
-            self._set_ground_friction(float(mu_ground))
+            set_sliding_friction([*self._support_geoms(), self.spec.geom(TABLE_GEOM)], mu_ground)
         if support_grid is not None:
             self._set_support_grid(int(support_grid), float(support_extent))
         for i, ob in enumerate(self.obstacles):
             self._add_obstacle(i, ob)
-        try:
-            self.model = self.spec.compile()
-        except Exception as exc:
-            raise ModelError(f"cannot compile the pusher-slider scene: {exc}") from exc
+        self.model = compile_spec(self.spec, "pusher-slider scene")
         self.params = read_slider_params(self.model)
-
-    def _set_pair_friction(self, mu: float) -> None:
-        if not (np.isfinite(mu) and mu > 0):
-            raise ModelError(f"pusher friction must be positive, got {mu}")
-        pair = self.spec.pair(PUSHER_PAIR)
-        if pair is None:
-            raise ModelError(f"scene has no contact pair named {PUSHER_PAIR!r}")
-        fr = np.array(pair.friction, dtype=float)
-        fr[0] = fr[1] = mu
-        pair.friction = fr
 
     def _support_geoms(self) -> list:
         body = self.spec.body(SLIDER_BODY)
         if body is None:
             raise ModelError(f"scene has no body named {SLIDER_BODY!r}")
         return [g for g in body.find_all("geom") if g.name.startswith(SUPPORT_PREFIX)]
-
-    def _set_ground_friction(self, mu: float) -> None:
-        if not (np.isfinite(mu) and mu > 0):
-            raise ModelError(f"ground friction must be positive, got {mu}")
-        for g in [*self._support_geoms(), self.spec.geom(TABLE_GEOM)]:
-            fr = np.array(g.friction, dtype=float)
-            fr[0] = mu
-            g.friction = fr
 
     def _set_support_grid(self, n: int, extent: float) -> None:
         """Replace the sprung support legs by an n x n grid, keeping the total slider mass."""
@@ -287,16 +238,18 @@ class PushingScene:
     def _add_obstacle(self, i: int, ob: Obstacle) -> None:
         if not isinstance(ob, Obstacle):
             raise GeometryError(f"obstacle {i} must be an Obstacle, got {type(ob).__name__}")
-        g = self.spec.worldbody.add_geom(self.spec.find_default("obstacle"))
-        g.name = f"{OBSTACLE_PREFIX}{i}"
-        g.type = mujoco.mjtGeom.mjGEOM_BOX
-        g.size = [ob.half_x, ob.half_y, OBSTACLE_HEIGHT / 2]
-        g.pos = [ob.x, ob.y, OBSTACLE_HEIGHT / 2]
-        g.quat = [np.cos(ob.yaw / 2), 0.0, 0.0, np.sin(ob.yaw / 2)]
+        c, half, yaw = ob.planar_footprint()
+        h = OBSTACLE_HEIGHT / 2
+        add_box(self.spec, f"{OBSTACLE_PREFIX}{i}", [half[0], half[1], h], [c[0], c[1], h],
+                yaw, default="obstacle")  # fmt: skip
 
     def obstacle_geom_ids(self) -> list[int]:
         """Return the MuJoCo geom ids of the obstacles, in the order given."""
-        return [_geom_id(self.model, f"{OBSTACLE_PREFIX}{i}") for i in range(len(self.obstacles))]
+        return [geom_id(self.model, f"{OBSTACLE_PREFIX}{i}") for i in range(len(self.obstacles))]
+
+    def obstacle_vertices(self) -> list[np.ndarray]:
+        """Footprint corners (4, 2) [m] of every obstacle, counter-clockwise."""
+        return [footprint(ob) for ob in self.obstacles]
 
     def to_xml(self) -> str:
         """Return the MJCF of this scene, obstacles included."""
@@ -307,34 +260,11 @@ class PushingScene:
         return atomic_write_text(path, self.to_xml())
 
 
-def polygon_distance(p: np.ndarray, q: np.ndarray) -> float:
-    """Signed distance between two convex polygons (negative: penetration depth) [m].
+def load_model(scenario: Scenario, **kwargs) -> PushingScene:
+    """The MuJoCo scene of a scenario (its obstacles added); ``.params`` holds its numbers.
 
     Args:
-        p: Vertices of the first polygon, (n, 2), in order.
-        q: Vertices of the second polygon, (m, 2), in order.
+        scenario: The scenario.
+        **kwargs: Passed to :class:`PushingScene` (path, mu_pusher, mu_ground, support_grid...).
     """
-    p, q = np.asarray(p, float), np.asarray(q, float)
-    depth = np.inf
-    for poly in (p, q):
-        edges = np.roll(poly, -1, axis=0) - poly
-        normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1)
-        normals /= np.linalg.norm(normals, axis=1, keepdims=True)
-        for nrm in normals:
-            a, b = p @ nrm, q @ nrm
-            overlap = min(a.max() - b.min(), b.max() - a.min())
-            if overlap <= 0:
-                return _separated_distance(p, q)
-            depth = min(depth, overlap)
-    return -float(depth)
-
-
-def _separated_distance(p: np.ndarray, q: np.ndarray) -> float:
-    best = np.inf
-    for a, b in ((p, q), (q, p)):
-        seg0, seg1 = b, np.roll(b, -1, axis=0)
-        d = seg1 - seg0
-        for x in a:
-            lam = np.clip(np.einsum("ij,ij->i", x - seg0, d) / np.einsum("ij,ij->i", d, d), 0, 1)
-            best = min(best, float(np.min(np.linalg.norm(x - (seg0 + lam[:, None] * d), axis=1))))
-    return best
+    return PushingScene(obstacles=scenario.obstacles, **kwargs)
