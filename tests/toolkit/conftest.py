@@ -1,4 +1,4 @@
-"""Small problems the toolkit tests share: a cart-pole written inline (no task package)."""
+"""Small problems the toolkit tests share: a double integrator and a cart-pole, written inline."""
 
 from __future__ import annotations
 
@@ -112,6 +112,27 @@ def soft_walls(N: int = 100, dt: float = 0.033) -> Problem:
     prob.final_state(q, [0.0, np.pi])
     prob.final_state(v, [0.0, 0.0])
     return prob
+
+
+def double_integrator(N: int = 40, duration: float = 2.0, scheme: str = "implicit_euler"):
+    """Move a unit mass from 0 to 1 at rest in ``duration`` [s], minimising ∫u² dt, |u| <= 2."""
+    prob = Problem("di")
+    x = prob.state("x", 1, initial=0.0)
+    v = prob.state("v", 1, initial=0.0)
+    u = prob.control("u", 1, lb=-2, ub=2)
+    ph = prob.phase("move", N=N, duration=duration, scheme=scheme)
+    ph.ode(x, v)
+    ph.ode(v, u)
+    ph.running_cost(u**2)
+    prob.final_state(x, 1.0)
+    prob.final_state(v, 0.0)
+    return prob
+
+
+@pytest.fixture(scope="session")
+def di():
+    """Builder of the double-integrator problem (see :func:`double_integrator`)."""
+    return double_integrator
 
 
 @pytest.fixture(scope="session")

@@ -1,0 +1,30 @@
+"""Solve options: refused linear solvers and reformulations, the Ipopt option set of an NLP."""
+
+import pytest
+
+from toolkit.errors import SolverOptionError
+from toolkit.options import SolveOptions, ipopt_options
+
+
+@pytest.mark.parametrize("ls", ["pardiso", "ma27", "superlu"])
+def test_unusable_linear_solvers_are_refused(ls):
+    with pytest.raises(SolverOptionError, match=ls):
+        SolveOptions(ipopt={"linear_solver": ls})
+
+
+def test_unknown_reformulations_are_refused_and_aliases_accepted():
+    with pytest.raises(SolverOptionError, match="reformulation"):
+        SolveOptions(reformulation="smoothing")
+    assert SolveOptions(reformulation="2b").reformulation == "per_step"
+    with pytest.raises(SolverOptionError, match="malformed"):
+        SolveOptions(ipopt={"max iter": 3})
+
+
+def test_the_ipopt_set_depends_on_pairs_externals_and_warm_starts_and_user_options_win():
+    opts = SolveOptions(ipopt={"max_iter": 7, "mu_init": 0.5})
+    smooth = ipopt_options(opts, has_externals=False, has_pairs=False, warm=False)
+    assert smooth["mu_strategy"] == "adaptive" and "constr_viol_tol" not in smooth
+    assert smooth["max_iter"] == 7 and smooth["linear_solver"] == "mumps"
+    ext = ipopt_options(opts, has_externals=True, has_pairs=True, warm=True)
+    assert "mu_strategy" not in ext and ext["constr_viol_tol"] == 1e-10
+    assert ext["warm_start_init_point"] == "yes" and ext["mu_init"] == 0.5
