@@ -1,22 +1,30 @@
-"""The benchmark systems of REFERENCE.md by name (used by the benchmark and the tests)."""
+"""The benchmark systems of REFERENCE.md by name, built through the task contract."""
 
 from __future__ import annotations
 
 from collections.abc import Callable
 
-from tasks.acrobot import problem as acrobot
-from tasks.cartpole import problem as cartpole
-from tasks.pendulum import problem as pendulum
+import tasks
 from toolkit.problem import Problem
 
-#: name -> builder of the Problem with the reference settings.
+#: Tasks whose scenarios are the benchmark systems (name ``f"{task}_{scenario}"``).
+BENCHMARK_TASK_NAMES = ("pendulum", "acrobot", "cartpole")
+
+
+def build_problem(task: str, scenario: str) -> Problem:
+    """The Problem of a task's scenario: ``build(sc, load_model(sc)).problem``."""
+    mod = tasks.get(task)
+    sc = mod.SCENARIOS[scenario]
+    return mod.build(sc, mod.load_model(sc)).problem
+
+
+def _builder(task: str, scenario: str) -> Callable[[], Problem]:
+    return lambda: build_problem(task, scenario)
+
+
+#: name -> zero-argument builder of the Problem with the reference settings.
 BENCHMARK_TASKS: dict[str, Callable[[], Problem]] = {
-    "pendulum_swing_up": pendulum.swing_up,
-    "pendulum_min_time": pendulum.swing_up_min_time,
-    "pendulum_soft_walls": pendulum.soft_walls,
-    "acrobot_swing_up": acrobot.swing_up,
-    "cartpole_swing_up": cartpole.swing_up,
-    "cartpole_min_time": cartpole.swing_up_min_time,
-    "cartpole_soft_walls_lcs": lambda: cartpole.soft_walls("lcs"),
-    "cartpole_soft_walls_light": lambda: cartpole.soft_walls("light"),
+    f"{task}_{key}": _builder(task, key)
+    for task in BENCHMARK_TASK_NAMES
+    for key in tasks.get(task).SCENARIOS
 }

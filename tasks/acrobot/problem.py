@@ -1,39 +1,26 @@
-"""Acrobot swing-up (torque at the elbow only)."""
+"""The acrobot swing-up problem (Spong's equations, torque at the elbow only)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import casadi as ca
-import numpy as np
 
+from tasks.acrobot.model import AcrobotModel
+from tasks.acrobot.scenarios import Scenario
+from toolkit.plan import Plan
 from toolkit.problem import Problem
+from toolkit.task import TaskProblem
 
-G = 9.81
 
+def dynamics(q, v, u, md: AcrobotModel):
+    """Mass matrix M(q) and right-hand side with M v̇ = rhs (casadi; q2 relative to link 1).
 
-@dataclass(frozen=True)
-class AcrobotParams:
-    """Two equal links; angles from hanging down, q2 relative to link 1.
-
-    Attributes:
-        m: link mass [kg].
-        l: link length [m].
-        lc: distance from joint to link centre of mass [m].
-        I: link inertia about its centre of mass [kg·m²].
-        u_max: elbow torque bound [N·m].
+    Args:
+        q: angles (2,) [rad], 0 hanging down.
+        v: angular velocities (2,) [rad/s].
+        u: elbow torque [N·m].
+        md: the link numbers.
     """
-
-    m: float = 0.5
-    l: float = 0.5
-    lc: float = 0.2
-    I: float = 0.5  # noqa: E741
-    u_max: float = 10.0
-
-
-def dynamics(q, v, u, par: AcrobotParams):
-    """Mass matrix M(q) and right-hand side so that M v̇ = rhs (Spong's acrobot)."""
-    m, l, lc, I = par.m, par.l, par.lc, par.I  # noqa: E741
+    m, l, lc, I, g = md.m, md.l, md.lc, md.I, md.g  # noqa: E741
     c2, s2 = ca.cos(q[1]), ca.sin(q[1])
     m11 = 2 * I + m * (lc**2 + l**2 + lc**2 + 2 * l * lc * c2)
     m12 = I + m * (lc**2 + l * lc * c2)
@@ -42,24 +29,29 @@ def dynamics(q, v, u, par: AcrobotParams):
     h = m * l * lc * s2
     cor = ca.vertcat(-2 * h * v[0] * v[1] - h * v[1] ** 2, h * v[0] ** 2)
     grav = ca.vertcat(
-        m * G * lc * ca.sin(q[0]) + m * G * (l * ca.sin(q[0]) + lc * ca.sin(q[0] + q[1])),
-        m * G * lc * ca.sin(q[0] + q[1]),
+        m * g * lc * ca.sin(q[0]) + m * g * (l * ca.sin(q[0]) + lc * ca.sin(q[0] + q[1])),
+        m * g * lc * ca.sin(q[0] + q[1]),
     )
     return M, ca.vertcat(0, u) - cor - grav
 
 
-def swing_up(N: int = 100, dt: float = 0.05, params: AcrobotParams | None = None) -> Problem:
-    """Swing up from hanging (0, 0) to upright (π, 0) at rest, minimising ∫u² dt."""
-    par = params or AcrobotParams()
-    prob = Problem("acrobot_swing_up")
-    q = prob.state("q", 2, initial=[0.0, 0.0])
+def build(scenario: Scenario, model: AcrobotModel) -> TaskProblem:
+    """Swing up from rest at ``q0`` to ``q_goal`` at rest, minimising ∫u² dt."""
+    sc = scenario
+    prob = Problem(sc.name)
+    q = prob.state("q", 2, initial=list(sc.q0))
     v = prob.state("v", 2, initial=[0.0, 0.0])
-    u = prob.control("u", 1, lb=-par.u_max, ub=par.u_max)
-    M, rhs = dynamics(q, v, u, par)
-    ph = prob.phase("swing", N=N, duration=N * dt)
+    u = prob.control("u", 1, lb=-model.u_max, ub=model.u_max)
+    M, rhs = dynamics(q, v, u, model)
+    ph = prob.phase("swing", N=sc.N, duration=sc.N * sc.dt)
     ph.ode(q, v)
     ph.dae(M @ prob.der(v) - rhs)
     ph.running_cost(u**2)
-    prob.final_state(q, [np.pi, 0.0])
+    prob.final_state(q, list(sc.q_goal))
     prob.final_state(v, [0.0, 0.0])
-    return prob
+    return TaskProblem(prob)
+
+
+def plan(scenario: Scenario, model: AcrobotModel) -> Plan:
+    """Solve the problem from the declared guess with the default options."""
+    return build(scenario, model).solve()

@@ -6,13 +6,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tasks.cartpole.problem import mass_matrix_rhs, wall_terms
+from tasks.cartpole.dynamics import mass_matrix_rhs, tip_x, wall_terms
 from tasks.cartpole.walls_data import (
     ESTIMATED,
     ExcitationDesign,
     WallCartPoleParams,
     excite_model,
-    tip_x,
+    known_params,
 )
 from toolkit.batch import run_parallel, run_seeds
 from toolkit.errors import DataError, ProblemError, ToolkitError
@@ -36,7 +36,7 @@ def estimation_model(
 ) -> Problem:
     """The soft-wall cart-pole with mc, mp, k as parameters (the planner's equations).
 
-    Uses ``tasks.cartpole.problem.mass_matrix_rhs`` and ``wall_terms`` with symbolic masses; the
+    Uses ``tasks.cartpole.dynamics.mass_matrix_rhs`` and ``wall_terms`` with symbolic masses; the
     stiffness enters through ``s = gap + lam / k``, ``0 <= lam ⊥ s >= 0``. The NLP
     parameter is ``k_scaled = k / 100`` so that all three are of order one.
 
@@ -54,7 +54,7 @@ def estimation_model(
     Returns:
         A one-phase Problem (the phase length is set by the estimator).
     """
-    known = known or WallCartPoleParams()
+    known = known or known_params()
     par, walls = known.task(x_max=10.0)
     prob = Problem("cartpole_soft_walls")
     q = prob.state("q", 2, lb=[-2.0, -10.0], ub=[2.0, 10.0])
@@ -112,7 +112,7 @@ def make_estimator(
 
 def sample_true(rng: np.random.Generator, base: WallCartPoleParams | None = None):
     """Draw true parameters uniformly from ``TRUE_RANGE`` (other constants from base)."""
-    base = base or WallCartPoleParams()
+    base = base or known_params()
     return base.replace(**{n: float(rng.uniform(*TRUE_RANGE[n])) for n in ESTIMATED})
 
 
@@ -129,7 +129,7 @@ def contact_guess(exp: Experiment, known: WallCartPoleParams, substeps: int = 1)
     K = q.shape[0]
     nodes = np.arange(1, substeps * (K - 1) + 1) / substeps
     qf = np.column_stack([np.interp(nodes, np.arange(K), q[:, j]) for j in range(2)])
-    tip = tip_x(known, qf)
+    tip = tip_x(qf, known)
     gap = np.column_stack([known.d - tip, known.d + tip])
     lam = GUESS["k"] * np.maximum(0.0, -gap)
     return {"lam": lam, "s": np.maximum(gap, 0.0) + 1e-3, "z": np.vstack([q[:1], qf])}
@@ -178,7 +178,7 @@ def generate(spec: RunSpec, design: ExcitationDesign | None = None, min_contacts
     if spec.source == "mujoco":
         from tasks.cartpole.walls_scene import compile_model
 
-        model = compile_model(true)[1]
+        model = compile_model(true)
     elif spec.source != "model":
         raise DataError(f"unknown data source {spec.source!r}; use 'model' or 'mujoco'")
     data = []
@@ -192,7 +192,7 @@ def generate(spec: RunSpec, design: ExcitationDesign | None = None, min_contacts
                 from tasks.cartpole.walls_scene import excite_mujoco
 
                 states, u = excite_mujoco(model, design, rng, spec.n_samples - 1, spec.dt)
-            pen = np.abs(tip_x(true, states[:, :2])) - true.d
+            pen = np.abs(tip_x(states[:, :2], true)) - true.d
             if np.sum(pen > 0) >= min_contacts:
                 break
         data.append((states, u))
@@ -216,7 +216,7 @@ def run(spec: RunSpec) -> dict:
     if key not in _ESTIMATORS:
         _ESTIMATORS[key] = make_estimator(*key)
     est = _ESTIMATORS[key]
-    known = WallCartPoleParams()
+    known = known_params()
     guess = [contact_guess(ex, known, spec.substeps) for ex in exps]
     if spec.scheme != "midpoint":
         guess = [{k: v for k, v in g.items() if k != "z"} for g in guess]

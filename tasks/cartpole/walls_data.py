@@ -4,14 +4,27 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from functools import lru_cache
 
+import mujoco
 import numpy as np
 
-from tasks.cartpole.problem import CartPoleParams, G, SoftWalls
+from tasks.cartpole.dynamics import (
+    CartPoleParams,
+    SoftWalls,
+    mass_matrix_rhs,
+    tip_x,
+    wall_forces,
+    wall_terms,
+)
+from tasks.cartpole.model import read_model
+from tasks.models import path as model_path
 from toolkit.errors import DataError, ProblemError
 
 #: Names of the parameters an experiment may estimate, in a fixed order.
 ESTIMATED = ("mc", "mp", "k")
+#: The MJCF whose numbers are the known constants (lengths, walls, gravity) of the estimation.
+KNOWN_MODEL = "walls_lcs.xml"
 
 
 @dataclass(frozen=True)
@@ -21,9 +34,8 @@ class WallCartPoleParams:
     Angle convention: ``theta = 0`` hangs down, the tip is at horizontal position
     ``x + l sin(theta)``; walls at ``+-d`` push on the tip with force
     ``lambda = k * max(0, penetration)`` (``0 <= lambda  ⊥  gap + lambda / k >= 0``).
-    Defaults are the published LCS constants (mp 0.411 kg, mc 0.978 kg, pole 0.6 m with
-    its centre of mass at 0.4267 m, walls at 0.35 m, k = 100 N/m), as in
-    ``tasks.cartpole.problem.WALL_SETS["lcs"]``; gravity is ``tasks.cartpole.problem.G``.
+    :func:`known_params` reads them from ``models/cartpole/walls_lcs.xml`` (the published LCS
+    constants); estimation runs replace mc, mp and k.
 
     Attributes:
         mc: Cart mass [kg].
@@ -33,15 +45,17 @@ class WallCartPoleParams:
         inertia: Pole moment of inertia about its centre of mass [kg m^2].
         d: Distance of each wall from the origin [m].
         k: Wall stiffness [N/m].
+        g: Gravity [m/s^2].
     """
 
-    mc: float = 0.978
-    mp: float = 0.411
-    l: float = 0.6  # noqa: E741
-    lc: float = 0.4267
-    inertia: float = 0.0
-    d: float = 0.35
-    k: float = 100.0
+    mc: float
+    mp: float
+    l: float  # noqa: E741
+    lc: float
+    inertia: float
+    d: float
+    k: float
+    g: float
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
@@ -52,13 +66,23 @@ class WallCartPoleParams:
         if self.lc > self.l:
             raise ProblemError(f"centre of mass lc={self.lc} m lies beyond the tip l={self.l} m")
 
+    @property
+    def com(self) -> float:
+        """Pivot to centre of mass [m] (the name :mod:`tasks.cartpole.dynamics` reads)."""
+        return self.lc
+
+    @property
+    def I(self) -> float:  # noqa: E743
+        """Pole inertia [kg m^2] (the name :mod:`tasks.cartpole.dynamics` reads)."""
+        return self.inertia
+
     def replace(self, **changes: float) -> WallCartPoleParams:
         """Return a copy with some fields changed (validated again)."""
         return dataclasses.replace(self, **changes)
 
     def task(self, u_max: float = 20.0, x_max: float = 2.0) -> tuple[CartPoleParams, SoftWalls]:
-        """The same constants as the planner's ``tasks.cartpole.problem`` types."""
-        par = CartPoleParams(self.mc, self.mp, self.l, self.lc, self.inertia, u_max, x_max)
+        """The same constants as the planner's ``tasks.cartpole.dynamics`` types."""
+        par = CartPoleParams(self.mc, self.mp, self.l, self.lc, self.inertia, u_max, x_max, self.g)
         return par, SoftWalls(self.d, self.k)
 
     def estimated(self) -> dict[str, float]:
@@ -66,21 +90,16 @@ class WallCartPoleParams:
         return {name: float(getattr(self, name)) for name in ESTIMATED}
 
 
-def tip_x(params: WallCartPoleParams, q: np.ndarray) -> np.ndarray:
-    """Horizontal tip position [m] of configurations ``q = (x [m], theta [rad])`` (..., 2)."""
-    q = np.asarray(q, float)
-    return q[..., 0] + params.l * np.sin(q[..., 1])
+@lru_cache(maxsize=1)
+def _known() -> WallCartPoleParams:
+    md = read_model(mujoco.MjModel.from_xml_path(str(model_path("cartpole", KNOWN_MODEL))))
+    p, w = md.params, md.walls
+    return WallCartPoleParams(p.mc, p.mp, p.l, p.com, p.I, w.d, w.k, p.g)
 
 
-def wall_forces(params: WallCartPoleParams, q: np.ndarray) -> np.ndarray:
-    """Wall forces ``(lambda_right, lambda_left)`` [N] >= 0, the exact LCP solution.
-
-    For a single soft wall, ``0 <= lam ⊥ gap + lam / k >= 0`` has the unique solution
-    ``lam = k * max(0, -gap)``; the right gap is ``d - tip``, the left ``d + tip``.
-    """
-    tip = tip_x(params, q)
-    gaps = np.stack([params.d - tip, params.d + tip], axis=-1)
-    return params.k * np.maximum(0.0, -gaps)
+def known_params(**changes: float) -> WallCartPoleParams:
+    """The constants of ``models/cartpole/walls_lcs.xml``, with some fields replaced."""
+    return _known().replace(**changes) if changes else _known()
 
 
 SCHEMES = ("implicit_euler", "midpoint")
@@ -106,13 +125,10 @@ def step_residual(
     exact wall forces at ``z``.
     """
     v1, z, w = _scheme_points(scheme, q0, v0, q1, dt)
-    lam = wall_forces(params, z) if lam is None else lam
-    s, c = np.sin(z[1]), np.cos(z[1])
-    mp, lc = params.mp, params.lc
-    mass = np.array([[params.mc + mp, mp * lc * c], [mp * lc * c, params.inertia + mp * lc**2]])
-    f_tip = lam[1] - lam[0]
-    rhs = np.array([u + mp * lc * s * w[1] ** 2 + f_tip, -mp * G * lc * s + f_tip * params.l * c])
-    return mass @ (v1 - v0) - dt * rhs
+    lam = wall_forces(z, params, params) if lam is None else lam
+    M, rhs = mass_matrix_rhs(z, w, u, params)
+    _, Q = wall_terms(z, lam, params, params)
+    return M @ (v1 - v0) - dt * (rhs + Q)
 
 
 def step(params: WallCartPoleParams, q0, v0, u: float, dt: float, scheme: str = "implicit_euler"):
@@ -143,10 +159,10 @@ def step(params: WallCartPoleParams, q0, v0, u: float, dt: float, scheme: str = 
         if q1 is None:
             continue
         v1, z, _ = _scheme_points(scheme, q0, v0, q1, dt)
-        tip = z[0] + params.l * np.sin(z[1])
+        tip = tip_x(z, params)
         active = (tip - params.d > 0.0, -params.d - tip > 0.0)
         if (mode is None and not any(active)) or (mode is not None and active[mode]):
-            return q1, v1, wall_forces(params, z)
+            return q1, v1, wall_forces(z, params, params)
     raise DataError(f"{scheme} step found no consistent contact mode (dt={dt} s)")
 
 
@@ -155,7 +171,7 @@ def _newton(params, q0, v0, u, dt, scheme, mode, tol: float = 1e-13, iters: int 
 
     def res(q1):
         _, z, _ = _scheme_points(scheme, q0, v0, q1, dt)
-        tip = z[0] + params.l * np.sin(z[1])
+        tip = tip_x(z, params)
         lam = np.zeros(2)
         if mode is not None:
             lam[mode] = params.k * ((tip - params.d) if mode == 0 else (-params.d - tip))

@@ -1,7 +1,19 @@
+<!-- Cart-pole, soft walls, the LCS literature's set of REFERENCE.md (mp = 0.411 kg,
+     mc = 0.978 kg, pole 0.6 m with its centre of mass at 0.4267 m, walls at +-0.35 m, k = 100 N/m).
+     theta = 0 hangs down, the hinge axis is -y so that the tip is at x + l sin(theta);
+     the pole is a point mass at lc (1e-9 kg m^2: MuJoCo needs a positive
+     inertia). Walls at +-d act on the tip (sphere of radius 0.02 m, planes at +-(d + 0.02)) as
+     one-sided springs of stiffness "wall_stiffness" [N/m]: the pairs' solref = -k A0
+     (A0 = body_invweight0 of the pole) with solimp 1e-4 gives force k * penetration.
+     Numbers: see README.md. -->
 <mujoco model="cartpole_walls">
   <compiler angle="radian"/>
 
   <option timestep="0.0002" integrator="RK4"/>
+
+  <custom>
+    <numeric name="wall_stiffness" data="100"/>
+  </custom>
 
   <worldbody>
     <geom name="wall_right" size="1 0.3 0.05" pos="0.37 0 1" quat="0.707107 0 -0.707107 0" type="plane" contype="0" conaffinity="0" rgba="0.6 0.6 0.7 0.4"/>
@@ -24,11 +36,11 @@
   </worldbody>
 
   <contact>
-    <pair geom1="wall_right" geom2="tip" name="tip_right" condim="1" solref="-81.103 0" solimp="0.0001 0.0001"/>
-    <pair geom1="wall_left" geom2="tip" name="tip_left" condim="1" solref="-81.103 0" solimp="0.0001 0.0001"/>
+    <pair geom1="wall_right" geom2="tip" name="tip_right" condim="1" solref="-81.1029997 0" solimp="0.0001 0.0001"/>
+    <pair geom1="wall_left" geom2="tip" name="tip_left" condim="1" solref="-81.1029997 0" solimp="0.0001 0.0001"/>
   </contact>
 
   <actuator>
-    <general name="push" joint="slider"/>
+    <general name="push" joint="slider" ctrllimited="true" ctrlrange="-20 20"/>
   </actuator>
 </mujoco>

@@ -1,122 +1,25 @@
-"""Parameter estimation for complementarity systems: measured trajectories in, parameters out.
-
-The model is a one-phase :class:`~toolkit.problem.Problem` whose dynamics depend on bounded
-parameters ``p``. Each experiment gets its own copy of the states, algebraic variables and
-inputs (the problem's controls become per-experiment input signals, fixed to the applied
-input), all copies share ``p``, and the experiments are solved as one NLP with the dynamics
-and the complementarity constraints as constraints (relaxed and homotoped by
-:mod:`toolkit.solve`). Initial states are free (estimated with ``p``) unless the model
-declares an initial value (e.g. for an auxiliary state).
-
-nRMSE (normalised root-mean-square error) of an experiment: for every observed scalar signal
-``j`` (a state entry), ``RMSE_j = sqrt(mean_k (x_model_jk - y_jk)^2)`` over the K data
-samples, divided by the range ``max_k y_jk - min_k y_jk`` of the observed signal; the
-experiment's nRMSE is the mean over its signals. The NLP minimises the smooth surrogate
-``sum_e mean_j RMSE_j^2 / range_j^2`` (the mean squared normalised error; its samples at
-``t_1 .. t_K-1``, the implicit-Euler running-cost nodes).
-"""
+"""The estimation NLP: experiments sharing parameters, solved as one problem."""
 
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
 
 from toolkit.complementarity import Homotopy, Pair
 from toolkit.errors import DataError, ProblemError
+from toolkit.estimation.data import (
+    EstimationResult,
+    Experiment,
+    check_experiment,
+    nrmse,
+)
 from toolkit.plan import Plan
 from toolkit.problem import Problem
 from toolkit.solve import SolveOptions, Solver
 
 _KEY = re.compile(r"^([A-Za-z_]\w*)(?:\[(\d+)\])?$")
-
-
-@dataclass
-class Experiment:
-    """One experiment: time stamps, observed states and applied inputs.
-
-    Attributes:
-        t: Uniform time stamps (K,) [s].
-        observed: Observed states: a state block name (all its entries, (K, n) or (K,)) or
-            ``"name[i]"`` (one entry, (K,)) -> measured values at ``t``. Keys the estimator
-            does not select are ignored; keys that are not model states are an error.
-        inputs: Applied inputs: control block name -> (K-1, m) (or (K-1,)) values held on
-            each interval ``[t_k, t_k+1]``.
-        name: Label used in messages and plan names.
-    """
-
-    t: np.ndarray
-    observed: dict[str, np.ndarray]
-    inputs: dict[str, np.ndarray] = field(default_factory=dict)
-    name: str = "experiment"
-
-
-@dataclass
-class EstimationResult:
-    """Outcome of an estimation.
-
-    Attributes:
-        parameters: Estimated parameters, name -> (n,) array.
-        nrmse: Per-experiment nRMSE (see the module docstring) [-].
-        nrmse_signals: Per experiment, observed signal key -> nRMSE of that signal.
-        residuals: Per experiment, observed key -> (K, n) observed minus model.
-        plans: One Plan per experiment (states, algebraics, inputs under the model's names).
-        plan: The Plan of the joint NLP.
-        status: Solver status ("solved" or what went wrong).
-    """
-
-    parameters: dict[str, np.ndarray]
-    nrmse: list[float]
-    nrmse_signals: list[dict[str, float]]
-    residuals: list[dict[str, np.ndarray]]
-    plans: list[Plan]
-    plan: Plan
-    status: str
-
-    @property
-    def success(self) -> bool:
-        """Whether the joint NLP solved (including the complementarity homotopy)."""
-        return self.status == "solved"
-
-    def value(self, name: str) -> float:
-        """A scalar parameter's estimate."""
-        return float(np.asarray(self.parameters[name]).reshape(-1)[0])
-
-
-def nrmse(observed: np.ndarray, model: np.ndarray) -> np.ndarray:
-    """Per-column nRMSE: RMS of ``model - observed`` over rows divided by the observed range.
-
-    Args:
-        observed: (K,) or (K, n) measured values.
-        model: Same shape, model values.
-
-    Returns:
-        (n,) normalised RMS errors [-].
-
-    Raises:
-        DataError: on shape mismatch, non-finite values or a constant observed column.
-    """
-    y = _as_2d(observed, "observed")
-    m = _as_2d(model, "model")
-    if y.shape != m.shape:
-        raise DataError(f"nrmse: observed {y.shape} and model {m.shape} differ in shape")
-    span = np.ptp(y, axis=0)
-    if np.any(span <= 0):
-        raise DataError("nrmse: an observed signal is constant (zero range)")
-    return np.sqrt(np.mean((m - y) ** 2, axis=0)) / span
-
-
-def _as_2d(a, what: str) -> np.ndarray:
-    arr = np.asarray(a, dtype=float)
-    if arr.ndim == 1:
-        arr = arr[:, None]
-    if arr.ndim != 2:
-        raise DataError(f"{what}: expected a (K,) or (K, n) array, got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise DataError(f"{what}: contains NaN or inf")
-    return arr
 
 
 def default_options(tol: float = 1e-10, complementarity_tol: float = 1e-4) -> SolveOptions:
@@ -175,7 +78,7 @@ class Estimator:
         self.template = problem
         self.E, self.K, self.M = int(n_experiments), int(n_samples), int(substeps)
         self.dt = float(dt)
-        self.keys = [self._parse_key(k) for k in observed]
+        self.keys = [self.parse_key(k) for k in observed]
         if not self.keys:
             raise ProblemError("no observed signal given")
         self.n_obs = sum(len(idx) for _, _, idx in self.keys)
@@ -184,7 +87,12 @@ class Estimator:
         self.solver = Solver(self.problem, opts)
 
     # ------------------------------------------------------------------ building
-    def _parse_key(self, key: str) -> tuple[str, str, list[int]]:
+    def parse_key(self, key: str) -> tuple[str, str, list[int]]:
+        """Split an observed key into (key, state block, entry indices).
+
+        Raises:
+            ProblemError: the key is not a state or ``state[i]`` of the model.
+        """
         m = _KEY.match(str(key))
         blk = self.template.blocks.get(m.group(1)) if m else None
         if blk is None or blk.kind != "state":
@@ -290,7 +198,7 @@ class Estimator:
         N = self.M * (self.K - 1)
         signals, per_phase, obs = {}, {}, []
         for e, ex in enumerate(experiments):
-            y = self._check(ex)
+            y = check_experiment(self, ex)
             obs.append(y)
             span = np.ptp(y, axis=0)
             if np.any(span <= 0):
@@ -324,57 +232,6 @@ class Estimator:
             g0[n] = val
         plan = self.solver.solve(guess=g0, signals=signals)
         return self._result(plan, experiments, obs)
-
-    def _check(self, ex: Experiment) -> np.ndarray:
-        """Validate one experiment; return the observed matrix (K, n_obs)."""
-        t = np.asarray(ex.t, dtype=float)
-        if t.ndim != 1 or t.size != self.K:
-            raise DataError(f"experiment {ex.name!r}: t must be ({self.K},), got {t.shape}")
-        if not np.all(np.isfinite(t)):
-            raise DataError(f"experiment {ex.name!r}: time stamps contain NaN or inf")
-        steps = np.diff(t)
-        if np.any(np.abs(steps - self.dt) > 1e-9 * max(1.0, self.dt) + 1e-12):
-            raise DataError(f"experiment {ex.name!r}: time stamps not uniform with dt={self.dt}")
-        for key in set(ex.observed) - {k for k, _, _ in self.keys}:  # unselected: ignored
-            try:
-                self._parse_key(key)
-            except ProblemError as exc:
-                raise DataError(f"experiment {ex.name!r}: {exc}") from exc
-        cols = []
-        for key, blk, idx in self.keys:
-            if key in ex.observed:
-                a = np.asarray(ex.observed[key], dtype=float)
-                a = a[:, None] if a.ndim == 1 else a
-            elif blk in ex.observed and np.ndim(ex.observed[blk]) == 2:  # "v[1]" from "v"
-                a = np.asarray(ex.observed[blk], dtype=float)
-                if a.shape[1] != self.template.blocks[blk].size:
-                    raise DataError(f"experiment {ex.name!r}: {blk!r} has {a.shape[1]} columns")
-                a = a[:, idx]
-            else:
-                raise DataError(f"experiment {ex.name!r}: no data for observed key {key!r}")
-            if a.shape != (self.K, len(idx)):
-                raise DataError(
-                    f"experiment {ex.name!r}: {key!r} must be ({self.K}, {len(idx)}), got {a.shape}"
-                )
-            if not np.all(np.isfinite(a)):
-                raise DataError(f"experiment {ex.name!r}: {key!r} contains NaN or inf")
-            cols.append(a)
-        for n in self.template.names("control"):
-            size = self.template.blocks[n].size
-            if n not in ex.inputs:
-                raise DataError(f"experiment {ex.name!r}: no applied input for control {n!r}")
-            u = np.asarray(ex.inputs[n], dtype=float)
-            if u.shape not in ((self.K - 1, size),) + (((self.K - 1,),) if size == 1 else ()):
-                raise DataError(
-                    f"experiment {ex.name!r}: input {n!r} must be ({self.K - 1}, {size}), got "
-                    f"{u.shape}"
-                )
-            if not np.all(np.isfinite(u)):
-                raise DataError(f"experiment {ex.name!r}: input {n!r} contains NaN or inf")
-        extra = set(ex.inputs) - set(self.template.names("control"))
-        if extra:
-            raise DataError(f"experiment {ex.name!r}: inputs for unknown controls {sorted(extra)}")
-        return np.hstack(cols)
 
     def _result(self, plan: Plan, experiments, obs) -> EstimationResult:
         tpl, ph = self.template, self.problem.phases[0].name
