@@ -65,8 +65,8 @@ def square(x: float, y: float, half: float, name: str = "obstacle") -> Obstacle:
     Raises:
         GeometryError: On a non-positive size or non-finite values.
     """
-    if not np.isfinite(half):
-        raise GeometryError(f"obstacle {name!r}: half size must be finite, got {half}")
+    if not (np.isfinite(half) and half > 0):
+        raise GeometryError(f"obstacle {name!r}: half size must be finite and > 0, got {half}")
     return Obstacle.planar_box(name, (x, y), (2 * half, 2 * half))
 
 

@@ -11,7 +11,6 @@ import mujoco
 import numpy as np
 
 from tasks.models import path as model_path
-from tasks.pushing.geometry import footprint
 from toolkit.errors import GeometryError, ModelError
 from toolkit.fileio import atomic_write_text
 from toolkit.geometry.shapes import Obstacle
@@ -246,10 +245,6 @@ class PushingScene:
     def obstacle_geom_ids(self) -> list[int]:
         """Return the MuJoCo geom ids of the obstacles, in the order given."""
         return [geom_id(self.model, f"{OBSTACLE_PREFIX}{i}") for i in range(len(self.obstacles))]
-
-    def obstacle_vertices(self) -> list[np.ndarray]:
-        """Footprint corners (4, 2) [m] of every obstacle, counter-clockwise."""
-        return [footprint(ob) for ob in self.obstacles]
 
     def to_xml(self) -> str:
         """Return the MJCF of this scene, obstacles included."""

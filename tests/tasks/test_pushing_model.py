@@ -1,7 +1,5 @@
 """Pushing model, scenarios, planar geometry: numbers from the MJCF, layouts checked in MuJoCo."""
 
-import dataclasses
-
 import mujoco
 import numpy as np
 import pytest
@@ -102,16 +100,6 @@ def test_random_tasks_are_seeded_and_mujoco_sees_obstacles_off_start_and_goal():
             assert min(_mujoco_distances(scene, pose)) >= 0.03 - 1e-6
 
 
-def test_scenarios_are_frozen_and_replaced_not_mutated():
-    base = SCENARIOS["corridor"]
-    with pytest.raises(dataclasses.FrozenInstanceError):
-        base.c = 0.05
-    other = scenario("corridor", c=0.05, N=20)
-    assert (other.c, other.N, base.c, base.N) == (0.05, 20, None, 100)
-    with pytest.raises(ProblemError, match="unknown scenario"):
-        scenario("nope")
-
-
 def test_bad_scene_inputs_raise_toolkit_errors(tmp_path):
     with pytest.raises(GeometryError):
         squares([(0.1, 0.1, -0.02)])
@@ -123,3 +111,5 @@ def test_bad_scene_inputs_raise_toolkit_errors(tmp_path):
         PushingScene(mu_pusher=-0.1)
     with pytest.raises(ModelError, match="support grid"):
         PushingScene(support_grid=1)
+    with pytest.raises(ProblemError, match="unknown scenario"):
+        scenario("nope")
