@@ -7,7 +7,7 @@ import numpy as np
 from tasks.acrobot.model import AcrobotModel
 from tasks.acrobot.problem import build
 from tasks.acrobot.scenarios import Scenario
-from tasks.pendulum.validate import track
+from tasks.pendulum.tracking import track
 from toolkit.control.feedback import LinearFeedback
 from toolkit.plan import Plan
 from toolkit.solve import Solver

@@ -1,4 +1,4 @@
-"""Runner of the soft-wall cart-pole estimation Monte Carlo (mc, mp, k) against noise level.
+"""Monte Carlo of soft-wall cart-pole parameter estimation (mc, mp, k) against noise level.
 
 For each noise level, runs with true parameters drawn from TRUE_RANGE and fresh input signals;
 data from the planner's own implicit-Euler model and from MuJoCo (MJCF walls matched to k).

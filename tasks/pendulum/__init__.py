@@ -15,7 +15,8 @@ To make a new task, copy this folder to ``tasks/<name>/`` and ``models/pendulum/
 - ``scenarios.py``: the fields that describe one problem instance and the built-in ones;
 - ``model.py``: read the numbers the equations need from MuJoCo's compiled model;
 - ``problem.py``: state the problem (states, controls, dynamics, costs, contact pairs);
-- ``validate.py``: run the plan in MuJoCo and report how far physics ends from the plan;
+- ``validate.py``: run the plan in MuJoCo and report how far physics ends from the plan
+  (``tracking.py`` holds the generic tracking loop it uses: import it, do not copy it);
 - add the name to ``tasks.TASKS`` and a ``tests/tasks/test_<name>.py`` that goes through
   these names.
 """

@@ -6,6 +6,10 @@ import numpy as np
 import pytest
 
 from tasks import pendulum
+from tasks.pendulum.tracking import track
+from toolkit.control.feedback import LinearFeedback
+from toolkit.errors import SimulationError
+from toolkit.solve import Solver
 from toolkit.task import check_task
 
 #: REFERENCE.md: m [kg], l [m], damping [N m s/rad], |u| [N m], wall d [m], k [N/m]
@@ -123,6 +127,13 @@ def test_mujoco_tracking_the_plan_ends_upright(plans, key):
     if sc.walls:
         assert rep["planned_contact_intervals"] == 2 and rep["max_planned_force"] > 1.0
         assert rep["mujoco_contact_intervals"] == 0 and not rep["contact_agrees"]
+
+
+def test_tracking_refuses_a_control_step_that_is_no_multiple_of_the_physics_step(plans):
+    sc, md, plan = plans["swing_up"]
+    fb = LinearFeedback(Solver(pendulum.build(sc, md).problem), plan, [1.0, 1.0], [1.0])
+    with pytest.raises(SimulationError, match="no multiple"):
+        track(md.mj, fb, plan.duration, control_dt=1.5e-3)
 
 
 def test_planned_wall_forces_are_a_spring_acting_only_past_the_wall(plans):

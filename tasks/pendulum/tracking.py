@@ -1,0 +1,115 @@
+"""Tracking a plan in MuJoCo with a linear feedback, and contact forces compared with the plan.
+
+Generic (any model whose ``(qpos, qvel)`` is the problem's stacked state and whose ``ctrl``
+is its stacked controls); the pendulum, acrobot and cart-pole validations use it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from toolkit.control.feedback import LinearFeedback
+from toolkit.errors import SimulationError
+from toolkit.plan import Plan
+
+
+@dataclass
+class Tracking:
+    """A MuJoCo run that tracked a plan, sampled at every control update.
+
+    Attributes:
+        t: (K,) times [s].
+        x: (K, nx) MuJoCo state ``(qpos, qvel)``.
+        x_ref: (K, nx) the plan's state at those times (linear between nodes).
+        u: (K, nu) applied controls (held until the next sample).
+        force: geom name -> (K,) total MuJoCo contact normal force on that geom [N].
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    x_ref: np.ndarray
+    u: np.ndarray
+    force: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def error(self, cols: slice | list[int]) -> float:
+        """Largest |x − x_ref| over time and the given state columns."""
+        return float(np.max(np.abs(self.x[:, cols] - self.x_ref[:, cols])))
+
+
+def track(
+    mj: mujoco.MjModel,
+    feedback: LinearFeedback,
+    duration: float,
+    control_dt: float = 1e-3,
+    watch: Sequence[str] = (),
+) -> Tracking:
+    """Run ``feedback`` (its nominal plan + TVLQR) in MuJoCo from the plan's first state.
+
+    The model's ``(qpos, qvel)`` must be the problem's stacked state and its ``ctrl`` the
+    stacked controls. The control is recomputed every ``control_dt`` [s] (a multiple of the
+    model's time step) and held in between; the last sample is at ``duration`` [s].
+
+    Raises:
+        SimulationError: a control step that is not a multiple of the time step, or divergence.
+    """
+    sub = int(round(control_dt / mj.opt.timestep))
+    if sub < 1 or abs(sub * mj.opt.timestep - control_dt) > 1e-9 * control_dt:
+        raise SimulationError(f"control_dt {control_dt} s is no multiple of {mj.opt.timestep} s")
+    n = int(round(duration / control_dt))
+    data = mujoco.MjData(mj)
+    x0 = feedback.x_nom[0]
+    data.qpos[:], data.qvel[:] = x0[: mj.nq], x0[mj.nq :]
+    mujoco.mj_forward(mj, data)
+    geoms = [mj.geom(name).id for name in watch]
+    t = control_dt * np.arange(n + 1)
+    x, u = np.empty((n + 1, mj.nq + mj.nv)), np.zeros((n + 1, mj.nu))
+    force = np.zeros((n + 1, len(geoms)))
+    f6 = np.zeros(6)
+    for k in range(n + 1):
+        x[k] = np.concatenate([data.qpos, data.qvel])
+        if not np.all(np.isfinite(x[k])):
+            raise SimulationError(f"MuJoCo diverged at t = {t[k]:.3f} s")
+        for i in range(data.ncon):
+            c = data.contact[i]
+            for j, g in enumerate(geoms):
+                if g in (c.geom1, c.geom2):
+                    mujoco.mj_contactForce(mj, data, i, f6)
+                    force[k, j] += f6[0]
+        if k == n:
+            break
+        u[k] = np.concatenate(list(feedback.control(t[k], x[k]).values()))
+        data.ctrl[:] = u[k]
+        mujoco.mj_step(mj, data, nstep=sub)
+    u[n] = u[n - 1]
+    x_ref = np.column_stack([np.interp(t, feedback.t_nodes, c) for c in feedback.x_nom.T])
+    return Tracking(t, x, x_ref, u, {name: force[:, j] for j, name in enumerate(watch)})
+
+
+def contact_agreement(
+    tr: Tracking, plan: Plan, lam: np.ndarray, names: Sequence[str], force_tol: float = 1e-2
+) -> dict:
+    """Compare planned contact forces ``lam`` (N, n) with MuJoCo's on geoms ``names``.
+
+    Forces are compared at the interval ends. A geom counts as touched where its force
+    exceeds ``max(force_tol, 1 % of the largest planned force)`` [N]. The contact agrees when
+    plan and MuJoCo touch in the same (interval, geom) entries 90 % of the time and either
+    both touch somewhere or neither does.
+    """
+    t_end = plan.t_intervals()
+    mj = np.column_stack([np.interp(t_end, tr.t, tr.force[n]) for n in names])
+    thr = max(force_tol, 0.01 * float(lam.max()))
+    planned, seen = lam > thr, mj > thr
+    agreement = float(np.mean(planned == seen))
+    return {
+        "contact_agrees": bool(agreement >= 0.9 and planned.any() == seen.any()),
+        "planned_contact_intervals": int(planned.any(axis=1).sum()),
+        "mujoco_contact_intervals": int(seen.any(axis=1).sum()),
+        "contact_agreement": agreement,
+        "max_planned_force": float(lam.max()),
+        "max_mujoco_force": float(mj.max()),
+        "max_force_error": float(np.max(np.abs(mj - lam))),
+    }
