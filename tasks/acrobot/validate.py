@@ -28,6 +28,7 @@ def validate(plan: Plan, scenario: Scenario, model: AcrobotModel) -> dict:
     tr = track(model.mj, fb, plan.duration)
     return {
         "validated_in": "mujoco",
+        "plan_status": plan.status,
         "controller": "planned torque + TVLQR",
         "final_state": tr.x[-1].tolist(),
         "final_state_error": float(np.max(np.abs(tr.x[-1] - fb.x_nom[-1]))),

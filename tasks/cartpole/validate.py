@@ -31,6 +31,7 @@ def validate(plan: Plan, scenario: Scenario, model: CartPoleModel) -> dict:
     tr = track(model.mj, fb, plan.duration, watch=walls)
     report = {
         "validated_in": "mujoco",
+        "plan_status": plan.status,
         "controller": "planned force + TVLQR",
         "final_state": tr.x[-1].tolist(),
         "final_state_error": float(np.max(np.abs(tr.x[-1] - fb.x_nom[-1]))),

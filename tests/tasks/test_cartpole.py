@@ -39,6 +39,18 @@ def test_numbers_read_from_the_mjcf_are_the_reference_values(file):
     assert (None if md.walls is None else (md.walls.d, md.walls.k)) == ref["walls"]
 
 
+@pytest.mark.parametrize("file", sorted(REFERENCE))
+def test_a_push_on_the_hanging_cart_pole_accelerates_the_cart_at_force_over_cart_mass(file):
+    md = _model(file)
+    data = mujoco.MjData(md.mj)
+    data.ctrl[0] = 2.0  # the pole's point mass follows the pivot: x'' = u / mc, theta'' = -x''/lc
+    mujoco.mj_forward(md.mj, data)
+    mc, lc = REFERENCE[file]["mc"], REFERENCE[file]["lc"]
+    np.testing.assert_allclose(data.qacc, [2.0 / mc, -2.0 / mc / lc], rtol=1e-6)
+    mujoco.mj_step(md.mj, data, nstep=50)
+    assert np.all(np.isfinite(data.qpos)) and data.qpos[0] > 0
+
+
 def test_the_default_parameters_are_the_swing_up_mjcf():
     p, d = _model("scene.xml").params, CartPoleParams()
     assert (p.mc, p.mp, p.com, p.l, p.I, p.u_max, p.g) == (
