@@ -70,7 +70,7 @@ def _material(obj):
 
 
 def _rollout(scene, t):
-    """Configurations moving the slider (x, yaw) and the belt (x of every vertex)."""
+    """Configurations moving the cube (x, yaw) and the cable (x of every vertex)."""
     m = scene.model
     q = np.tile(m.qpos0, (len(t), 1))
     q[:, 0] = 0.3 * t / t[-1]
@@ -78,7 +78,7 @@ def _rollout(scene, t):
     q[:, 3:7] = np.column_stack([np.cos(th / 2), 0 * t, 0 * t, np.sin(th / 2)])
     for j in range(m.njnt):
         body = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, m.jnt_bodyid[j])
-        if body.startswith("belt") and abs(m.jnt_axis[j][0]) > 0.5:
+        if body.startswith("cable") and abs(m.jnt_axis[j][0]) > 0.5:
             q[:, m.jnt_qposadr[j]] += 0.2 * t / t[-1]
     return q
 
@@ -139,13 +139,13 @@ def test_scene_from_small_mjcf_has_one_object_per_visible_geom_with_the_models_s
         assert _material(objects[path])["color"] == rgb_to_int(rgba)
     d = mujoco.MjData(m)
     mujoco.mj_fwdPosition(m, d)
-    slider = transforms["/meshcat/scene/bodies/slider"]
-    np.testing.assert_allclose(slider[:3, 3], d.xpos[m.body("slider").id])
+    cube = transforms["/meshcat/scene/bodies/cube"]
+    np.testing.assert_allclose(cube[:3, 3], d.xpos[m.body("cube").id])
     # every flex edge is a tube whose length is the distance between its two vertices
     f_edges = m.flex_edge[m.flex_edgeadr[0] : m.flex_edgeadr[0] + m.flex_edgenum[0]]
     verts = d.flexvert_xpos[m.flex_vertadr[0] : m.flex_vertadr[0] + m.flex_vertnum[0]]
     for e, (a, b) in enumerate(f_edges):
-        tube = transforms[f"/meshcat/scene/flex/belt/seg{e}"]
+        tube = transforms[f"/meshcat/scene/flex/cable/seg{e}"]
         np.testing.assert_allclose(tube[:3, 3], (verts[a] + verts[b]) / 2, atol=1e-12)
         np.testing.assert_allclose(tube[:3, 1], verts[b] - verts[a], atol=1e-12)
 
@@ -156,37 +156,37 @@ def test_animation_html_contains_bodies_ghost_markers_and_clip_tracks_matching_t
     t = np.linspace(0.0, 2.0, 21)
     q = _rollout(scene, t)
     roll = BodyTrajectory.from_qpos(scene, t, q)
-    plan_pos = roll.positions["slider"] + [0.0, 0.05, 0.0]
-    plan = BodyTrajectory(t, {"slider": plan_pos}, {"slider": roll.quaternions["slider"]}, "plan")
+    plan_pos = roll.positions["cube"] + [0.0, 0.05, 0.0]
+    plan = BodyTrajectory(t, {"cube": plan_pos}, {"cube": roll.quaternions["cube"]}, "plan")
     contact = np.stack([plan_pos + [-0.05, 0, 0]], 1)
     contact[5:8] = np.nan  # no contact for a while
     markers = [
         Marker("contact", contact, times=t, radius=0.01),
-        Marker("belt_poly", np.array([[0, 0, 0.2], [0.1, 0, 0.2], [0.1, 0.1, 0.25]]), kind="line"),
+        Marker("polyline", np.array([[0, 0, 0.2], [0.1, 0, 0.2], [0.1, 0.1, 0.25]]), kind="line"),
     ]
     html = write_animation_html(tmp_path / "anim.html", scene, [roll, plan], markers)
     cmds = read_html_commands(html)
     objects, clips = _objects(cmds), _clips(cmds)
 
     # the rollout moves the opaque bodies; the ghost is a translucent copy of what the plan names
-    track = clips["/meshcat/scene/bodies/slider"]
+    track = clips["/meshcat/scene/bodies/cube"]
     keys = track[".position"]["keys"]
     np.testing.assert_allclose([k["time"] for k in keys], t * FPS)
-    np.testing.assert_allclose([k["value"] for k in keys], roll.positions["slider"], atol=1e-12)
+    np.testing.assert_allclose([k["value"] for k in keys], roll.positions["cube"], atol=1e-12)
     quat_xyzw = np.array([k["value"] for k in track[".quaternion"]["keys"]])
-    np.testing.assert_allclose(quat_xyzw[:, [3, 0, 1, 2]], roll.quaternions["slider"], atol=1e-12)
-    ghost = clips["/meshcat/scene/ghosts/plan/bodies/slider"]
+    np.testing.assert_allclose(quat_xyzw[:, [3, 0, 1, 2]], roll.quaternions["cube"], atol=1e-12)
+    ghost = clips["/meshcat/scene/ghosts/plan/bodies/cube"]
     np.testing.assert_allclose([k["value"] for k in ghost[".position"]["keys"]], plan_pos)
-    ghost_mat = _material(objects["/meshcat/scene/ghosts/plan/bodies/slider/slider_box"])
+    ghost_mat = _material(objects["/meshcat/scene/ghosts/plan/bodies/cube/cube_geom"])
     assert ghost_mat["transparent"] and ghost_mat["opacity"] == pytest.approx(0.35)
-    assert not _material(objects["/meshcat/scene/bodies/slider/slider_box"])["transparent"]
-    assert not any(p.startswith("/meshcat/scene/ghosts/plan/bodies/pusher") for p in objects)
+    assert not _material(objects["/meshcat/scene/bodies/cube/cube_geom"])["transparent"]
+    assert not any(p.startswith("/meshcat/scene/ghosts/plan/bodies/tool") for p in objects)
 
     # flex tubes follow MuJoCo's own flex vertex positions at every sample
     m, d = scene.model, mujoco.MjData(scene.model)
     va, vn = m.flex_vertadr[0], m.flex_vertnum[0]
     a, b = m.flex_edge[m.flex_edgeadr[0]]
-    seg = clips["/meshcat/scene/flex/belt/seg0"]
+    seg = clips["/meshcat/scene/flex/cable/seg0"]
     for k in (0, 10, 20):
         d.qpos[:] = q[k]
         mujoco.mj_fwdPosition(m, d)
@@ -200,9 +200,9 @@ def test_animation_html_contains_bodies_ghost_markers_and_clip_tracks_matching_t
     visible = [k["value"] for k in pt[".visible"]["keys"]]
     assert visible == [not (5 <= k < 8) for k in range(len(t))]
     assert "/meshcat/scene/markers/contact/p0/sphere" in objects
-    assert {p for p in objects if p.startswith("/meshcat/scene/markers/belt_poly/")} == {
-        "/meshcat/scene/markers/belt_poly/seg0/tube",
-        "/meshcat/scene/markers/belt_poly/seg1/tube",
+    assert {p for p in objects if p.startswith("/meshcat/scene/markers/polyline/")} == {
+        "/meshcat/scene/markers/polyline/seg0/tube",
+        "/meshcat/scene/markers/polyline/seg1/tube",
     }
     # the whole viewer is inline: no network needed to open the file
     text = Path(html).read_text()
@@ -216,9 +216,9 @@ def test_trajectories_with_unknown_bodies_or_bad_shapes_are_refused(scene, tmp_p
             tmp_path / "x.html", scene, BodyTrajectory(t, {"no_such_body": np.zeros((5, 3))})
         )
     with pytest.raises(DataError, match=r"\(5, 3\)"):
-        BodyTrajectory(t, {"slider": np.zeros((4, 3))})
+        BodyTrajectory(t, {"cube": np.zeros((4, 3))})
     with pytest.raises(DataError, match="non-decreasing"):
-        BodyTrajectory(t[::-1], {"slider": np.zeros((5, 3))})
+        BodyTrajectory(t[::-1], {"cube": np.zeros((5, 3))})
     with pytest.raises(DataError):
         Marker("m", np.zeros((5, 3)), times=np.arange(4.0))
     assert not (tmp_path / "x.html").exists()
@@ -227,7 +227,7 @@ def test_trajectories_with_unknown_bodies_or_bad_shapes_are_refused(scene, tmp_p
 def test_plot_png_is_written_non_empty_with_one_panel_per_series(tmp_path):
     t = np.linspace(0, 5, 51)
     series = {
-        "slider pose [m, rad]": {"plan": np.column_stack([t, t, t]), "sim": (t[::5], t[::5, None])},
+        "pose [m, rad]": {"plan": np.column_stack([t, t, t]), "sim": (t[::5], t[::5, None])},
         "f_n [N]": np.abs(np.cos(t[1:])),  # interval-end values are drawn at t[1:]
     }
     fig = time_series_figure(series, t, residuals=[1e-1, 1e-4, 0.0], replan_times=[1.0, 2.0])
@@ -334,10 +334,10 @@ def test_render_html_to_png_names_the_missing_browser(tmp_path, monkeypatch):
 
 
 @pytest.mark.slow
-def test_chromium_renders_the_scene_with_the_red_slider_visible(scene, tmp_path):
+def test_chromium_renders_the_scene_with_the_red_cube_visible(scene, tmp_path):
     html = write_animation_html(tmp_path / "s.html", scene)
     png = render_html_to_png(html, tmp_path / "s.png", width=640, height=400)
     img = np.asarray(Image.open(png).convert("RGB"), dtype=int)
     assert img.shape == (400, 640, 3)
     red = (img[..., 0] > 150) & (img[..., 1] < 80) & (img[..., 2] < 80)
-    assert red.sum() > 200  # the slider (material rgba 0.8 0.1 0.1) is in view
+    assert red.sum() > 200  # the cube (material rgba 0.8 0.1 0.1) is in view
