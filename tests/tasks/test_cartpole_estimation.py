@@ -1,5 +1,7 @@
 """Estimation of cart mass, pole mass and wall stiffness of the soft-wall cart-pole from data."""
 
+import json
+
 import casadi as ca
 import mujoco
 import numpy as np
@@ -159,3 +161,20 @@ def test_generated_experiments_hit_the_walls():
     true, _, data = generate(RunSpec(seed=4, sigma=0.0, source="mujoco", n_samples=101))
     for states, _ in data:
         assert np.sum(np.abs(tip_x(states[:, :2], true)) > true.d) >= 5
+
+
+def test_the_runner_writes_the_results_fields_and_refuses_bad_settings(tmp_path, capsys):
+    from tasks.cartpole.estimation_cli import main
+
+    argv = ["--runs", "1", "--mujoco-runs", "1", "--sigmas", "1e-3", "--samples", "41",
+            "--backend", "serial", "--no-plot", "--out", str(tmp_path)]  # fmt: skip
+    assert main(argv) == 0
+    res = json.loads((tmp_path / "results.json").read_text())
+    assert set(res) == {"settings", "by_sigma", "mujoco", "wall_time_s", "runs"}
+    assert res["settings"]["estimated"] == ["mc", "mp", "k"]
+    assert [r["solved"] for r in res["runs"]["model"] + res["runs"]["mujoco"]] == [True, True]
+    assert res["by_sigma"][0]["rel_error_median"]["mp"] < 0.05
+    out = capsys.readouterr().out
+    assert "model  σ=0.001   solved 1/1" in out and "mujoco σ=0.001   solved 1/1" in out
+    assert main(["--runs", "0", "--out", str(tmp_path)]) == 2
+    assert capsys.readouterr().err.strip() == "error: --runs must be >= 1 and --mujoco-runs >= 0"
