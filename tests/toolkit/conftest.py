@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 from types import SimpleNamespace
 
 import casadi as ca
@@ -144,4 +145,63 @@ def cartpole() -> SimpleNamespace:
         soft_walls=soft_walls,
         mass_matrix_rhs=mass_matrix_rhs,
         f=f_numpy,
+    )
+
+
+# ----------------------------------------------------------------------------- viz
+
+VIZ_SCENE = Path(__file__).parent / "data" / "viz_scene.xml"
+
+
+@pytest.fixture(scope="session")
+def scene():
+    """The small viz test scene (every drawable geom type, a cable flex) as a SceneModel."""
+    from toolkit.viz.scene import load_scene
+
+    return load_scene(VIZ_SCENE)
+
+
+def _objects(cmds):
+    return {c["path"]: c["object"] for c in cmds if c["type"] == "set_object"}
+
+
+def _transforms(cmds):
+    out = {}
+    for c in cmds:
+        if c["type"] == "set_transform":
+            out[c["path"]] = np.array(c["matrix"]).reshape(4, 4).T  # three.js is column-major
+    return out
+
+
+def _clips(cmds):
+    anims = [c for c in cmds if c["type"] == "set_animation"]
+    assert len(anims) == 1
+    return {a["path"]: {t["name"]: t for t in a["clip"]["tracks"]} for a in anims[0]["animations"]}
+
+
+def _geometry(obj):
+    (geom,) = obj["geometries"]
+    return geom
+
+
+def _vertices(geom):
+    arr = geom["data"]["attributes"]["position"]["array"]
+    return np.frombuffer(arr.data, dtype=np.float32).reshape(-1, 3)
+
+
+def _material(obj):
+    (mat,) = obj["materials"]
+    return mat
+
+
+@pytest.fixture(scope="session")
+def payload() -> SimpleNamespace:
+    """Readers of meshcat HTML commands: objects, transforms, clips, geometry, vertices."""
+    return SimpleNamespace(
+        objects=_objects,
+        transforms=_transforms,
+        clips=_clips,
+        geometry=_geometry,
+        vertices=_vertices,
+        material=_material,
     )
