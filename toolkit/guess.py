@@ -8,7 +8,7 @@ import casadi as ca
 import numpy as np
 
 from toolkit.errors import ProblemError
-from toolkit.layout import _broadcast
+from toolkit.layout import broadcast
 from toolkit.plan import Plan
 
 if TYPE_CHECKING:
@@ -85,7 +85,7 @@ def _resample(guess, frac: np.ndarray, n: int, name: str) -> np.ndarray:
     if arr.ndim == 2 and arr.shape[0] > 1:
         src = np.linspace(0, 1, arr.shape[0])
         return np.column_stack([np.interp(frac, src, arr[:, j]) for j in range(n)])
-    return _broadcast(arr, len(frac), n, name)
+    return broadcast(arr, len(frac), n, name)
 
 
 def initial_point(tr: Transcription, signature: str, guess):

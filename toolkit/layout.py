@@ -156,13 +156,13 @@ class Layout:
         if kind == "parameter":
             seg = self.segment("", "P")
             mat = seg.read(w)
-            mat[rows, 0] = _broadcast(values, 1, n, name)[0]
+            mat[rows, 0] = broadcast(values, 1, n, name)[0]
             seg.write(w, mat)
             return
         if kind == "state":
             seg = self.segment(phase, "X")
             shares_first = self.phases.index(phase) > 0 and phase not in self.restarts
-            nodes = _broadcast(values, self.grid[phase] + 1, n, name)
+            nodes = broadcast(values, self.grid[phase] + 1, n, name)
             mat = seg.read(w)
             mat[rows] = (nodes[1:] if shares_first else nodes).T
             seg.write(w, mat)
@@ -178,13 +178,13 @@ class Layout:
         role = "U" if kind == "control" else "Y"
         seg = self.segment(phase, role)
         cols = seg.cols
-        vals = _broadcast(values, cols, n, name)
+        vals = broadcast(values, cols, n, name)
         mat = seg.read(w)
         mat[rows] = vals.T
         seg.write(w, mat)
 
 
-def _broadcast(values, k: int, n: int, name: str) -> np.ndarray:
+def broadcast(values, k: int, n: int, name: str) -> np.ndarray:
     """Broadcast a scalar, (n,) or (K, n) array to (k, n), resampling K -> k linearly."""
     arr = np.asarray(values, dtype=float)
     if not np.all(np.isfinite(arr)):
