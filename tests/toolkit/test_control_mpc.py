@@ -1,6 +1,7 @@
 """Receding-horizon re-planning against a cart-pole whose masses differ from the planner's."""
 
 import dataclasses
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -115,3 +116,23 @@ def test_a_non_positive_budget_and_a_missing_plan_are_refused():
         RecedingHorizon(lambda t, s: None, time_budget_s=0.0)
     with pytest.raises(ProblemError, match="no plan"):
         RecedingHorizon(lambda t, s: None).control(0.0)
+
+
+def test_a_budget_bounds_each_ipopt_call_and_a_slow_re_plan_is_not_followed(
+    cartpole, nominal, monkeypatch
+):
+    import toolkit.control.mpc as mpc
+
+    _, plan = nominal
+
+    def builder(t, state):
+        return HorizonRequest("shrink", lambda: cartpole.swing_up(N=20, dt=T_END / 20), state)
+
+    rh = RecedingHorizon(builder, time_budget_s=0.5, control_names=["u"])
+    rh.set_plan(plan, 0.0)
+    clock = iter(np.arange(0.0, 100.0, 1.0))  # every reading 1 s later: each re-plan "takes" 1 s
+    monkeypatch.setattr(mpc, "time", SimpleNamespace(perf_counter=lambda: float(next(clock))))
+    rec = rh.replan(0.0, {"q": np.zeros(2), "v": np.zeros(2)})
+    assert rh.solvers["shrink"].options.ipopt["max_wall_time"] == pytest.approx(0.35)
+    assert rec.status == "solved" and rec.fallback and rec.reason == "over budget"
+    assert rh.plan is plan  # the nominal plan is still followed
