@@ -69,3 +69,20 @@ def test_unknown_names_in_a_plan_are_reported(solved):
     _, plan = solved
     with pytest.raises(ProblemError, match="no state named 'nope'"):
         plan.x("nope")
+
+
+def test_times_and_trajectories_of_two_phases_join_at_the_shared_switch_node():
+    from toolkit.problem import Problem
+    from toolkit.solve import solve
+
+    prob = Problem("ramp")
+    x = prob.state("x", 1, initial=0.0)
+    prob.phase("slow", N=4, duration=2.0).ode(x, 1.0)
+    prob.phase("fast", N=2, duration=1.0).ode(x, 3.0)
+    plan = solve(prob)
+    np.testing.assert_allclose(plan.t(), [0, 0.5, 1, 1.5, 2, 2.5, 3])
+    np.testing.assert_allclose(plan.t("fast"), [2, 2.5, 3])
+    np.testing.assert_allclose(plan.t_intervals(), [0.5, 1, 1.5, 2, 2.5, 3])
+    np.testing.assert_allclose(plan.x("x")[:, 0], [0, 0.5, 1, 1.5, 2, 3.5, 5], atol=1e-9)
+    assert plan.duration == pytest.approx(3.0) and plan.x("x", "fast").shape == (3, 1)
+    assert "solved" in plan.summary()
