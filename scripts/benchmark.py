@@ -14,22 +14,20 @@ import importlib.util
 import os
 import platform
 import statistics
-import sys
 import time
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
+import tasks
+from tasks.cartpole.dynamics import mass_matrix_rhs
+from toolkit.fileio import write_json
+from toolkit.solve import Solver
+
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from tasks.benchmarks import BENCHMARK_TASKS  # noqa: E402
-from tasks.cartpole import problem as cartpole  # noqa: E402
-from toolkit.fileio import write_json  # noqa: E402
-from toolkit.solve import Solver  # noqa: E402
-
-TASKS = BENCHMARK_TASKS
+#: Tasks whose scenarios are the benchmark systems of REFERENCE.md (rows ``<task>_<scenario>``).
+SYSTEMS = ("pendulum", "acrobot", "cartpole")
 IPOPT = {"print_level": 0, "sb": "yes", "linear_solver": "mumps", "mu_strategy": "adaptive"}
 """The toolkit's default Ipopt options, so that the floor solves the same NLP the same way."""
 
@@ -44,12 +42,27 @@ def timed(fn, repeats: int):
     return statistics.median(times), out
 
 
+def task_problems():
+    """(name, TaskProblem) of every benchmark system, built through the task contract."""
+    for task in SYSTEMS:
+        mod = tasks.get(task)
+        for key, sc in mod.SCENARIOS.items():
+            yield f"{task}_{key}", mod.build(sc, mod.load_model(sc))
+
+
+def cartpole_swing_up(N: int = 100, dt: float = 0.033):
+    """The cart-pole swing-up scenario with N intervals of dt [s], and its model."""
+    mod = tasks.get("cartpole")
+    sc = tasks.scenario(mod, "swing_up", N=N, dt=dt)
+    return sc, mod.load_model(sc)
+
+
 def task_rows(repeats: int) -> list[dict]:
     """One row per task: sizes, iterations, build and solve time (medians)."""
     rows = []
-    for name, build in TASKS.items():
-        build_s, solver = timed(lambda b=build: Solver(b()), repeats)
-        solve_s, plan = timed(solver.solve, repeats)
+    for name, tp in task_problems():
+        build_s, solver = timed(lambda t=tp: Solver(t.problem, t.solve_options), repeats)
+        solve_s, plan = timed(lambda s=solver, t=tp: s.solve(guess=t.guess), repeats)
         st = plan.stats
         rows.append(
             {
@@ -78,13 +91,13 @@ def task_rows(repeats: int) -> list[dict]:
 
 def floor_solver(N: int = 100, dt: float = 0.033):
     """Hand-written casadi implicit-Euler cart-pole swing-up (the same NLP, no toolkit)."""
-    par = cartpole.CartPoleParams()
+    par = cartpole_swing_up(N, dt)[1].params
     X = ca.SX.sym("X", 4, N + 1)
     U = ca.SX.sym("U", 1, N)
     g, J = [], 0
     for k in range(N):
         q1, v0, v1 = X[:2, k + 1], X[2:, k], X[2:, k + 1]
-        M, rhs = cartpole.mass_matrix_rhs(q1, v1, U[0, k], par)
+        M, rhs = mass_matrix_rhs(q1, v1, U[0, k], par)
         g.append(X[:2, k + 1] - X[:2, k] - dt * v1)
         g.append(M @ (v1 - v0) - dt * rhs)
         J += dt * U[0, k] ** 2
@@ -113,7 +126,8 @@ def floor_row(repeats: int) -> dict:
     solver, args = floor_solver()
     floor_s, sol = timed(lambda: solver(**args), repeats)
     it_floor = solver.stats()["iter_count"]
-    tk = Solver(cartpole.swing_up())
+    sc, model = cartpole_swing_up()
+    tk = Solver(tasks.get("cartpole").build(sc, model).problem)
     tk_s, plan = timed(tk.solve, repeats)
     row = {
         "toolkit_s": tk_s,
@@ -131,11 +145,16 @@ def floor_row(repeats: int) -> dict:
     return row
 
 
+def _swing_up_problem(N: int, dt: float):
+    sc, model = cartpole_swing_up(N, dt)
+    return tasks.get("cartpole").build(sc, model).problem
+
+
 def scaling_rows(repeats: int, sizes=(100, 200, 400, 800, 1600)) -> list[dict]:
     """Cart-pole swing-up at growing N (same duration 3.3 s): build and solve time."""
     rows = []
     for N in sizes:
-        build_s, solver = timed(lambda n=N: Solver(cartpole.swing_up(N=n, dt=3.3 / n)), repeats)
+        build_s, solver = timed(lambda n=N: Solver(_swing_up_problem(n, 3.3 / n)), repeats)
         solve_s, plan = timed(solver.solve, max(1, repeats // 2 if N > 400 else repeats))
         rows.append(
             {
@@ -158,7 +177,7 @@ def scaling_rows(repeats: int, sizes=(100, 200, 400, 800, 1600)) -> list[dict]:
 
 def build_1000(repeats: int) -> float:
     """Build time [s] of a cart-pole N = 1000 problem (transcription + Ipopt instance)."""
-    s, _ = timed(lambda: Solver(cartpole.swing_up(N=1000, dt=0.0033)), repeats)
+    s, _ = timed(lambda: Solver(_swing_up_problem(1000, 0.0033)), repeats)
     print(f"  build N=1000: {s:.3f}s")
     return s
 

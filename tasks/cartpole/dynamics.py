@@ -12,9 +12,8 @@ import numpy as np
 class CartPoleParams:
     """Cart-pole numbers (θ = 0 hangs down, θ = π upright; the tip at x + l sin θ).
 
-    ``tasks.cartpole.load_model`` reads them from the MJCF; the defaults are the swing-up set
-    of ``models/cartpole/scene.xml`` (a test checks that they agree) for callers that build
-    the swing-up directly.
+    ``tasks.cartpole.load_model`` reads them from the MJCF (``models/cartpole/*.xml``); there
+    are no defaults, so that no second copy of the numbers exists.
 
     Attributes:
         mc: cart mass [kg].
@@ -27,14 +26,14 @@ class CartPoleParams:
         g: gravity [m/s²].
     """
 
-    mc: float = 1.0
-    mp: float = 1.0
-    l: float = 0.75  # noqa: E741
-    lc: float | None = None
-    I: float = 0.0  # noqa: E741
-    u_max: float = 20.0
-    x_max: float = 2.0
-    g: float = 9.81
+    mc: float
+    mp: float
+    l: float  # noqa: E741
+    lc: float | None
+    I: float  # noqa: E741
+    u_max: float
+    x_max: float
+    g: float
 
     @property
     def com(self) -> float:

@@ -98,21 +98,3 @@ def swing_up_problem(
     prob.final_state(q, [0.0, np.pi])
     prob.final_state(v, [0.0, 0.0])
     return prob
-
-
-def swing_up(
-    N: int = 100,
-    dt: float = 0.033,
-    params: CartPoleParams | None = None,
-    scheme: str = "implicit_euler",
-    horizon_constant: bool = False,
-) -> Problem:
-    """The swing-up of N·dt seconds with ``params`` (default: the swing-up set).
-
-    Kept for ``scripts/benchmark.py``'s floor and scaling rows; new code goes through
-    ``build(SCENARIOS["swing_up"], load_model(...))``.
-    """
-    par = params or CartPoleParams()
-    return swing_up_problem(
-        "cartpole_swing_up", par, N, N * dt, scheme=scheme, horizon_constant=horizon_constant
-    )

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from tasks import cartpole
-from tasks.cartpole.dynamics import CartPoleParams, SoftWalls, mass_matrix_rhs, wall_terms
+from tasks.cartpole.dynamics import SoftWalls, mass_matrix_rhs, wall_terms
 from tasks.cartpole.walls_scene import measure_wall_stiffness
 from toolkit.solve import SolveOptions, solve
 from toolkit.task import check_task
@@ -49,19 +49,6 @@ def test_a_push_on_the_hanging_cart_pole_accelerates_the_cart_at_force_over_cart
     np.testing.assert_allclose(data.qacc, [2.0 / mc, -2.0 / mc / lc], rtol=1e-6)
     mujoco.mj_step(md.mj, data, nstep=50)
     assert np.all(np.isfinite(data.qpos)) and data.qpos[0] > 0
-
-
-def test_the_default_parameters_are_the_swing_up_mjcf():
-    p, d = _model("scene.xml").params, CartPoleParams()
-    assert (p.mc, p.mp, p.com, p.l, p.I, p.u_max, p.g) == (
-        d.mc,
-        d.mp,
-        d.com,
-        d.l,
-        d.I,
-        d.u_max,
-        d.g,
-    )
 
 
 @pytest.mark.parametrize("file", sorted(REFERENCE))
