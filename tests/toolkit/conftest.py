@@ -148,6 +148,19 @@ def cartpole() -> SimpleNamespace:
     )
 
 
+# ----------------------------------------------------------------------------- robots
+
+ARM3 = Path(__file__).resolve().parents[2] / "models" / "arm3" / "scene.xml"
+
+
+@pytest.fixture(scope="session")
+def arm3():
+    """The three-link test arm of ``models/arm3`` as a Robot."""
+    from toolkit.robot.model import Robot
+
+    return Robot.from_mjcf(str(ARM3))
+
+
 # ----------------------------------------------------------------------------- viz
 
 VIZ_SCENE = Path(__file__).parent / "data" / "viz_scene.xml"

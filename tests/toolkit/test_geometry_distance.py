@@ -1,5 +1,8 @@
+"""Signed distances through Coal: casadi callbacks, gradients and Hessians, robot links."""
+
 import casadi as ca
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from toolkit.errors import GeometryError
@@ -7,6 +10,7 @@ from toolkit.geometry import (
     CollisionBody,
     Obstacle,
     SignedDistanceCallback,
+    bodies_from_robot,
     box,
     capsule,
     convex_hull,
@@ -181,3 +185,33 @@ def test_kinematic_hessian_is_the_pose_gradient_times_the_kinematic_curvature():
         Hk = np.asarray(H(q0))
         np.testing.assert_allclose(Hk, np.asarray(curv(q0)), atol=1e-10)
         assert np.abs(Hk).max() > 1e-2  # rotations curve the pose: the term is not trivially 0
+
+
+@pytest.mark.parametrize(
+    "q0, offset, sign",
+    [([0.3, 0.5, -0.4], [0.1, 0.2, 0.0], 1), ([0.9, -0.2, 0.6], [0.05, 0.06, 0.0], -1)],
+)
+def test_link_distance_gradient_is_n_transpose_point_jacobian_and_matches_fd(
+    arm3, q0, offset, sign
+):
+    (link,) = bodies_from_robot(arm3, ["link3"])
+    q0 = np.array(q0)
+    centre, _ = link.pose_numeric(q0)
+    # a tall post next to link3 (separated) or overlapping it (penetration)
+    obstacle = Obstacle("post", box([0.1, 0.1, 1.0]), centre + offset)
+    f = distance_function(link, obstacle)
+    assert sign * float(f(q0)) > 0.01
+    q = ca.MX.sym("q", arm3.nq)
+    grad = np.asarray(ca.Function("g", [q], [ca.gradient(f(q), q)])(q0)).ravel()
+    fd = np.array([(float(f(q0 + 1e-6 * e)) - float(f(q0 - 1e-6 * e))) / 2e-6 for e in np.eye(3)])
+    np.testing.assert_allclose(grad, fd, atol=1e-7)
+    # ∂d/∂q = nᵀ(J_p2 − J_p1) with J_p2 = 0 (fixed obstacle), J_p1 the point Jacobian at w1
+    P, Rb = link.pose_numeric(q0)
+    r = query(link.shape, P, Rb, obstacle.shape, obstacle.position, obstacle.rotation)
+    model, data = arm3.model, arm3.model.createData()
+    jid = arm3.collision_model.geometryObjects[arm3.collision_model.getGeometryId("link3")]
+    jid = jid.parentJoint
+    pin.computeJointJacobians(model, data, q0)
+    J = pin.getJointJacobian(model, data, jid, pin.LOCAL_WORLD_ALIGNED)
+    Jp = J[:3] - pin.skew(r.point1 - data.oMi[jid].translation) @ J[3:]
+    np.testing.assert_allclose(grad, -r.normal @ Jp, atol=1e-10)

@@ -1,3 +1,5 @@
+"""Coal shapes from sizes, meshes and robot models; collision bodies and their poses."""
+
 import casadi as ca
 import numpy as np
 import pinocchio as pin
@@ -130,3 +132,17 @@ def test_collision_body_rejects_poses_of_the_wrong_shape():
     body = CollisionBody("b", sphere(0.1), lambda q: (q[:3], ca.SX.eye(2)), nq=3)
     with pytest.raises(GeometryError, match=r"R \(3, 3\)"):
         body.pose_function()
+
+
+def test_bodies_of_a_robot_loaded_from_mjcf_sit_where_pinocchio_places_its_geometries(arm3):
+    bodies = bodies_from_robot(arm3)
+    names = [o.name for o in arm3.collision_model.geometryObjects]
+    assert [b.name for b in bodies] == names
+    data, gdata = arm3.model.createData(), arm3.collision_model.createData()
+    for _ in range(5):
+        q = arm3.random_configuration()
+        pin.updateGeometryPlacements(arm3.model, data, arm3.collision_model, gdata, q)
+        for i, b in enumerate(bodies):
+            p, R = b.pose_numeric(q)
+            np.testing.assert_allclose(p, gdata.oMg[i].translation, atol=1e-12)
+            np.testing.assert_allclose(R, gdata.oMg[i].rotation, atol=1e-12)
