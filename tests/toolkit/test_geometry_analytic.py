@@ -1,3 +1,5 @@
+"""Analytic distances (spheres, boxes, capsules, polygons) against Coal, with exact derivatives."""
+
 import casadi as ca
 import numpy as np
 import pytest

@@ -1,3 +1,5 @@
+"""Clearance audit of plans: between-node penetrations, slerped rotations, dense Coal sweeps."""
+
 import json
 
 import numpy as np

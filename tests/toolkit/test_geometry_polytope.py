@@ -1,3 +1,5 @@
+"""Polytope separation through KKT conditions: counts, agreement with Coal, planar closed forms."""
+
 import casadi as ca
 import numpy as np
 import pytest
