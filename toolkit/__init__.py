@@ -1,8 +1,9 @@
 """Toolkit for planning contact-rich robot manipulation with complementarity constraints.
 
 The names here are what a first program needs; everything else lives in the submodules
-(``toolkit.geometry``, ``toolkit.sim``, ``toolkit.control``, ``toolkit.viz``, ...). Names are
-imported on first use, so ``import toolkit`` stays light (no meshcat, no matplotlib).
+(``toolkit.geometry``, ``toolkit.sim``, ``toolkit.control``, ``toolkit.viz``, ...). Apart from
+the solver, names are imported on first use, so ``import toolkit`` stays light (no meshcat, no
+matplotlib).
 """
 
 from __future__ import annotations
@@ -10,13 +11,14 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
+# Bound eagerly: the function ``solve`` shares its name with the module ``toolkit.solve``, and
+# a lazily bound name would be shadowed by the submodule once anything imports it.
+from toolkit.solve import SolveOptions, Solver, solve
+
 #: public name -> module that defines it
 _EXPORTS = {
     "Problem": "toolkit.problem",
     "Phase": "toolkit.problem",
-    "SolveOptions": "toolkit.solve",
-    "Solver": "toolkit.solve",
-    "solve": "toolkit.solve",
     "Homotopy": "toolkit.complementarity",
     "Plan": "toolkit.plan",
     "TaskProblem": "toolkit.task",
@@ -60,7 +62,6 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from toolkit.plan import Plan
     from toolkit.problem import Phase, Problem
     from toolkit.robot import Robot
-    from toolkit.solve import SolveOptions, Solver, solve
     from toolkit.task import TaskProblem
 
 
