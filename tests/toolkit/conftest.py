@@ -148,6 +148,56 @@ def cartpole() -> SimpleNamespace:
     )
 
 
+# ----------------------------------------------------------------------------- geometry
+
+
+@pytest.fixture(scope="session")
+def passage() -> SimpleNamespace:
+    """A point or small box moving in the plane from A to B past a square, planned 3 cm clear.
+
+    Gives the constants, ``guess_path()`` (an arc over the square), ``point_problem()`` ->
+    (problem, phase, position symbol) without the obstacle, and ``check(plan, body)`` (reaches
+    B, the audited clearance is non-negative and active).
+    """
+    from toolkit.geometry import Obstacle, audit_plan
+
+    n_intervals, duration = 30, 1.0
+    start, goal = np.array([0.0, 0.0]), np.array([1.0, 0.0])
+    center, side = np.array([0.5, 0.03]), 0.2
+    square = center + side / 2 * np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]])
+    obstacle = Obstacle.planar_box("square", center, [side, side])
+    margin = 0.03  # planned clearance [m]
+
+    def guess_path():
+        s = np.linspace(0.0, 1.0, n_intervals + 1)
+        return np.c_[s, 0.25 * np.sin(np.pi * s)]
+
+    def point_problem():
+        prob = Problem("pass_square")
+        pos = prob.state("pos", 2, initial=start)
+        v = prob.control("v", 2, lb=-4.0, ub=4.0)
+        ph = prob.phase("move", N=n_intervals, duration=duration)
+        ph.ode(pos, v)
+        ph.running_cost(ca.sumsqr(v))
+        prob.final_state(pos, goal)
+        return prob, ph, pos
+
+    def check(plan, body):
+        assert plan.success, plan.status
+        np.testing.assert_allclose(plan.x("pos")[-1], goal, atol=1e-6)
+        report = audit_plan(plan, [body], [obstacle], state="pos", factor=10)
+        assert report.ok, report.to_dict()
+        assert report.min_distance >= 0.0
+        assert report.min_distance < margin + 1e-3  # the obstacle is active: the path hugs it
+        return report
+
+    return SimpleNamespace(
+        N=n_intervals, T=duration, A=start, B=goal, CENTER=center, SIDE=side, SQUARE=square,
+        OBSTACLE=obstacle, RADIUS=0.02, HALF=0.02, MARGIN=margin,
+        guess_path=guess_path, point_problem=point_problem, check=check,
+    )  # fmt: skip
+
+
 # ----------------------------------------------------------------------------- robots
 
 ARM3 = Path(__file__).resolve().parents[2] / "models" / "arm3" / "scene.xml"

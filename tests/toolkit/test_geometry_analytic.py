@@ -6,6 +6,7 @@ import pytest
 
 from toolkit.errors import GeometryError
 from toolkit.geometry import (
+    CollisionBody,
     box,
     capsule,
     capsule_capsule,
@@ -19,6 +20,7 @@ from toolkit.geometry import (
     sphere_box,
     sphere_sphere,
 )
+from toolkit.solve import solve
 
 RNG = np.random.default_rng(11)
 HEX = np.array([[0.3, 0.0], [0.15, 0.26], [-0.15, 0.26], [-0.3, 0.0], [-0.15, -0.26], [0.1, -0.3]])
@@ -160,3 +162,10 @@ def test_negative_radii_and_zero_length_segments_raise():
         capsule_capsule([0, 0, 0], [0, 0, 0], 0.1, [1, 0, 0], [1, 1, 0], 0.1)
     with pytest.raises(GeometryError, match="half extents"):
         sphere_box([0, 0, 0], 0.1, [0, 0, 0], np.eye(3), [0.1, -0.1, 0.1])
+
+
+def test_disk_passes_the_square_with_the_analytic_point_polygon_distance(passage):
+    prob, ph, pos = passage.point_problem()
+    ph.path(passage.MARGIN - disk_polygon(pos, passage.RADIUS, passage.SQUARE))
+    plan = solve(prob, guess={"pos": passage.guess_path()})
+    passage.check(plan, CollisionBody.planar_point("disk", sphere(passage.RADIUS), nq=2))

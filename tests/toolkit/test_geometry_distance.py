@@ -10,15 +10,18 @@ from toolkit.geometry import (
     CollisionBody,
     Obstacle,
     SignedDistanceCallback,
+    audit_trajectory,
     bodies_from_robot,
     box,
     capsule,
     convex_hull,
     cylinder,
+    disk_polygon,
     distance_function,
     query,
     sphere,
 )
+from toolkit.solve import solve
 
 RNG = np.random.default_rng(3)
 CONVEX = convex_hull(RNG.normal(size=(14, 3)) * 0.15)
@@ -215,3 +218,38 @@ def test_link_distance_gradient_is_n_transpose_point_jacobian_and_matches_fd(
     J = pin.getJointJacobian(model, data, jid, pin.LOCAL_WORLD_ALIGNED)
     Jp = J[:3] - pin.skew(r.point1 - data.oMi[jid].translation) @ J[3:]
     np.testing.assert_allclose(grad, -r.normal @ Jp, atol=1e-10)
+
+
+def test_disk_passes_the_square_with_the_coal_signed_distance_callback(passage):
+    # Problem expressions are SX and cannot call a Callback, so this builds the same implicit
+    # Euler NLP by hand (MX) with the Coal distance on every node.
+    body = CollisionBody.planar_point("disk", sphere(passage.RADIUS), nq=2)
+    dist = distance_function(body, passage.OBSTACLE).map(passage.N)
+    X = ca.MX.sym("X", 2, passage.N + 1)
+    U = ca.MX.sym("U", 2, passage.N)
+    h = passage.T / passage.N
+    g = [
+        X[:, 0] - passage.A,
+        ca.vec(X[:, 1:] - X[:, :-1] - h * U),
+        X[:, passage.N] - passage.B,
+        dist(X[:, 1:]).T,
+    ]
+    lbg = np.r_[np.zeros(2 + 2 * passage.N + 2), np.full(passage.N, passage.MARGIN)]
+    ubg = np.r_[np.zeros(2 + 2 * passage.N + 2), np.full(passage.N, np.inf)]
+    nlp = {"x": ca.vertcat(ca.vec(X), ca.vec(U)), "f": h * ca.sumsqr(U), "g": ca.vertcat(*g)}
+    solver = ca.nlpsol("s", "ipopt", nlp, {"print_time": False, "ipopt.print_level": 0})
+    x0 = np.r_[passage.guess_path().ravel(), np.zeros(2 * passage.N)]
+    bounds = np.r_[np.full(2 * (passage.N + 1), np.inf), np.full(2 * passage.N, 4.0)]
+    sol = solver(x0=x0, lbx=-bounds, ubx=bounds, lbg=lbg, ubg=ubg)
+    assert solver.stats()["success"]
+    q = np.asarray(sol["x"]).ravel()[: 2 * (passage.N + 1)].reshape(passage.N + 1, 2)
+    report = audit_trajectory(
+        [body], [passage.OBSTACLE], np.linspace(0, passage.T, passage.N + 1), q, factor=10
+    )
+    assert 0.0 <= report.min_distance < passage.MARGIN + 1e-3
+    # same optimum as the analytic formulation (the same distance, computed two ways)
+    prob, ph, pos = passage.point_problem()
+    ph.path(passage.MARGIN - disk_polygon(pos, passage.RADIUS, passage.SQUARE))
+    plan = solve(prob, guess={"pos": passage.guess_path()})
+    np.testing.assert_allclose(q, plan.x("pos"), atol=1e-4)
+    assert float(sol["f"]) == pytest.approx(plan.stats["objective"], rel=1e-5)

@@ -6,6 +6,9 @@ import pytest
 
 from toolkit.errors import GeometryError
 from toolkit.geometry import (
+    CollisionBody,
+    add_polytope_separation,
+    box,
     convex_hull,
     kkt_point,
     polytope_kkt,
@@ -14,6 +17,7 @@ from toolkit.geometry import (
     transform_vertices,
 )
 from toolkit.geometry.analytic import rot2
+from toolkit.solve import SolveOptions, solve
 
 RNG = np.random.default_rng(5)
 
@@ -128,3 +132,23 @@ def test_add_polytope_separation_declares_the_counted_variables_rows_and_pairs_o
     assert np.abs(np.asarray(res(p, *[point[k] for k in names]))).max() < 1e-9
     with pytest.raises(GeometryError, match="d_min must be > 0"):
         add_polytope_separation(ph, V1, V2, d_min=0.0, name="t")
+
+
+def test_box_passes_the_square_with_polytope_kkt_separation(passage):
+    prob, ph, pos = passage.point_problem()
+    local = passage.HALF * np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]])
+    V1 = ca.repmat(ca.reshape(pos, 1, 2), 4, 1) + ca.DM(local)
+    kkt = add_polytope_separation(ph, V1, passage.SQUARE, d_min=passage.MARGIN, name="sep")
+    assert kkt.scale == pytest.approx(passage.SIDE * np.sqrt(2))  # the obstacle's size
+    pts = [kkt_point(local + p, passage.SQUARE, kkt.scale) for p in passage.guess_path()[1:]]
+    guess = {f"move_sep_{k}": np.array([pt[k] for pt in pts]) for k in ("a", "nu", "lam", "dsq")}
+    plan = solve(
+        prob, SolveOptions(ipopt={"max_iter": 500}), guess={"pos": passage.guess_path(), **guess}
+    )
+    assert plan.stats["max_complementarity_residual"] < 1e-6
+    dsq = plan.y("move_sep_dsq")
+    assert dsq.min() >= passage.MARGIN**2 - 1e-7
+    passage.check(
+        plan,
+        CollisionBody.planar_point("box", box([2 * passage.HALF, 2 * passage.HALF, 0.5]), nq=2),
+    )
