@@ -86,16 +86,15 @@ def test_animation_html_contains_bodies_ghost_markers_and_clip_tracks_matching_t
     assert "MeshCat.Viewer" in text and "http://" not in text.split("<script>")[0]
 
 
-def test_trajectories_with_unknown_bodies_or_bad_shapes_are_refused(scene, tmp_path):
+def test_trajectories_with_unknown_bodies_or_duplicate_names_are_refused(scene, tmp_path):
     t = np.linspace(0, 1, 5)
     with pytest.raises(FrameError, match="no_such_body"):
         write_animation_html(
             tmp_path / "x.html", scene, BodyTrajectory(t, {"no_such_body": np.zeros((5, 3))})
         )
-    with pytest.raises(DataError, match=r"\(5, 3\)"):
-        BodyTrajectory(t, {"cube": np.zeros((4, 3))})
-    with pytest.raises(DataError, match="non-decreasing"):
-        BodyTrajectory(t[::-1], {"cube": np.zeros((5, 3))})
-    with pytest.raises(DataError):
-        Marker("m", np.zeros((5, 3)), times=np.arange(4.0))
+    twice = [BodyTrajectory(t, {"cube": np.zeros((5, 3))}, name="a")] * 2
+    with pytest.raises(DataError, match="unique"):
+        write_animation_html(tmp_path / "x.html", scene, twice)
+    with pytest.raises(DataError, match="ghost_opacity"):
+        write_animation_html(tmp_path / "x.html", scene, twice[:1], ghost_opacity=2.0)
     assert not (tmp_path / "x.html").exists()
