@@ -6,13 +6,14 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from toolkit.errors import ProblemError, ShapeError
 
 KINDS = ("state", "control", "algebraic", "parameter", "constant", "signal")
 
 
-def as_column(value, n: int, what: str, allow_nan: bool = False) -> np.ndarray:
+def as_column(value: ArrayLike, n: int, what: str, allow_nan: bool = False) -> np.ndarray:
     """Broadcast a scalar or a length-n sequence to a float vector of length n.
 
     Args:
@@ -74,7 +75,15 @@ class Block:
     phase: str | None = None
 
 
-def new_block(name, kind: str, size, lb=-np.inf, ub=np.inf, guess=None, phase=None) -> Block:
+def new_block(
+    name: str,
+    kind: str,
+    size: int,
+    lb: ArrayLike = -np.inf,
+    ub: ArrayLike = np.inf,
+    guess: ArrayLike | None = None,
+    phase: str | None = None,
+) -> Block:
     """A checked Block with its symbol (and, for states, the derivative symbol).
 
     Raises:

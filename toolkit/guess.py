@@ -12,6 +12,7 @@ from toolkit.layout import broadcast
 from toolkit.plan import Plan
 
 if TYPE_CHECKING:
+    from toolkit.problem import Problem
     from toolkit.transcription import Transcription
 
 
@@ -60,7 +61,7 @@ def default_guess(tr: Transcription) -> np.ndarray:
     return w
 
 
-def _final_values(pr) -> dict[str, np.ndarray]:
+def _final_values(pr: Problem) -> dict[str, np.ndarray]:
     """Final values of the state blocks fixed whole by a terminal equality."""
     finals = {}
     for expr, lo, hi in pr.terminal_constraints:
@@ -88,7 +89,9 @@ def _resample(guess, frac: np.ndarray, n: int, name: str) -> np.ndarray:
     return broadcast(arr, len(frac), n, name)
 
 
-def initial_point(tr: Transcription, signature: str, guess):
+def initial_point(
+    tr: Transcription, signature: str, guess: Plan | dict | np.ndarray | None
+) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
     """Initial point ``(w0, lam_x, lam_g)`` from a guess (see :meth:`Solver.solve`).
 
     A plan of the same NLP (same ``signature``) gives its vectors and multipliers; a plan of

@@ -93,7 +93,17 @@ class HomotopyRun:
     best: Best | None = None
     status: str = "error: no solve"
 
-    def run(self, w0, lam_x, lam_g, lbx, ubx, lbg, deltas, time_budget_s=None) -> None:
+    def run(
+        self,
+        w0: np.ndarray,
+        lam_x: np.ndarray | None,
+        lam_g: np.ndarray | None,
+        lbx: np.ndarray,
+        ubx: np.ndarray,
+        lbg: np.ndarray,
+        deltas: list[float],
+        time_budget_s: float | None = None,
+    ) -> None:
         """Solve at each δ of ``deltas`` from ``w0`` (and multipliers), warm-starting each step.
 
         Stops early once the residuals are below the tolerance (``stop_early``), extends the

@@ -14,7 +14,9 @@ if TYPE_CHECKING:
     from toolkit.transcription import Transcription
 
 
-def variable_bounds(tr: Transcription, initial: dict | None = None):
+def variable_bounds(
+    tr: Transcription, initial: dict | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Variable bounds lbx, ubx, with the initial state fixed (overrides by state name)."""
     pr, lay = tr.problem, tr.layout
     lbx, ubx = np.full(lay.size, -np.inf), np.full(lay.size, np.inf)

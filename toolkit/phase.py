@@ -7,6 +7,7 @@ from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from toolkit.blocks import Block, as_column
 from toolkit.complementarity import Pair, Side, lift_expression_pair, pairs_from_bounds
@@ -63,7 +64,7 @@ class Phase:
         """Whether the duration is a decision variable."""
         return self.duration is None
 
-    def ode(self, state, rhs) -> None:
+    def ode(self, state: str | ca.SX, rhs: ca.SX | float) -> None:
         """Add explicit dynamics ``d(state)/dt = rhs`` for one state block.
 
         Args:
@@ -78,22 +79,22 @@ class Phase:
             )
         self.dae_rows.append(blk.der - ca.reshape(rhs, -1, 1))
 
-    def dae(self, residual) -> None:
+    def dae(self, residual: ca.SX) -> None:
         """Add implicit differential rows ``f(xdot, x, y, u, p) = 0``.
 
         The phase needs exactly nx differential rows in total (ode + dae).
         """
         self.dae_rows.append(self.problem.check_expr(residual, "dae residual", allow_der=True))
 
-    def equation(self, expr) -> None:
+    def equation(self, expr: ca.SX) -> None:
         """Add algebraic equations ``g(x, y, u, p) = 0`` at every node."""
         self.equations.append(self.problem.check_expr(expr, "equation", allow_der=False))
 
-    def path(self, expr) -> None:
+    def path(self, expr: ca.SX) -> None:
         """Add path inequalities ``h(x, y, u, p) <= 0`` at every node."""
         self.constraint(expr, -np.inf, 0.0)
 
-    def constraint(self, expr, lb, ub) -> None:
+    def constraint(self, expr: ca.SX, lb: ArrayLike, ub: ArrayLike) -> None:
         """Add ``lb <= expr <= ub`` at every node (scalars broadcast)."""
         e = self.problem.check_expr(expr, "constraint", allow_der=False)
         n = e.numel()
@@ -103,7 +104,7 @@ class Phase:
             raise ProblemError(f"constraint in phase '{self.name}': lb > ub")
         self.constraints.append((e, lo, hi))
 
-    def external(self, fun: ca.Function, args, lb, ub) -> None:
+    def external(self, fun: ca.Function, args, lb: ArrayLike, ub: ArrayLike) -> None:
         """Add ``lb <= fun(*args) <= ub`` at every interval end, for a casadi Function.
 
         For functions that cannot be written as SX expressions, such as the Coal signed
@@ -138,20 +139,23 @@ class Phase:
             raise ProblemError(f"external '{fun.name()}': lb > ub")
         self.externals.append((fun, checked, lo, hi))
 
-    def running_cost(self, expr) -> None:
+    def running_cost(self, expr: ca.SX) -> None:
         """Add a running cost integrated over the phase, ``∫ expr dt``."""
         e = self.problem.check_expr(expr, "running cost", allow_der=False)
         if e.numel() != 1:
             raise ShapeError(f"running cost must be scalar, got {e.numel()} entries")
         self.costs.append(e)
 
-    def algebraic(self, name: str, size: int = 1, lb=-np.inf, ub=np.inf, guess=None) -> ca.SX:
+    def algebraic(
+        self, name: str, size: int = 1, lb: ArrayLike = -np.inf, ub: ArrayLike = np.inf,
+        guess: ArrayLike | None = None,
+    ) -> ca.SX:  # fmt: skip
         """Declare algebraic variables local to this phase (see :meth:`Problem.algebraic`)."""
         blk = self.problem.declare(name, "algebraic", size, lb, ub, guess, phase=self.name)
         self.local_blocks.append(blk)
         return blk.sym
 
-    def complementarity(self, a, b) -> None:
+    def complementarity(self, a: tuple[str, str] | ca.SX, b: tuple[str, str] | ca.SX) -> None:
         """Add complementarity pairs ``0 <= a ⊥ b >= 0`` (element-wise).
 
         Two forms:
@@ -195,7 +199,9 @@ class Phase:
         return list(self.pairs)
 
 
-def new_phase(problem: Problem, name: str, N, duration, duration_guess, scheme: str) -> Phase:
+def new_phase(
+    problem: Problem, name: str, N: int, duration, duration_guess: float | None, scheme: str
+) -> Phase:
     """A new Phase of a problem (see :meth:`Problem.phase` for the arguments).
 
     Raises:

@@ -6,6 +6,7 @@ from collections.abc import Sequence
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from toolkit.blocks import KINDS, Block, as_column, new_block
 from toolkit.errors import ProblemError, ShapeError
@@ -43,7 +44,16 @@ class Problem:
         self._der_syms: set = set()
 
     # ------------------------------------------------------------------ declarations
-    def declare(self, name, kind, size, lb=-np.inf, ub=np.inf, guess=None, phase=None) -> Block:
+    def declare(
+        self,
+        name: str,
+        kind: str,
+        size: int,
+        lb: ArrayLike = -np.inf,
+        ub: ArrayLike = np.inf,
+        guess: ArrayLike | None = None,
+        phase: str | None = None,
+    ) -> Block:
         """Declare a block of variables (used by the typed helpers below)."""
         if isinstance(name, str) and name in self.blocks:
             raise ProblemError(f"variable '{name}' declared twice")
@@ -54,7 +64,15 @@ class Problem:
         self.order[kind].append(name)
         return blk
 
-    def state(self, name, size=1, lb=-np.inf, ub=np.inf, initial=None, guess=None) -> ca.SX:
+    def state(
+        self,
+        name: str,
+        size: int = 1,
+        lb: ArrayLike = -np.inf,
+        ub: ArrayLike = np.inf,
+        initial: ArrayLike | None = None,
+        guess: ArrayLike | None = None,
+    ) -> ca.SX:
         """Declare differential states.
 
         Args:
@@ -73,15 +91,24 @@ class Problem:
             blk.initial = as_column(initial, blk.size, f"'{name}' initial", allow_nan=True)
         return blk.sym
 
-    def control(self, name, size=1, lb=-np.inf, ub=np.inf, guess=None) -> ca.SX:
+    def control(
+        self, name: str, size: int = 1, lb: ArrayLike = -np.inf, ub: ArrayLike = np.inf,
+        guess: ArrayLike | None = None,
+    ) -> ca.SX:  # fmt: skip
         """Declare controls (piecewise constant, one value per interval)."""
         return self.declare(name, "control", size, lb, ub, guess).sym
 
-    def algebraic(self, name, size=1, lb=-np.inf, ub=np.inf, guess=None) -> ca.SX:
+    def algebraic(
+        self, name: str, size: int = 1, lb: ArrayLike = -np.inf, ub: ArrayLike = np.inf,
+        guess: ArrayLike | None = None,
+    ) -> ca.SX:  # fmt: skip
         """Declare algebraic variables y, shared by all phases (one value per interval end)."""
         return self.declare(name, "algebraic", size, lb, ub, guess).sym
 
-    def parameter(self, name, size=1, lb=-np.inf, ub=np.inf, guess=None) -> ca.SX:
+    def parameter(
+        self, name: str, size: int = 1, lb: ArrayLike = -np.inf, ub: ArrayLike = np.inf,
+        guess: ArrayLike | None = None,
+    ) -> ca.SX:  # fmt: skip
         """Declare time-invariant parameters p (decision variables; lb == ub fixes them)."""
         blk = self.declare(name, "parameter", size, lb, ub, guess)
         if guess is None:
@@ -93,27 +120,27 @@ class Problem:
             )
         return blk.sym
 
-    def constant(self, name, size=1, value=0.0) -> ca.SX:
+    def constant(self, name: str, size: int = 1, value: ArrayLike = 0.0) -> ca.SX:
         """Declare constants: NLP parameters with a default value, overridable per solve."""
         blk = self.declare(name, "constant", size)
         blk.value = as_column(value, size, f"constant '{name}'")
         return blk.sym
 
-    def signal(self, name, size=1) -> ca.SX:
+    def signal(self, name: str, size: int = 1) -> ca.SX:
         """Declare a signal: per-node data (N+1 values per phase) given at solve time."""
         return self.declare(name, "signal", size).sym
 
-    def der(self, state) -> ca.SX:
+    def der(self, state: str | ca.SX) -> ca.SX:
         """Symbol of the time derivative of a state block."""
         return self.block_of(state, kinds=("state",)).der
 
     def phase(
         self,
-        name,
-        N,
-        duration,
-        duration_guess=None,
-        scheme="implicit_euler",
+        name: str,
+        N: int,
+        duration: float | tuple[float, float] | str | ca.SX,
+        duration_guess: float | None = None,
+        scheme: str = "implicit_euler",
         continuous: bool = True,
         initial: dict | None = None,
     ) -> Phase:
@@ -151,7 +178,7 @@ class Problem:
         return ph
 
     # ------------------------------------------------------------------ terminal
-    def terminal(self, expr, lb, ub=None) -> None:
+    def terminal(self, expr: ca.SX, lb: ArrayLike, ub: ArrayLike | None = None) -> None:
         """Terminal constraint on the last node: ``lb <= expr <= ub`` (ub None: equality)."""
         e = self.check_expr(expr, "terminal constraint", allow_der=False)
         n = e.numel()
@@ -159,12 +186,12 @@ class Problem:
         hi = lo.copy() if ub is None else as_column(ub, n, "terminal ub")
         self.terminal_constraints.append((e, lo, hi))
 
-    def final_state(self, state, value) -> None:
+    def final_state(self, state: str | ca.SX, value: ArrayLike) -> None:
         """Terminal equality ``state(tf) = value`` on a state block."""
         blk = self.block_of(state, kinds=("state",))
         self.terminal(blk.sym, as_column(value, blk.size, f"final value of '{blk.name}'"))
 
-    def soften_terminal(self, weight) -> None:
+    def soften_terminal(self, weight: ArrayLike) -> None:
         """Turn the terminal constraints into quadratic penalties (always-feasible problems).
 
         Each row ``lb <= e <= ub`` becomes the cost ``w·(max(0, lb − e)² + max(0, e − ub)²)``
@@ -194,7 +221,7 @@ class Problem:
                 k += 1
         self.terminal_constraints = []
 
-    def terminal_cost(self, expr) -> None:
+    def terminal_cost(self, expr: ca.SX) -> None:
         """Add a terminal cost φ(x(tf), p, T...)."""
         e = self.check_expr(expr, "terminal cost", allow_der=False)
         if e.numel() != 1:
@@ -234,7 +261,7 @@ class Problem:
         ders = [self.blocks[n].der for n in self.order["state"]]
         return ca.vertcat(*ders) if ders else ca.SX(0, 1)
 
-    def block_of(self, ref, kinds: Sequence[str] = KINDS) -> Block:
+    def block_of(self, ref: str | ca.SX, kinds: Sequence[str] = KINDS) -> Block:
         """Find a block by name or by its symbol."""
         if isinstance(ref, str):
             blk = self.blocks.get(ref)
@@ -258,7 +285,7 @@ class Problem:
             raise ProblemError(f"'{blk.name}' is a {blk.kind}, expected one of {tuple(kinds)}")
         return blk
 
-    def check_expr(self, expr, what: str, allow_der: bool) -> ca.SX:
+    def check_expr(self, expr: object, what: str, allow_der: bool) -> ca.SX:
         """Check an expression uses only declared symbols; return it as an SX column."""
         try:
             e = ca.SX(expr) if not isinstance(expr, ca.SX) else expr

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import meshcat
@@ -10,7 +11,9 @@ import mujoco
 import numpy as np
 
 from toolkit.viz.common import ROOT
+from toolkit.viz.scene_model import SceneModel
 from toolkit.viz.tracks import body_world_points
+from toolkit.viz.trajectory import BodyTrajectory, Marker
 
 
 @dataclass(frozen=True)
@@ -30,7 +33,9 @@ class CameraView:
     target: tuple[float, float, float] | None = None
 
 
-def focus_bounds(scene, trajectories, markers) -> np.ndarray:
+def focus_bounds(
+    scene: SceneModel, trajectories: Sequence[BodyTrajectory], markers: Sequence[Marker]
+) -> np.ndarray:
     """Return the world AABB [m] to frame.
 
     That is what moves (over the whole animation), the markers, and the static geoms not much
@@ -66,7 +71,9 @@ def focus_bounds(scene, trajectories, markers) -> np.ndarray:
     return np.stack([allp.min(0), allp.max(0)])
 
 
-def set_camera(vis: meshcat.Visualizer, bounds: np.ndarray, view: CameraView, aspect: float):
+def set_camera(
+    vis: meshcat.Visualizer, bounds: np.ndarray, view: CameraView, aspect: float
+) -> None:
     """Centre the content on the orbit target (the world origin) and place the camera."""
     centre = np.asarray(view.target if view.target is not None else bounds.mean(0), dtype=float)
     vis[ROOT].set_transform(mtf.translation_matrix(-centre))

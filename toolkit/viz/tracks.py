@@ -10,7 +10,7 @@ import meshcat.transformations as mtf
 import numpy as np
 from meshcat.animation import Animation, AnimationClip, AnimationTrack
 
-from toolkit.viz.scene import SceneModel, material
+from toolkit.viz.scene import FlexSpec, SceneModel, material
 from toolkit.viz.trajectory import BodyTrajectory
 
 
@@ -138,7 +138,17 @@ class SampledTrajectory:
         self.quaternions = {b: q[idx] for b, q in traj.quaternions.items()}
 
 
-def draw_flex(vis, anim, scene, fl, traj, frames, opacity, color, fps) -> None:
+def draw_flex(
+    vis: meshcat.Visualizer,
+    anim: Animation,
+    scene: SceneModel,
+    fl: FlexSpec,
+    traj: SampledTrajectory | None,
+    frames: np.ndarray | None,
+    opacity: float,
+    color: Sequence[float] | None,
+    fps: float,
+) -> None:
     """Tubes along the edges of a flex, following its vertex bodies (static when no traj)."""
     pts = body_world_points(scene, traj, fl.vertex_bodies, fl.vertex_offsets)
     a, b = pts[:, fl.edges[:, 0]], pts[:, fl.edges[:, 1]]
@@ -146,7 +156,15 @@ def draw_flex(vis, anim, scene, fl, traj, frames, opacity, color, fps) -> None:
     draw_tubes(vis, anim, a, b, None if traj is None else frames, fl.radius, (rgba, opacity), fps)
 
 
-def draw_points(vis, anim, pts, frames, radius, mat_args, fps) -> None:
+def draw_points(
+    vis: meshcat.Visualizer,
+    anim: Animation,
+    pts: np.ndarray,
+    frames: np.ndarray | None,
+    radius: float,
+    mat_args: tuple,
+    fps: float,
+) -> None:
     """Spheres at points (T, K, 3), animated over ``frames`` (NaN hides a point)."""
     hidden = ~np.isfinite(pts).all(-1)
     for k in range(pts.shape[1]):
