@@ -7,9 +7,9 @@ import numpy as np
 from tasks.acrobot.model import AcrobotModel
 from tasks.acrobot.problem import build
 from tasks.acrobot.scenarios import Scenario
-from tasks.pendulum.tracking import track
 from toolkit.control.feedback import LinearFeedback
 from toolkit.plan import Plan
+from toolkit.sim.tracking import track
 from toolkit.solve import Solver
 
 #: TVLQR weights on (q1, q2 [rad], v1, v2 [rad/s]) and u [N·m].

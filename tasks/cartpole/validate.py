@@ -7,9 +7,9 @@ import numpy as np
 from tasks.cartpole.model import CartPoleModel
 from tasks.cartpole.problem import build
 from tasks.cartpole.scenarios import Scenario
-from tasks.pendulum.tracking import contact_agreement, track
 from toolkit.control.feedback import LinearFeedback
 from toolkit.plan import Plan
+from toolkit.sim.tracking import contact_agreement, track
 from toolkit.solve import Solver
 
 #: TVLQR weights on (x [m], θ [rad], ẋ [m/s], θ̇ [rad/s]) and u [N].
@@ -24,7 +24,7 @@ def validate(plan: Plan, scenario: Scenario, model: CartPoleModel) -> dict:
         ``final_state_error`` (max |x_mj(T) − x_plan(T)| over x [m], θ [rad], ẋ [m/s] and
         θ̇ [rad/s]), ``max_position_error`` (cart [m] and angle [rad]), ``max_rate_error``,
         ``max_force`` [N], the final MuJoCo state and, with walls, the contact comparison of
-        :func:`tasks.pendulum.tracking.contact_agreement` (planned λ against MuJoCo's forces).
+        :func:`toolkit.sim.tracking.contact_agreement` (planned λ against MuJoCo's forces).
     """
     fb = LinearFeedback(Solver(build(scenario, model).problem), plan, Q, R)
     walls = WALLS if scenario.walls else ()

@@ -16,7 +16,7 @@ To make a new task, copy this folder to ``tasks/<name>/`` and ``models/pendulum/
 - ``model.py``: read the numbers the equations need from MuJoCo's compiled model;
 - ``problem.py``: state the problem (states, controls, dynamics, costs, contact pairs);
 - ``validate.py``: run the plan in MuJoCo and report how far physics ends from the plan
-  (``tracking.py`` holds the generic tracking loop it uses: import it, do not copy it);
+  (:mod:`toolkit.sim.tracking` holds the generic tracking loop it uses);
 - add the name to ``tasks.TASKS`` and a ``tests/tasks/test_<name>.py`` that goes through
   these names.
 """

@@ -7,9 +7,9 @@ import numpy as np
 from tasks.pendulum.model import PendulumModel
 from tasks.pendulum.problem import build
 from tasks.pendulum.scenarios import Scenario
-from tasks.pendulum.tracking import contact_agreement, track
 from toolkit.control.feedback import LinearFeedback
 from toolkit.plan import Plan
+from toolkit.sim.tracking import contact_agreement, track
 from toolkit.solve import Solver
 
 #: TVLQR weights on (θ [rad], ω [rad/s]) and u [N·m].

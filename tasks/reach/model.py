@@ -13,7 +13,7 @@ from tasks.reach.scenarios import Scenario
 from toolkit.errors import ProblemError
 from toolkit.geometry.analytic import point_box_2d
 from toolkit.geometry.capsule_box import capsule_box_2d
-from toolkit.geometry.shapes import CollisionBody, Obstacle, bodies_from_robot, box, rot_z
+from toolkit.geometry.shapes import CollisionBody, Obstacle, bodies_from_robot, box
 from toolkit.robot.model import Robot
 
 MODEL = model_path("arm3")
@@ -201,11 +201,10 @@ def compiled_boxes(m: mujoco.MjModel, names) -> tuple[dict, list[Obstacle]]:
         g = _geom(m, name)
         if m.geom_type[g] != mujoco.mjtGeom.mjGEOM_BOX:
             raise ProblemError(f"reach: geom '{name}' is not a box")
-        R = _geom_rotation(m, g)
-        yaw = float(np.arctan2(R[1, 0], R[0, 0]))
-        c, h = np.array(m.geom_pos[g]), np.array(m.geom_size[g])
-        boxes[name] = (c[:2], yaw, h[:2])
-        obstacles.append(Obstacle(name, box(2 * h), c, rot_z(yaw)))
+        ob = Obstacle(name, box(2 * m.geom_size[g]), m.geom_pos[g], _geom_rotation(m, g))
+        center, half, yaw = ob.planar_footprint()  # refuses a tilted box
+        boxes[name] = (center, yaw, half)
+        obstacles.append(ob)
     return boxes, obstacles
 
 

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from tasks import pendulum
-from tasks.pendulum.tracking import track
 from toolkit.control.feedback import LinearFeedback
 from toolkit.errors import SimulationError
+from toolkit.sim.tracking import track
 from toolkit.solve import Solver
 from toolkit.task import check_task
 

@@ -1,10 +1,12 @@
 """Coal shapes from sizes, meshes and robot models; collision bodies and their poses."""
 
 import casadi as ca
+import coal
 import numpy as np
 import pinocchio as pin
 import pytest
 import trimesh
+from scipy.spatial.transform import Rotation
 
 from toolkit.errors import GeometryError
 from toolkit.geometry import (
@@ -146,3 +148,22 @@ def test_bodies_of_a_robot_loaded_from_mjcf_sit_where_pinocchio_places_its_geome
             p, R = b.pose_numeric(q)
             np.testing.assert_allclose(p, gdata.oMg[i].translation, atol=1e-12)
             np.testing.assert_allclose(R, gdata.oMg[i].rotation, atol=1e-12)
+
+
+def test_planar_footprint_returns_what_planar_box_was_given_and_refuses_other_shapes():
+    ob = Obstacle.planar_box("b", [0.3, -0.2], [0.1, 0.06], yaw=0.4)
+    center, half, yaw = ob.planar_footprint()
+    np.testing.assert_allclose(center, [0.3, -0.2])
+    np.testing.assert_allclose(half, [0.05, 0.03])
+    assert yaw == pytest.approx(0.4)
+    # the footprint's corners are where Coal's box vertices are (seen from above)
+    c, s = np.cos(yaw), np.sin(yaw)
+    corner = center + np.array([[c, -s], [s, c]]) @ half
+    assert np.min(np.linalg.norm(ob.vertices()[:, :2] - corner, axis=1)) < 1e-12
+    with pytest.raises(GeometryError, match="box shape"):
+        Obstacle("s", coal.Sphere(0.1)).planar_footprint()
+    tilted = Obstacle(
+        "t", coal.Box(0.1, 0.1, 0.1), rotation=Rotation.from_euler("x", 0.3).as_matrix()
+    )
+    with pytest.raises(GeometryError, match="not upright"):
+        tilted.planar_footprint()

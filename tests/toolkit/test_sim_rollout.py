@@ -45,6 +45,12 @@ def test_controller_is_called_every_control_period_and_rows_cover_start_and_end(
     assert min(elapsed) == 0.0 and max(elapsed) == pytest.approx(0.049, abs=1e-9)
 
 
+def test_the_final_time_is_recorded_when_it_is_no_multiple_of_the_record_period():
+    m, d = _model()
+    rows = run(m, d, 0.234, lambda: 0.0, lambda c, dt: None, lambda c, dt: d.time, 0.01, 0.1)
+    np.testing.assert_allclose(rows, [0.0, 0.1, 0.2, 0.234], atol=1e-9)
+
+
 def test_a_constant_force_command_moves_the_body_as_newton_says():
     m, d = _model()
     force, mass, T = 3.0, 2.0, 0.4

@@ -1,1 +1,1 @@
-"""Simulation in MuJoCo: scenes, open- and closed-loop rollouts of plans, and their reports."""
+"""Simulation in MuJoCo: rollouts, plan tracking, torque replay, contacts, MjSpec scene edits."""

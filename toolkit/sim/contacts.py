@@ -66,3 +66,13 @@ def min_distance(
     for g in others:
         best = min(best, float(mujoco.mj_geomDistance(model, data, geom, g, distmax, fromto)))
     return best
+
+
+def normal_force(model: mujoco.MjModel, data: mujoco.MjData, geom: int) -> float:
+    """Sum of the normal forces [N] of all contacts that involve a geom (0 without contact)."""
+    if not data.ncon:
+        return 0.0
+    total = 0.0
+    for i in np.flatnonzero((data.contact.geom1 == geom) | (data.contact.geom2 == geom)):
+        total += float(contact_force(model, data, int(i))[0])
+    return total

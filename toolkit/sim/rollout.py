@@ -66,7 +66,7 @@ def run(
         if k % k_ctrl == 0 and k < n_steps:
             cmd = control()
             t_cmd = data.time
-        if record is not None and k % k_rec == 0:
+        if record is not None and (k % k_rec == 0 or k == n_steps):
             rows.append(record(cmd, data.time - t_cmd))
         if k == n_steps:
             break

@@ -1,7 +1,7 @@
 """Tracking a plan in MuJoCo with a linear feedback, and contact forces compared with the plan.
 
 Generic (any model whose ``(qpos, qvel)`` is the problem's stacked state and whose ``ctrl``
-is its stacked controls); the pendulum, acrobot and cart-pole validations use it.
+is its stacked controls).
 """
 
 from __future__ import annotations
@@ -15,6 +15,8 @@ import numpy as np
 from toolkit.control.feedback import LinearFeedback
 from toolkit.errors import SimulationError
 from toolkit.plan import Plan
+from toolkit.sim.contacts import normal_force
+from toolkit.sim.rollout import run, steps_per
 
 
 @dataclass
@@ -51,41 +53,37 @@ def track(
 
     The model's ``(qpos, qvel)`` must be the problem's stacked state and its ``ctrl`` the
     stacked controls. The control is recomputed every ``control_dt`` [s] (a multiple of the
-    model's time step) and held in between; the last sample is at ``duration`` [s].
+    model's time step) and held in between; the last sample is at ``duration`` [s]. The
+    stepping is :func:`toolkit.sim.rollout.run`.
 
     Raises:
         SimulationError: a control step that is not a multiple of the time step, or divergence.
     """
-    sub = int(round(control_dt / mj.opt.timestep))
+    sub = steps_per(control_dt, mj.opt.timestep)
     if sub < 1 or abs(sub * mj.opt.timestep - control_dt) > 1e-9 * control_dt:
         raise SimulationError(f"control_dt {control_dt} s is no multiple of {mj.opt.timestep} s")
-    n = int(round(duration / control_dt))
     data = mujoco.MjData(mj)
     x0 = feedback.x_nom[0]
     data.qpos[:], data.qvel[:] = x0[: mj.nq], x0[mj.nq :]
     mujoco.mj_forward(mj, data)
     geoms = [mj.geom(name).id for name in watch]
-    t = control_dt * np.arange(n + 1)
-    x, u = np.empty((n + 1, mj.nq + mj.nv)), np.zeros((n + 1, mj.nu))
-    force = np.zeros((n + 1, len(geoms)))
-    f6 = np.zeros(6)
-    for k in range(n + 1):
-        x[k] = np.concatenate([data.qpos, data.qvel])
-        if not np.all(np.isfinite(x[k])):
-            raise SimulationError(f"MuJoCo diverged at t = {t[k]:.3f} s")
-        for i in range(data.ncon):
-            c = data.contact[i]
-            for j, g in enumerate(geoms):
-                if g in (c.geom1, c.geom2):
-                    mujoco.mj_contactForce(mj, data, i, f6)
-                    force[k, j] += f6[0]
-        if k == n:
-            break
-        u[k] = np.concatenate(list(feedback.control(t[k], x[k]).values()))
-        data.ctrl[:] = u[k]
-        mujoco.mj_step(mj, data, nstep=sub)
-    u[n] = u[n - 1]
+
+    def state() -> np.ndarray:
+        return np.concatenate([data.qpos, data.qvel])
+
+    def control() -> np.ndarray:
+        return np.concatenate(list(feedback.control(data.time, state()).values()))
+
+    def apply(u: np.ndarray, _elapsed: float) -> None:
+        data.ctrl[:] = u
+
+    def record(u: np.ndarray | None, _elapsed: float) -> tuple:
+        return data.time, state(), u, [normal_force(mj, data, g) for g in geoms]
+
+    rows = run(mj, data, duration, control, apply, record, control_dt, control_dt)
+    t, x, u, force = (np.array(c, dtype=float) for c in zip(*rows, strict=True))
     x_ref = np.column_stack([np.interp(t, feedback.t_nodes, c) for c in feedback.x_nom.T])
+    force = force.reshape(len(t), len(geoms))
     return Tracking(t, x, x_ref, u, {name: force[:, j] for j, name in enumerate(watch)})
 
 
