@@ -7,10 +7,9 @@ import numpy as np
 from tasks.acrobot.model import AcrobotModel
 from tasks.acrobot.problem import build
 from tasks.acrobot.scenarios import Scenario
-from toolkit.control.feedback import LinearFeedback
 from toolkit.plan import Plan
-from toolkit.sim.tracking import track
-from toolkit.solve import Solver
+from toolkit.sim.tracking import report as tracking_report
+from toolkit.sim.tracking import track_plan
 
 #: TVLQR weights on (q1, q2 [rad], v1, v2 [rad/s]) and u [N·m].
 Q, R = (100.0, 100.0, 10.0, 10.0), (1.0,)
@@ -24,15 +23,11 @@ def validate(plan: Plan, scenario: Scenario, model: AcrobotModel) -> dict:
         ``max_angle_error`` [rad], ``max_rate_error`` [rad/s], ``max_torque`` [N·m] and the
         final MuJoCo state.
     """
-    fb = LinearFeedback(Solver(build(scenario, model).problem), plan, Q, R)
-    tr = track(model.mj, fb, plan.duration)
-    return {
-        "validated_in": "mujoco",
-        "plan_status": plan.status,
-        "controller": "planned torque + TVLQR",
-        "final_state": tr.x[-1].tolist(),
-        "final_state_error": float(np.max(np.abs(tr.x[-1] - fb.x_nom[-1]))),
-        "max_angle_error": tr.error([0, 1]),
-        "max_rate_error": tr.error([2, 3]),
-        "max_torque": float(np.max(np.abs(tr.u))),
-    }
+    tr, fb = track_plan(model.mj, build(scenario, model).problem, plan, Q, R)
+    report = tracking_report(tr, fb, plan, "planned torque + TVLQR")
+    report.update(
+        max_angle_error=tr.error([0, 1]),
+        max_rate_error=tr.error([2, 3]),
+        max_torque=float(np.max(np.abs(tr.u))),
+    )
+    return report

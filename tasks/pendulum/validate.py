@@ -7,10 +7,9 @@ import numpy as np
 from tasks.pendulum.model import PendulumModel
 from tasks.pendulum.problem import build
 from tasks.pendulum.scenarios import Scenario
-from toolkit.control.feedback import LinearFeedback
 from toolkit.plan import Plan
-from toolkit.sim.tracking import contact_agreement, track
-from toolkit.solve import Solver
+from toolkit.sim.tracking import contact_agreement, track_plan
+from toolkit.sim.tracking import report as tracking_report
 
 #: TVLQR weights on (θ [rad], ω [rad/s]) and u [N·m].
 Q, R = (100.0, 10.0), (1.0,)
@@ -24,20 +23,14 @@ def validate(plan: Plan, scenario: Scenario, model: PendulumModel) -> dict:
         ``max_angle_error`` [rad], ``max_rate_error`` [rad/s], ``max_torque`` [N·m], the final
         MuJoCo state and, with walls, the contact comparison of :func:`contact_agreement`.
     """
-    solver = Solver(build(scenario, model).problem)
-    fb = LinearFeedback(solver, plan, Q, R)
     walls = ("wall_right", "wall_left") if scenario.walls else ()
-    tr = track(model.mj, fb, plan.duration, watch=walls)
-    report = {
-        "validated_in": "mujoco",
-        "plan_status": plan.status,
-        "controller": "planned torque + TVLQR",
-        "final_state": tr.x[-1].tolist(),
-        "final_state_error": float(np.max(np.abs(tr.x[-1] - fb.x_nom[-1]))),
-        "max_angle_error": tr.error([0]),
-        "max_rate_error": tr.error([1]),
-        "max_torque": float(np.max(np.abs(tr.u))),
-    }
+    tr, fb = track_plan(model.mj, build(scenario, model).problem, plan, Q, R, watch=walls)
+    report = tracking_report(tr, fb, plan, "planned torque + TVLQR")
+    report.update(
+        max_angle_error=tr.error([0]),
+        max_rate_error=tr.error([1]),
+        max_torque=float(np.max(np.abs(tr.u))),
+    )
     if walls:
         report.update(contact_agreement(tr, plan, plan.y("lam"), walls))
     return report

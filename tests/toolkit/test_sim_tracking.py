@@ -8,7 +8,7 @@ import pytest
 from toolkit.control.feedback import LinearFeedback
 from toolkit.errors import SimulationError
 from toolkit.problem import Problem
-from toolkit.sim.tracking import track
+from toolkit.sim.tracking import report, track, track_plan
 from toolkit.solve import Solver
 
 M, L, B, G = 0.5, 0.4, 0.02, 9.81  # point mass [kg], arm [m], damping [N m s/rad], [m/s²]
@@ -106,3 +106,15 @@ def test_a_control_step_that_is_no_multiple_of_the_time_step_is_refused():
     fb = LinearFeedback(solver, plan, [1.0, 1.0], [1.0])
     with pytest.raises(SimulationError, match="no multiple"):
         track(mj, fb, plan.duration, control_dt=1.5e-3)
+
+
+def test_track_plan_builds_the_feedback_and_the_report_states_the_final_error():
+    mj = mujoco.MjModel.from_xml_string(HINGE)
+    solver, plan = _plan(N=100)
+    tr, fb = track_plan(mj, solver.problem, plan, [100.0, 10.0], [1.0])
+    rep = report(tr, fb, plan, "planned torque + TVLQR")
+    assert rep["plan_status"] == "solved" and rep["validated_in"] == "mujoco"
+    np.testing.assert_allclose(rep["final_state"], tr.x[-1])
+    x_end = [plan.x("th")[-1, 0], plan.x("om")[-1, 0]]
+    assert rep["final_state_error"] == pytest.approx(np.abs(tr.x[-1] - x_end).max())
+    np.testing.assert_allclose(fb.x_nom[-1], [plan.x("th")[-1, 0], plan.x("om")[-1, 0]])

@@ -15,8 +15,10 @@ import numpy as np
 from toolkit.control.feedback import LinearFeedback
 from toolkit.errors import SimulationError
 from toolkit.plan import Plan
+from toolkit.problem import Problem
 from toolkit.sim.contacts import normal_force
 from toolkit.sim.rollout import run, steps_per
+from toolkit.solve import Solver
 
 
 @dataclass
@@ -85,6 +87,49 @@ def track(
     x_ref = np.column_stack([np.interp(t, feedback.t_nodes, c) for c in feedback.x_nom.T])
     force = force.reshape(len(t), len(geoms))
     return Tracking(t, x, x_ref, u, {name: force[:, j] for j, name in enumerate(watch)})
+
+
+def track_plan(
+    mj: mujoco.MjModel,
+    problem: Problem,
+    plan: Plan,
+    Q: Sequence[float],
+    R: Sequence[float],
+    watch: Sequence[str] = (),
+    control_dt: float = 1e-3,
+) -> tuple[Tracking, LinearFeedback]:
+    """Track a plan of ``problem`` in MuJoCo with its planned controls plus TVLQR.
+
+    Args:
+        mj: the model (``(qpos, qvel)`` = the stacked state, ``ctrl`` = the stacked controls).
+        problem: the problem the plan solves (its step is linearised for the gains).
+        plan: the nominal plan.
+        Q: state weights of the TVLQR (one per state entry).
+        R: control weights (one per control entry).
+        watch: geom names whose contact normal force is recorded.
+        control_dt: control period [s].
+
+    Returns:
+        The tracking run and the feedback that produced it.
+    """
+    fb = LinearFeedback(Solver(problem), plan, Q, R)
+    return track(mj, fb, plan.duration, control_dt=control_dt, watch=watch), fb
+
+
+def report(tr: Tracking, fb: LinearFeedback, plan: Plan, controller: str) -> dict:
+    """The fields every tracking validation reports (JSON-ready).
+
+    Returns:
+        ``validated_in``, ``plan_status``, ``controller``, ``final_state`` and
+        ``final_state_error`` (max |x_mujoco(T) − x_plan(T)| over the state entries).
+    """
+    return {
+        "validated_in": "mujoco",
+        "plan_status": plan.status,
+        "controller": controller,
+        "final_state": tr.x[-1].tolist(),
+        "final_state_error": float(np.max(np.abs(tr.x[-1] - fb.x_nom[-1]))),
+    }
 
 
 def contact_agreement(
