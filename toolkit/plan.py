@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -54,6 +55,18 @@ class Plan:
     signature: str = ""
     meta: dict = field(default_factory=dict)
     restarts: list = field(default_factory=list)
+
+    def __repr__(self) -> str:
+        """One line: problem, status, phases with grid and durations, and the trajectories."""
+        phases = ", ".join(
+            f"{ph} (N={self.grid.get(ph)}, {self.durations.get(ph, float('nan')):.3g} s)"
+            for ph in self.phases
+        )
+        names = sorted(n for n in self.kinds if not n.startswith("_"))
+        return (
+            f"Plan({self.problem!r}, status={self.status!r}, phases=[{phases}], "
+            f"trajectories={names})"
+        )
 
     @property
     def success(self) -> bool:
@@ -178,32 +191,54 @@ class Plan:
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> Plan:
-        """Read a plan written by :meth:`save` (never unpickles)."""
+        """Read a plan written by :meth:`save` (never unpickles).
+
+        Raises:
+            PlanFileError: The file is missing, empty, truncated, not an .npz archive, or an
+                archive without the plan's metadata; the message names the file.
+        """
         path = Path(path)
         if not path.exists():
             raise PlanFileError(f"plan file not found: {path}")
+        if path.is_dir():
+            raise PlanFileError(f"{path} is a folder, not a plan file")
+        if path.stat().st_size == 0:
+            raise PlanFileError(f"{path} is not a plan file: it is empty")
+        if not zipfile.is_zipfile(path):
+            raise PlanFileError(
+                f"{path} is not a plan file: not an .npz archive (truncated or another format)"
+            )
         try:
             with np.load(path, allow_pickle=False) as data:
+                if "meta_json" not in data.files:
+                    raise PlanFileError(f"{path} is not a plan file: no plan metadata in it")
                 meta = json.loads(str(data["meta_json"]))
                 arrays = {k[2:]: data[k] for k in data.files if k.startswith("a:")}
                 raw = {k[4:]: data[k] for k in data.files if k.startswith("raw:")}
-        except (OSError, ValueError, KeyError, json.JSONDecodeError) as exc:
-            raise PlanFileError(f"{path} is not a plan file: {exc}") from exc
+        except PlanFileError:
+            raise
+        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
+            raise PlanFileError(f"{path} is not a readable plan file: {exc}") from exc
+        if not isinstance(meta, dict):
+            raise PlanFileError(f"{path} is not a plan file: its metadata is not a JSON object")
         if meta.get("format_version") != FORMAT_VERSION:
             raise PlanFileError(f"{path}: unknown plan format {meta.get('format_version')!r}")
-        return cls(
-            problem=meta["problem"],
-            status=meta["status"],
-            phases=meta["phases"],
-            grid={k: int(v) for k, v in meta["grid"].items()},
-            durations={k: float(v) for k, v in meta["durations"].items()},
-            kinds=meta["kinds"],
-            arrays=arrays,
-            stats=meta["stats"],
-            w=raw.get("w"),
-            lam_x=raw.get("lam_x"),
-            lam_g=raw.get("lam_g"),
-            signature=meta["signature"],
-            meta=meta.get("meta", {}),
-            restarts=list(meta.get("restarts", [])),
-        )
+        try:
+            return cls(
+                problem=meta["problem"],
+                status=meta["status"],
+                phases=meta["phases"],
+                grid={k: int(v) for k, v in meta["grid"].items()},
+                durations={k: float(v) for k, v in meta["durations"].items()},
+                kinds=meta["kinds"],
+                arrays=arrays,
+                stats=meta["stats"],
+                w=raw.get("w"),
+                lam_x=raw.get("lam_x"),
+                lam_g=raw.get("lam_g"),
+                signature=meta["signature"],
+                meta=meta.get("meta", {}),
+                restarts=list(meta.get("restarts", [])),
+            )
+        except (KeyError, TypeError, ValueError, AttributeError) as exc:
+            raise PlanFileError(f"{path} is not a plan file: bad metadata ({exc!r})") from exc

@@ -86,3 +86,41 @@ def test_times_and_trajectories_of_two_phases_join_at_the_shared_switch_node():
     np.testing.assert_allclose(plan.x("x")[:, 0], [0, 0.5, 1, 1.5, 2, 3.5, 5], atol=1e-9)
     assert plan.duration == pytest.approx(3.0) and plan.x("x", "fast").shape == (3, 1)
     assert "solved" in plan.summary()
+
+
+@pytest.mark.parametrize(
+    ("content", "reason"),
+    [
+        (b"", "empty"),
+        (b"x,y\n1,2\n", "not an .npz archive"),
+        (None, "not an .npz archive"),  # the first half of a real plan file
+    ],
+)
+def test_corrupt_plan_files_raise_plan_file_error_naming_the_file(tmp_path, solved, content,
+                                                                  reason):  # fmt: skip
+    _, plan = solved
+    bad = tmp_path / "plan.npz"
+    if content is None:
+        whole = plan.save(tmp_path / "whole.npz").read_bytes()
+        content = whole[: len(whole) // 2]
+    bad.write_bytes(content)
+    with pytest.raises(PlanFileError) as err:
+        Plan.load(bad)
+    assert str(bad) in str(err.value) and reason in str(err.value)
+
+
+def test_a_plan_archive_with_broken_metadata_is_refused_naming_the_file(tmp_path):
+    bad = tmp_path / "plan.npz"
+    np.savez(bad, meta_json=np.array('{"format_version": 1, "problem": "p"}'))
+    with pytest.raises(PlanFileError, match="bad metadata") as err:
+        Plan.load(bad)
+    assert str(bad) in str(err.value)
+
+
+def test_a_plan_repr_names_problem_status_phases_and_trajectories(solved):
+    _, plan = solved
+    text = repr(plan)
+    assert text.startswith(f"Plan({plan.problem!r}, status={plan.status!r}")
+    for ph in plan.phases:
+        assert f"{ph} (N={plan.grid[ph]}" in text
+    assert "'q'" in text and "'lam'" in text and "\n" not in text
