@@ -57,3 +57,16 @@ def test_each_script_the_readme_runs_exists_and_takes_its_arguments(words):
     assert run.returncode == 0, run.stderr[-2000:]
     for flag in (w for w in words[1:] if w.startswith("--")):
         assert flag in run.stdout, f"{words[0]} has no option {flag}"
+
+
+def test_the_quick_start_of_help_toolkit_runs_and_solves():
+    import textwrap
+
+    import toolkit
+
+    block = toolkit.__doc__.split("Quick start::")[1].split("\nContact is")[0]
+    code = textwrap.dedent(block)
+    run = subprocess.run([sys.executable, "-W", "error::FutureWarning", "-c", code],
+                         capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert "solved" in run.stdout

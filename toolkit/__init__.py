@@ -1,5 +1,28 @@
 """Toolkit for planning contact-rich robot manipulation with complementarity constraints.
 
+Quick start::
+
+    import casadi as ca
+    import numpy as np
+    from toolkit import Problem, solve
+
+    prob = Problem("swing")                       # state the problem first ...
+    th = prob.state("theta", 1, initial=0.0)      # [rad]
+    om = prob.state("omega", 1, initial=0.0)      # [rad/s]
+    u = prob.control("u", 1, lb=-10, ub=10)       # [N m]
+    ph = prob.phase("swing", N=150, duration=7.5)
+    ph.ode(th, om)
+    ph.dae(prob.der(om) + 9.81 * ca.sin(th) - u)  # implicit rows f(xdot, x, u) = 0
+    ph.running_cost(u**2)
+    prob.final_state(th, np.pi)
+    plan = solve(prob)                            # ... the method after (SolveOptions)
+    print(plan.summary())
+
+Contact is a complementarity pair between bounded algebraic variables
+(``ph.complementarity(("lam", "lower"), ("s", "lower"))``), solved through a relaxation
+homotopy. Robots: ``Robot.from_mjcf(path)``. Ready-made tasks (pushing, reach, belt drive,
+swing-ups) are packages under ``tasks`` with one contract (``toolkit.task``).
+
 The names here are what a first program needs; everything else lives in the submodules
 (``toolkit.geometry``, ``toolkit.sim``, ``toolkit.control``, ``toolkit.viz``, ...). Apart from
 the solver, names are imported on first use, so ``import toolkit`` stays light (no meshcat, no
