@@ -130,15 +130,19 @@ class Homotopy:
         delta0: first δ.
         factor: multiplier per step (0 < factor < 1).
         delta_min: smallest δ solved.
-        tol: complementarity tolerance on ``max |min(a, b)|`` and ``max |a·b|``; with
-            ``stop_early`` the loop ends as soon as both are below it.
-        stop_early: stop once the residual is below ``tol``.
+        tol: tolerance of the complementarity stop test (the scaled largest product of
+            :func:`residuals`); a plan is only "solved" when it meets it.
+        stop_early: the penalty form (exact once its weight is large enough) stops as soon
+            as a solved step meets ``tol``; the relaxations (2a, 2b) always run down to
+            ``delta_min``: they meet ``tol`` at δ = tol while their optimum still moves by
+            O(δ) (an estimate biased by 1e-4 at δ = 1e-4).
         max_backtracks: on a failed step, retry from the last success with a larger δ
             (geometric midpoint towards the last successful δ) at most this many times in all.
         penalty_weight: for the penalty form the cost weight is ``penalty_weight / δ``.
-        delta_floor: when the residual is still above ``tol`` after ``delta_min`` (degenerate
-            pairs where both sides vanish give ``min(a, b) ≈ sqrt(δ)``), keep multiplying δ by
-            ``factor`` down to this value; set it equal to ``delta_min`` to switch this off.
+        delta_floor: when the residual is still above ``tol`` after ``delta_min`` (a
+            penalty weight too small, a relaxation Ipopt only meets to its feasibility
+            tolerance), keep multiplying δ by ``factor`` down to this value; set it equal to
+            ``delta_min`` to switch this off.
     """
 
     delta0: float = 1.0
@@ -179,21 +183,38 @@ def _geometric(start: float, factor: float, stop: float) -> list[float]:
 
 
 def residuals(a: np.ndarray, b: np.ndarray) -> dict[str, float]:
-    """Complementarity residuals of pair values.
+    """Complementarity residuals of pair values; ``residual`` is the homotopy's stop test.
+
+    The stop test is the largest product of the two sides, each side measured relative to
+    its own size over all pairs but never below its absolute value::
+
+        residual = max_i |a_i · b_i| / (max(1, ‖a‖∞) · max(1, ‖b‖∞))
+
+    It is the quantity the relaxations bound (2a: α·a·b <= δ per pair, 2b: the sum per
+    grid point), so a step solved at δ <= tol meets it whatever the pairs' degeneracy,
+    while ``max |min(a, b)|`` only reaches sqrt(δ) where both sides vanish together (an
+    exact MPCC point, a = b = 1e-4 at δ = 1e-8, would never count as reached). For a
+    force ⊥ gap pair it is the work [J] the force could do across the gap (in units of
+    the largest force and gap when those exceed 1). The same number is the reported
+    ``max_complementarity_residual``.
 
     Args:
         a: first sides (distances to their bounds), any shape.
         b: second sides, same shape.
 
     Returns:
-        ``max_abs_product`` = max |a·b| and ``max_min`` = max |min(a, b)| (0 when no pairs).
+        ``residual`` (the stop test above), ``max_abs_product`` = max |a·b| and
+        ``max_min`` = max |min(a, b)| (all 0 when there are no pairs).
     """
     a = np.asarray(a, dtype=float).ravel()
     b = np.asarray(b, dtype=float).ravel()
     if a.size == 0:
-        return {"max_abs_product": 0.0, "max_min": 0.0}
+        return {"residual": 0.0, "max_abs_product": 0.0, "max_min": 0.0}
+    prod = np.abs(a * b)
+    scale = max(1.0, float(np.max(np.abs(a)))) * max(1.0, float(np.max(np.abs(b))))
     return {
-        "max_abs_product": float(np.max(np.abs(a * b))),
+        "residual": float(np.max(prod)) / scale,
+        "max_abs_product": float(np.max(prod)),
         "max_min": float(np.max(np.abs(np.minimum(a, b)))),
     }
 

@@ -14,7 +14,7 @@ from toolkit.errors import SolverOptionError
 
 _STATUS = {
     "Solve_Succeeded": "solved",
-    "Solved_To_Acceptable_Level": "solved",
+    "Solved_To_Acceptable_Level": "acceptable",
     "Infeasible_Problem_Detected": "infeasible",
     "Maximum_Iterations_Exceeded": "max_iterations",
     "Maximum_CpuTime_Exceeded": "time_limit",
@@ -36,8 +36,17 @@ _EVAL_KEYS = (
 )
 
 
+#: Step statuses the homotopy continues from (the iterate is a usable warm start).
+STEP_OK = ("solved", "acceptable")
+
+
 def status_name(raw: str) -> str:
-    """The toolkit's status for an Ipopt return status ("solved", "infeasible", ...)."""
+    """The toolkit's status for an Ipopt return status ("solved", "acceptable", ...).
+
+    "Solved_To_Acceptable_Level" is "acceptable": Ipopt met only its ``acceptable_*``
+    tolerances; :class:`toolkit.solve.Solver` calls such a plan "solved" only when its own
+    audit passes.
+    """
     return _STATUS.get(raw, raw if raw.startswith("error") else str(raw).lower())
 
 
@@ -50,7 +59,7 @@ class Best:
         lam_x: Bound multipliers (None when no Ipopt call returned).
         lam_g: Constraint multipliers.
         delta: The δ it was solved at.
-        res: Complementarity residuals (``max_min``, ``max_abs_product``).
+        res: Complementarity residuals (``residual``, ``max_abs_product``, ``max_min``).
         f: Objective as Ipopt saw it (with the penalty term, if any).
     """
 
@@ -72,6 +81,10 @@ class HomotopyRun:
         residual: ``residual(w, p) -> dict`` of complementarity residuals.
         homotopy: The δ schedule and tolerances.
         pairs: Whether the NLP has complementarity pairs (else a single solve).
+        exact: The reformulation is exact (the penalty form): the homotopy may stop as
+            soon as a step meets the stop test (``homotopy.stop_early``). A relaxation (2a,
+            2b) meets it at δ = tol already while its optimum still moves by O(δ), so it
+            runs its schedule down to ``delta_min`` and is only extended below it.
         warm_duals: Warm start the multipliers once they are known.
         progress: Callable receiving one dict per step, or None.
         ipopt_given: The user's Ipopt options (named when Ipopt refuses one).
@@ -82,6 +95,7 @@ class HomotopyRun:
     residual: Callable[[np.ndarray, np.ndarray], dict]
     homotopy: Homotopy
     pairs: bool
+    exact: bool = False
     warm_duals: bool = False
     progress: Callable[[dict], None] | None = None
     ipopt_given: dict = field(default_factory=dict)
@@ -92,6 +106,11 @@ class HomotopyRun:
     backtracks: int = 0
     best: Best | None = None
     status: str = "error: no solve"
+
+    @property
+    def ipopt_statuses(self) -> list[str]:
+        """Ipopt's raw return status of every step, in order."""
+        return [e["ipopt_status"] for e in self.log]
 
     def run(
         self,
@@ -106,7 +125,8 @@ class HomotopyRun:
     ) -> None:
         """Solve at each δ of ``deltas`` from ``w0`` (and multipliers), warm-starting each step.
 
-        Stops early once the residuals are below the tolerance (``stop_early``), extends the
+        Stops early once the stop-test residual is below the tolerance (``stop_early``, exact
+        reformulations only), extends the
         schedule below ``delta_min`` while they are not, and on a failure retries from the
         last success at the geometric midpoint δ (``max_backtracks`` times in all). Sets
         :attr:`best`, :attr:`status`, :attr:`log` and the counters.
@@ -120,13 +140,12 @@ class HomotopyRun:
                 break
             delta = queue.pop(0)
             sol, status, pv = self._call(delta, w0, lam_x, lam_g, lbx, ubx, lbg, len(deltas))
-            if sol is not None and status == "solved":
+            if sol is not None and status in STEP_OK:
                 w0, lam_x, lam_g = self.best.w, self.best.lam_x, self.best.lam_g
                 last_ok = delta
-                self.status = "solved"
-                res = self.best.res
-                converged = res["max_min"] <= hom.tol and res["max_abs_product"] <= hom.tol
-                if self.pairs and hom.stop_early and converged:
+                self.status = status
+                converged = self.best.res["residual"] <= hom.tol
+                if self.pairs and self.exact and hom.stop_early and converged:
                     break
                 if self.pairs and not queue and not converged and extension:
                     queue.append(extension.pop(0))
@@ -161,16 +180,23 @@ class HomotopyRun:
         if raw_status == "Invalid_Option":
             raise SolverOptionError(f"Ipopt refused an option in {sorted(self.ipopt_given)}")
         status = status_name(raw_status)
-        entry = {"delta": delta, "status": status, "iterations": it, "time_s": wall}
+        entry = {
+            "delta": delta,
+            "status": status,
+            "ipopt_status": raw_status,
+            "iterations": it,
+            "time_s": wall,
+        }
         if sol is not None:
             w = np.array(sol["x"]).ravel()
             res = self.residual(w, pv)
             entry.update(
-                residual=res["max_min"],
+                residual=res["residual"],
                 max_abs_product=res["max_abs_product"],
+                max_min=res["max_min"],
                 objective=float(sol["f"]),
             )
-            if status == "solved" or self.best is None:
+            if status in STEP_OK or self.best is None:
                 lx, lg = np.array(sol["lam_x"]).ravel(), np.array(sol["lam_g"]).ravel()
                 self.best = Best(w, lx, lg, delta, res, float(sol["f"]))
         self.log.append(entry)

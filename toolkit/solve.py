@@ -11,7 +11,7 @@ import numpy as np
 from toolkit.complementarity import residuals
 from toolkit.errors import ProblemError, SolverError, SolverOptionError
 from toolkit.guess import initial_point
-from toolkit.homotopy import Best, HomotopyRun
+from toolkit.homotopy import STEP_OK, Best, HomotopyRun
 from toolkit.options import USABLE_LINEAR_SOLVERS, SolveOptions, ipopt_options
 from toolkit.plan import Plan
 from toolkit.problem import Problem
@@ -51,6 +51,8 @@ class Solver:
             return self._solvers[warm]
         externals = any(ph.externals for ph in self.problem.phases)
         ip = ipopt_options(self.options, externals, self.tr.n_pairs > 0, warm)
+        if not warm:
+            self.ipopt_used = ip
         opts = {
             "ipopt": ip,
             "print_time": False,
@@ -112,6 +114,7 @@ class Solver:
             residual=self._comp_residual,
             homotopy=opts.homotopy,
             pairs=tr.n_pairs > 0,
+            exact=tr.reformulation == "penalty",
             warm_duals=opts.warm_start_duals,
             progress=opts.progress,
             ipopt_given=opts.ipopt,
@@ -134,16 +137,15 @@ class Solver:
 
     def _finish(self, run: HomotopyRun, w0, deltas, pv_base, lbx, ubx) -> Plan:
         """The Plan of a homotopy run: the best iterate, its status and the statistics."""
-        tr, hom, pairs = self.tr, self.options.homotopy, self.tr.n_pairs > 0
+        tr, pairs = self.tr, self.tr.n_pairs > 0
         best = run.best
         if best is None:
             res = self._comp_residual(w0, self._step_data(deltas[-1], pv_base)[0])
             best = Best(w0, None, None, deltas[-1], res, float("nan"))
-        status, res, fval = run.status, best.res, best.f
-        if status == "solved" and pairs and res["max_min"] > hom.tol:
-            status = "complementarity_not_reached"
+        res, fval = best.res, best.f
         pv = self._step_data(best.delta, pv_base)[0]
         stats = self._diagnostics(best.w, pv, lbx, ubx)
+        status, audit = self._audit(run.status, stats, res)
         if tr.reformulation == "penalty" and tr.n_pairs and np.isfinite(fval):
             a, b = tr.comp_fun(best.w, pv)
             fval -= float(pv[tr.p_index["penalty"]] * np.sum(np.array(a) * np.array(b)))
@@ -161,13 +163,59 @@ class Solver:
             backtracks=run.backtracks,
             final_delta=best.delta,
             max_complementarity_product=res["max_abs_product"],
-            max_complementarity_residual=res["max_min"],
+            max_complementarity_residual=res["residual"],
+            max_complementarity_min=res["max_min"],
+            ipopt_status=run.log[-1]["ipopt_status"] if run.log else None,
+            ipopt_statuses=run.ipopt_statuses,
+            audit=audit,
             n_pairs=tr.n_pairs,
             n_variables=tr.layout.size,
             n_constraints=int(tr.lbg.size),
             reformulation=tr.reformulation,
         )
         return self._plan(best.w, best.lam_x, best.lam_g, status, stats, pv)
+
+    def _audit(self, run_status: str, stats: dict, res: dict) -> tuple[str, dict]:
+        """The plan's status from the last step's and the toolkit's own audit.
+
+        The audit recomputes, at the returned iterate, the dynamics defects and the bound,
+        path and terminal constraint violations (against Ipopt's ``constr_viol_tol`` as
+        requested, the toolkit's or Ipopt's default 1e-4) and the complementarity stop test
+        (against ``homotopy.tol``). A step Ipopt solved or solved to an acceptable level is
+        "solved" only when the audit passes; otherwise it is "complementarity_not_reached",
+        "acceptable" (Ipopt's acceptable level, audit failed) or "constraints_not_met".
+
+        Returns:
+            (status, audit dict with the tolerances, the checks and ``passed``).
+        """
+        feas_tol = float(self.ipopt_used.get("constr_viol_tol", 1e-4))
+        comp_tol = self.options.homotopy.tol
+        feasible = max(
+            stats["max_dynamics_defect"],
+            stats["max_bound_violation"],
+            stats["max_constraint_violation"],
+        )
+        checks = {
+            "feasibility": bool(feasible <= feas_tol),
+            "complementarity": bool(self.tr.n_pairs == 0 or res["residual"] <= comp_tol),
+        }
+        passed = all(checks.values())
+        status = run_status
+        if run_status in STEP_OK:
+            if passed:
+                status = "solved"
+            elif not checks["complementarity"]:
+                status = "complementarity_not_reached"
+            else:
+                status = "acceptable" if run_status == "acceptable" else "constraints_not_met"
+        audit = {
+            "passed": passed,
+            "feasibility_tol": feas_tol,
+            "complementarity_tol": comp_tol,
+            "checks": checks,
+            "acceptable_passed_audit": run_status == "acceptable" and passed,
+        }
+        return status, audit
 
     def _step_data(self, delta: float, pv_base: np.ndarray):
         """NLP parameters and constraint upper bounds of one homotopy step at δ."""

@@ -6,7 +6,7 @@ import pytest
 from toolkit.complementarity import Homotopy, Pair, Side, residuals
 from toolkit.errors import ProblemError, SolverOptionError
 from toolkit.problem import Problem
-from toolkit.solve import solve
+from toolkit.solve import SolveOptions, solve
 
 
 def test_complementarity_sign_rule_for_mixed_bounds():
@@ -91,7 +91,34 @@ def test_residuals_are_the_largest_product_and_the_largest_smaller_side():
     r = residuals(a, b)
     assert r["max_abs_product"] == pytest.approx(1e-6)
     assert r["max_min"] == pytest.approx(1e-3)
-    assert residuals(np.zeros(0), np.zeros(0)) == {"max_abs_product": 0.0, "max_min": 0.0}
+    assert r["residual"] == pytest.approx(1e-6 / (2.0 * 5.0))  # relative to the largest sides
+    assert residuals(np.zeros(0), np.zeros(0))["residual"] == 0.0
+
+
+def test_the_stop_test_scales_with_large_sides_but_never_below_absolute():
+    a, b = np.array([1e-4, 0.3]), np.array([1e-4, 0.0])
+    assert residuals(a, b)["residual"] == pytest.approx(1e-8)  # sides below 1: absolute
+    a, b = np.array([2.0, 1e-3]), np.array([0.0, 1e-3])  # a force [N] ⊥ a gap [m]
+    r = residuals(a, b)["residual"]
+    assert r == pytest.approx(5e-7) and residuals(10 * a, b)["residual"] == pytest.approx(r)
+
+
+def test_the_exact_mpcc_point_of_the_soft_wall_cartpole_is_recognised_as_solved(cartpole):
+    # δ from 0.1: the floor's schedule; the pair sides vanish together at several nodes
+    opts = SolveOptions(homotopy=Homotopy(delta0=0.1))
+    plan = solve(cartpole.soft_walls(N=100), opts)
+    lam, s = plan.y("lam"), plan.y("s")
+    prod = np.max(lam * s) / (max(1.0, lam.max()) * max(1.0, s.max()))
+    assert plan.success and plan.stats["max_complementarity_residual"] == pytest.approx(prod)
+    assert prod <= 1e-6 and plan.stats["audit"]["checks"]["complementarity"]
+
+
+def test_a_homotopy_stopped_before_complementarity_is_never_solved(cartpole):
+    hom = Homotopy(delta0=0.1, delta_min=1e-2, delta_floor=1e-2)
+    plan = solve(cartpole.soft_walls(N=100), SolveOptions(homotopy=hom))
+    assert plan.stats["ipopt_statuses"][-1] == "Solve_Succeeded"
+    assert plan.stats["max_complementarity_residual"] > hom.tol
+    assert plan.status == "complementarity_not_reached" and not plan.success
 
 
 def test_sides_are_unknown_unless_lower_or_upper():

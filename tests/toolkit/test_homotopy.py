@@ -24,13 +24,16 @@ class ScriptedIpopt:
         return {"return_status": self._status, "iter_count": 2}
 
 
-def run(ipopt, hom, deltas=None, pairs=True):
+def run(ipopt, hom, deltas=None, pairs=True, exact=True):
     hr = HomotopyRun(
         nlpsol=lambda warm: ipopt,
         step_data=lambda delta: (np.array([delta]), np.zeros(0)),
-        residual=lambda w, p: {"max_min": ipopt.residual_of(w[0]), "max_abs_product": 0.0},
+        residual=lambda w, p: dict.fromkeys(
+            ("residual", "max_abs_product", "max_min"), ipopt.residual_of(w[0])
+        ),
         homotopy=hom,
         pairs=pairs,
+        exact=exact,
     )
     hr.run(np.zeros(1), None, None, None, None, np.zeros(0), deltas or hom.deltas())
     return hr
@@ -41,6 +44,12 @@ def test_the_loop_stops_once_the_residual_is_below_the_tolerance():
     assert hr.status == "solved"
     np.testing.assert_allclose(hr.log[-1]["delta"], 1e-3)  # residual = δ is below tol there
     assert hr.iterations == 2 * len(hr.log) == 8
+
+
+def test_a_relaxation_runs_its_schedule_down_to_delta_min_whatever_the_residual():
+    hr = run(ScriptedIpopt(residual=lambda d: 0.0), Homotopy(delta_min=1e-4), exact=False)
+    assert [e["delta"] for e in hr.log] == pytest.approx([1.0, 0.1, 0.01, 1e-3, 1e-4])
+    assert hr.status == "solved"
 
 
 def test_a_residual_above_tolerance_at_delta_min_extends_the_schedule_to_the_floor():
@@ -57,6 +66,16 @@ def test_a_failed_step_is_retried_at_the_geometric_midpoint_of_the_last_success(
     assert hr.status == "restoration_failed"  # 1e-3 failed too and no backtrack was left
 
 
+def test_acceptable_steps_continue_the_homotopy_and_every_raw_status_is_logged():
+    class Acceptable(ScriptedIpopt):
+        def stats(self):
+            return {"return_status": "Solved_To_Acceptable_Level", "iter_count": 1}
+
+    hr = run(Acceptable(), Homotopy(tol=1.5e-3))
+    assert hr.status == "acceptable" and hr.best.delta == pytest.approx(1e-3)
+    assert hr.ipopt_statuses == ["Solved_To_Acceptable_Level"] * 4
+
+
 def test_a_first_step_that_fails_keeps_its_iterate_and_status():
     hr = run(ScriptedIpopt(fails=lambda d: True), Homotopy())
     assert hr.status == "restoration_failed" and len(hr.log) == 1
@@ -65,6 +84,7 @@ def test_a_first_step_that_fails_keeps_its_iterate_and_status():
 
 def test_ipopt_status_names_map_to_the_toolkits():
     assert status_name("Solve_Succeeded") == "solved"
+    assert status_name("Solved_To_Acceptable_Level") == "acceptable"
     assert status_name("Maximum_WallTime_Exceeded") == "time_limit"
     assert status_name("error: boom") == "error: boom"
     assert status_name("Some_New_Status") == "some_new_status"

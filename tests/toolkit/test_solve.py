@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from toolkit.errors import ToolkitError
+from toolkit.plan import Plan
 from toolkit.problem import Problem
 from toolkit.solve import SolveOptions, Solver, solve
 
@@ -69,3 +70,45 @@ def test_a_time_budget_that_is_already_spent_stops_the_homotopy(cartpole):
     solver = Solver(cartpole.soft_walls(N=20))
     plan = solver.solve(time_budget_s=0.0)
     assert plan.status == "time_limit" and plan.stats["homotopy_steps"] == 1
+
+
+#: Ipopt tolerances loose enough to stop at the first iterate ("acceptable" at once).
+LOOSE = {
+    "acceptable_iter": 1,
+    "acceptable_tol": 1e10,
+    "acceptable_constr_viol_tol": 1.0,
+    "acceptable_dual_inf_tol": 1e10,
+    "acceptable_compl_inf_tol": 1e10,
+    "acceptable_obj_change_tol": 1e20,
+}
+
+
+def test_a_plan_stopped_at_an_acceptable_level_with_a_large_defect_is_not_success(cartpole):
+    plan = solve(cartpole.swing_up(), SolveOptions(ipopt=LOOSE))
+    st = plan.stats
+    assert st["ipopt_statuses"] == ["Solved_To_Acceptable_Level"] and st["iterations"] <= 2
+    assert st["max_dynamics_defect"] > 1e-2  # far from the dynamics
+    assert plan.status == "acceptable" and not plan.success
+    assert not st["audit"]["passed"] and not st["audit"]["checks"]["feasibility"]
+
+
+def test_an_acceptable_level_that_passes_the_audit_is_solved_and_says_so(di):
+    # tol 1e-14 is out of reach; the acceptable level 1e-6 is met at a feasible point
+    opts = SolveOptions(ipopt={"tol": 1e-14, "acceptable_tol": 1e-6, "acceptable_iter": 1})
+    plan = solve(di(), opts)
+    st = plan.stats
+    assert st["ipopt_status"] == "Solved_To_Acceptable_Level"
+    assert plan.success and st["audit"]["acceptable_passed_audit"]
+    assert st["max_dynamics_defect"] <= st["audit"]["feasibility_tol"]
+
+
+def test_the_raw_ipopt_statuses_of_every_step_survive_save_and_load(cartpole, tmp_path):
+    # N = 20 (0.66 s) is too short a swing-up: the first step solves, later ones fail
+    plan = Solver(cartpole.soft_walls(N=20)).solve()
+    raw = plan.stats["ipopt_statuses"]
+    assert len(raw) == plan.stats["homotopy_steps"] == len(plan.stats["homotopy_log"]) > 1
+    assert raw[0] == "Solve_Succeeded" and raw[-1] == "Infeasible_Problem_Detected"
+    assert plan.status == "infeasible" and not plan.success
+    back = Plan.load(plan.save(tmp_path / "walls.npz"))
+    assert back.stats["ipopt_statuses"] == raw and back.stats["audit"] == plan.stats["audit"]
+    assert [e["ipopt_status"] for e in back.stats["homotopy_log"]] == raw
