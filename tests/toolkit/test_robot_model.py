@@ -6,10 +6,12 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from toolkit.errors import FrameError, ModelError, ShapeError
 from toolkit.robot.model import Robot
+from toolkit.robot.mujoco_check import compare_with_mujoco
 
 ROOT = Path(__file__).resolve().parents[2]
 ARM3 = ROOT / "models" / "arm3" / "scene.xml"
@@ -76,20 +78,27 @@ def test_arm3_dynamics_agree_with_mujoco_including_damping_and_armature():
         assert np.abs(robot.frame_position("ee", q) - d.site_xpos[site]).max() < 1e-12
 
 
-def test_check_catches_a_dropped_second_top_level_body_and_repair_restores_it():
-    with pytest.raises(ModelError, match="'second' is missing"):
-        Robot.from_mjcf(TWO_TOP_LEVEL_BODIES, repair=False)
+def pinocchio_parser_model(xml: str, tmp_path: Path) -> pin.Model:
+    path = tmp_path / "model.xml"
+    path.write_text(xml)
+    return pin.buildModelFromMJCF(str(path))
+
+
+def test_check_catches_pinocchios_dropped_second_top_level_body_and_mujoco_keeps_it(tmp_path):
     robot = Robot.from_mjcf(TWO_TOP_LEVEL_BODIES)
+    problems = compare_with_mujoco(pinocchio_parser_model(TWO_TOP_LEVEL_BODIES, tmp_path),
+                                   robot.mj_model)  # fmt: skip
+    assert any("'second' is missing" in p for p in problems)
     assert robot.nv == 2 == robot.mj_model.nv
     assert [robot.model.names[j] for j in range(1, robot.model.njoints)] == [
         robot.mj_model.joint(j).name for j in range(robot.mj_model.njnt)
     ]
 
 
-def test_check_catches_a_body_dropped_inside_a_frame_and_repair_places_it_like_mujoco():
-    with pytest.raises(ModelError, match="'framed' is missing"):
-        Robot.from_mjcf(BODY_IN_FRAME, repair=False)
+def test_check_catches_pinocchios_body_dropped_in_a_frame_and_mujoco_places_it(tmp_path):
     robot = Robot.from_mjcf(BODY_IN_FRAME)
+    problems = compare_with_mujoco(pinocchio_parser_model(BODY_IN_FRAME, tmp_path), robot.mj_model)
+    assert any("'framed' is missing" in p for p in problems)
     m, d = robot.mj_model, mujoco.MjData(robot.mj_model)
     d.qpos[:] = [0.4, -0.7]
     mujoco.mj_kinematics(m, d)
@@ -97,9 +106,11 @@ def test_check_catches_a_body_dropped_inside_a_frame_and_repair_places_it_like_m
     assert np.abs(R - d.xmat[m.body("framed").id].reshape(3, 3)).max() < 1e-12
 
 
-def test_geom_masses_given_in_classes_and_on_geoms_come_out_as_in_mujoco():
-    with pytest.raises(ModelError, match="mass"):
-        Robot.from_mjcf(GEOM_MASSES, repair=False)
+def test_geom_masses_given_in_classes_and_on_geoms_come_out_as_in_mujoco(tmp_path):
+    problems = compare_with_mujoco(
+        pinocchio_parser_model(GEOM_MASSES, tmp_path), Robot.from_mjcf(GEOM_MASSES).mj_model
+    )
+    assert any("mass" in p for p in problems)
     robot = Robot.from_mjcf(GEOM_MASSES)
     masses = [robot.model.inertias[j].mass for j in (1, 2)]
     assert np.allclose(masses, [3.0, 1.25], atol=1e-12)
@@ -123,7 +134,7 @@ def test_mjcf_string_resolves_relative_mesh_paths_against_base_dir(tmp_path):
 def test_missing_mjcf_file_and_mujoco_errors_raise_model_error(tmp_path):
     with pytest.raises(ModelError, match="not found"):
         Robot.from_mjcf(tmp_path / "nope.xml")
-    with pytest.raises(ModelError, match="MuJoCo cannot compile"):
+    with pytest.raises(ModelError, match="MuJoCo cannot (read|compile) the MJCF string"):
         Robot.from_mjcf(
             "<mujoco><worldbody><body><joint type='bogus'/></body></worldbody></mujoco>"
         )

@@ -12,6 +12,7 @@ import pinocchio as pin
 import pytest
 
 from toolkit.errors import ModelError
+from toolkit.robot.mjcf import unsupported_parts
 from toolkit.robot.model import Robot
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -78,11 +79,16 @@ def test_models_directory_has_the_arm3_scene():
 
 @pytest.mark.parametrize("path", scene_paths(), ids=lambda p: p.parent.name)
 def test_every_scene_in_models_matches_pinocchio_on_random_configurations(path):
-    if mujoco.MjModel.from_xml_path(str(path)).nflex:
-        with pytest.raises(ModelError, match="flex"):
+    parts = unsupported_parts(mujoco.MjModel.from_xml_path(str(path)))
+    if parts:  # refused by name, then loaded when those parts are explicitly ignored
+        with pytest.raises(ModelError, match=list(parts)[0]):
             Robot.from_mjcf(path)
-        return
-    robot = Robot.from_mjcf(path)
+        if "flex" in parts:
+            return
+        with pytest.warns(UserWarning, match="ignores"):
+            robot = Robot.from_mjcf(path, ignore=tuple(parts))
+    else:
+        robot = Robot.from_mjcf(path)
     if path.parent.name in SCENES_WITHOUT_JOINTS:
         assert robot.nq == 0 and robot.mj_model.nq == 0
         return
@@ -270,7 +276,7 @@ def test_panda_matches_pinocchio_on_random_configurations(panda):
 def test_planar_continuous_and_unaligned_urdf_joints_match_pinocchio(tmp_path):
     inertial = (
         '<inertial><mass value="{m}"/><origin xyz="0.1 0.05 0.02"/>'
-        '<inertia ixx="0.01" iyy="0.02" izz="0.03" ixy="0.001" ixz="0" iyz="0.002"/></inertial>'
+        '<inertia ixx="0.01" iyy="0.02" izz="0.025" ixy="0.001" ixz="0" iyz="0.002"/></inertial>'
     )
     links = "".join(f'<link name="l{i}">{inertial.format(m=1 + i)}</link>' for i in range(1, 5))
     urdf = f"""<robot name="u"><link name="base"/>{links}

@@ -14,9 +14,12 @@ import numpy as np
 import pinocchio as pin
 
 from toolkit.errors import FrameError, ModelError, ShapeError
-from toolkit.robot.mujoco_check import compare_with_mujoco, repair_from_mujoco
+from toolkit.robot import coordinates
+from toolkit.robot.from_mujoco import build_geometry, build_model
+from toolkit.robot.mjcf import compile_spec, load_spec, refuse_unsupported
+from toolkit.robot.mujoco_check import compare_with_mujoco
 from toolkit.robot.rbd import RigidBodyTree
-from toolkit.robot.source import load_source, pinocchio_text, write_temp
+from toolkit.robot.validate import check_mujoco_numbers, check_pinocchio_numbers
 
 Array = np.ndarray | ca.SX | ca.MX
 
@@ -30,14 +33,17 @@ class Robot:
 
     Every method takes numpy arrays (and returns numpy arrays) or casadi SX/MX column vectors
     (and returns casadi expressions). q follows Pinocchio's convention (quaternions x, y, z, w;
-    continuous joints as cos, sin); v and a have size nv.
+    continuous URDF joints as cos, sin); v and a have size nv. For robots from MJCF, q and v
+    are MuJoCo's qpos and qvel except for free and ball joints (q_from_qpos, v_from_qvel).
 
     Attributes:
-        model: the pin.Model (after repair, for MJCF).
+        model: the pin.Model (built from MuJoCo's compiled model, for MJCF).
         collision_model: pin.GeometryModel of the collision geometry, or None.
         visual_model: pin.GeometryModel of the visual geometry, or None.
         mj_model: MuJoCo's compiled model for MJCF robots, else None.
-        repairs: what from_mjcf changed in Pinocchio's model to agree with MuJoCo.
+        spec: the MjSpec it was compiled from (MJCF robots), else None.
+        ignored: parts of the MJCF left out of the robot model on request (ignore=...).
+        source: where the model came from, for messages.
     """
 
     def __init__(
@@ -61,7 +67,9 @@ class Robot:
         self.collision_model = collision_model
         self.visual_model = visual_model
         self.mj_model = mj_model
-        self.repairs: list[str] = []
+        self.spec: mujoco.MjSpec | None = None
+        self.ignored: list[str] = []
+        self.source = "a pin.Model"
         self.tree = RigidBodyTree(model)
         self.jit = jit
         self._functions: dict[str, ca.Function] = {}
@@ -71,70 +79,59 @@ class Robot:
     @classmethod
     def from_mjcf(
         cls,
-        source: str | os.PathLike,
+        source: str | os.PathLike | mujoco.MjSpec,
         *,
-        repair: bool = True,
         base_dir: str | os.PathLike | None = None,
         geometry: bool = True,
+        ignore: Sequence[str] = (),
         jit: bool = False,
     ) -> Robot:
-        """Load an MJCF file or string and check it against MuJoCo's compiled model.
+        """Load an MJCF file, MJCF text or MjSpec through MuJoCo's compiler.
 
-        With repair, all top-level bodies are wrapped into one jointless root body and <frame>
-        elements become jointless bodies before Pinocchio parses the text (its parser keeps only
-        the first top-level body and drops bodies in frames), and inertias, joint limits, damping,
-        armature and gravity are copied from MuJoCo (Pinocchio ignores geom masses).
+        MuJoCo resolves includes, defaults, frames, replicates, units and asset paths; the
+        pin.Model is then built from the compiled MjModel (toolkit.robot.from_mujoco) and checked
+        against it (body placements, inertias, joint parameters, mass matrix and bias forces at
+        random states). q and v are MuJoCo's qpos and qvel for hinge and slide joints; free and
+        ball joints convert with q_from_qpos / v_from_qvel (see toolkit.robot.coordinates).
 
         Args:
-            source: path to an MJCF file, or the MJCF text.
-            repair: repair what can be repaired; False only checks.
-            base_dir: directory for relative asset paths of an MJCF string (default: cwd).
-            geometry: also build the collision and visual geometry models.
+            source: path to an MJCF file, the MJCF text, or a mujoco.MjSpec (copied).
+            base_dir: directory for relative asset and include paths of an MJCF string.
+            geometry: also build the collision (meshes as convex hulls) and visual models.
+            ignore: kinds of elements to leave out of the robot model with a warning instead of
+                refusing the file (toolkit.robot.mjcf.IGNORABLE: "tendon", "equality", "flex",
+                "actuator", "hfield", "stiffness", "frictionloss", "gravcomp").
             jit: see Robot.
 
         Raises:
-            ModelError: the file is missing, MuJoCo rejects it, or Pinocchio's model still
-                disagrees with MuJoCo's (the message lists every discrepancy).
+            ModelError: the file is missing or malformed, MuJoCo rejects it, a number is bad,
+                it contains elements the toolkit cannot represent (named), or the Pinocchio
+                model disagrees with MuJoCo's (the body and the difference are named).
         """
-        src = load_source(source, base_dir)
+        spec, what, _ = load_spec(source, base_dir)
+        mj_model = compile_spec(spec, what)
+        check_mujoco_numbers(mj_model, what)
+        ignored = refuse_unsupported(mj_model, what, tuple(ignore))
         try:
-            mj_model = mujoco.MjModel.from_xml_string(src.xml)
-        except ValueError as exc:
-            raise ModelError(
-                f"MuJoCo cannot compile {src.path or 'the MJCF string'}: {exc}"
-            ) from exc
-        if mj_model.nflex:
-            names = [
-                mujoco.mj_id2name(mj_model, mujoco.mjtObj.mjOBJ_FLEX, i) or f"#{i}"
-                for i in range(mj_model.nflex)
-            ]
-            raise ModelError(
-                f"{src.path or 'the MJCF string'} contains flex (deformable) objects "
-                f"{names}, which Pinocchio cannot represent; load the rigid parts from a "
-                "scene without them"
-            )
-        text = pinocchio_text(src.xml) if repair else src.xml
-        path, tmp = write_temp(text)
-        with tmp:
-            try:
-                model = pin.buildModelFromMJCF(str(path))
-                collision = visual = None
-                if geometry:
-                    collision = pin.buildGeomFromMJCF(model, str(path), pin.GeometryType.COLLISION)
-                    visual = pin.buildGeomFromMJCF(model, str(path), pin.GeometryType.VISUAL)
-            except (RuntimeError, ValueError) as exc:
-                raise ModelError(f"Pinocchio cannot read {src.path or 'the MJCF'}: {exc}") from exc
-        repairs = repair_from_mujoco(model, mj_model) if repair else []
+            model, where = build_model(mj_model)
+            collision = visual = None
+            if geometry:
+                skip = (1, 8) if "hfield" in ignore else ()
+                collision = build_geometry(mj_model, where, True, skip)
+                visual = build_geometry(mj_model, where, False, skip)
+        except ModelError as exc:
+            raise ModelError(f"{what}: {exc}") from exc
+        except (RuntimeError, ValueError) as exc:
+            raise ModelError(f"{what}: building the Pinocchio model failed: {exc}") from exc
+        check_pinocchio_numbers(model, what)
         problems = compare_with_mujoco(model, mj_model)
         if problems:
-            what = src.path or "the MJCF string"
-            hint = "" if repair else " (repair=False)"
             raise ModelError(
-                f"Pinocchio's model of {what}{hint} disagrees with MuJoCo's:\n- "
+                f"the Pinocchio model of {what} disagrees with MuJoCo's:\n- "
                 + "\n- ".join(problems)
             )
         robot = cls(model, collision, visual, mj_model, jit=jit)
-        robot.repairs = repairs
+        robot.spec, robot.ignored, robot.source = spec, ignored, what
         return robot
 
     @classmethod
@@ -180,6 +177,7 @@ class Robot:
                 visual = pin.buildGeomFromUrdf(model, str(path), pin.VISUAL, package_dirs=dirs)
         except (RuntimeError, ValueError) as exc:
             raise ModelError(f"Pinocchio cannot read {path}: {exc}") from exc
+        check_pinocchio_numbers(model, f"URDF {path}")
         if lock_joints:
             missing = [n for n in lock_joints if not model.existJointName(n)]
             if missing:
@@ -192,7 +190,46 @@ class Robot:
                 )
             else:
                 model = pin.buildReducedModel(model, ids, q0)
-        return cls(model, collision, visual, None, jit=jit)
+        robot = cls(model, collision, visual, None, jit=jit)
+        robot.source = f"URDF {path}"
+        return robot
+
+    def __repr__(self) -> str:
+        joints = [self.model.names[j] for j in range(1, self.model.njoints)]
+        shown = ", ".join(joints[:8]) + (f", ... ({len(joints)} in all)" if len(joints) > 8 else "")
+        bodies = sum(f.type == pin.FrameType.BODY for f in self.model.frames)
+        geoms = len(self.collision_model.geometryObjects) if self.collision_model else 0
+        mass = sum(self.model.inertias[j].mass for j in range(1, self.model.njoints))
+        return (
+            f"Robot('{self.model.name}' from {self.source}: nq={self.nq}, nv={self.nv}, "
+            f"joints=[{shown}], {bodies} bodies, {geoms} collision geoms, "
+            f"moving mass {mass:.4g} kg"
+            + (f", ignored: {'; '.join(self.ignored)}" if self.ignored else "")
+            + ")"
+        )
+
+    # ------------------------------------------------------------------ MuJoCo coordinates
+
+    def _mj(self) -> mujoco.MjModel:
+        if self.mj_model is None or self.spec is None:
+            raise ModelError(f"{self.source} has no MuJoCo model: load it with Robot.from_mjcf")
+        return self.mj_model
+
+    def q_from_qpos(self, qpos: np.ndarray) -> np.ndarray:
+        """Robot configuration of a MuJoCo qpos (only quaternions are reordered)."""
+        return coordinates.q_from_qpos(self._mj(), qpos)
+
+    def qpos_from_q(self, q: np.ndarray) -> np.ndarray:
+        """MuJoCo qpos of a robot configuration."""
+        return coordinates.qpos_from_q(self._mj(), q)
+
+    def v_from_qvel(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
+        """Robot velocity of a MuJoCo qvel at MuJoCo configuration qpos (free-joint frames)."""
+        return coordinates.v_from_qvel(self._mj(), qpos, qvel)
+
+    def qvel_from_v(self, qpos: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """MuJoCo qvel of a robot velocity at MuJoCo configuration qpos."""
+        return coordinates.qvel_from_v(self._mj(), qpos, v)
 
     # ------------------------------------------------------------------ sizes and names
 

@@ -203,7 +203,59 @@ def compare_with_mujoco(pin_model: pin.Model, mj_model: mujoco.MjModel, seed: in
         elif np.abs(got.inertia - ref.inertia).max() > _TOL * max(1e-3, np.abs(ref.inertia).max()):
             problems.append(f"body '{body}': rotational inertia differs from MuJoCo's")
     problems += _joint_parameter_problems(pin_model, mj_model, corr)
+    if not problems:
+        problems += dynamics_problems(pin_model, mj_model, corr, np.random.default_rng(seed + 1))
     return problems
+
+
+def _velocity_map(pin_model, mj_model, corr, qpos, qvel) -> tuple[np.ndarray, np.ndarray]:
+    """T (nv x nv) with v = T qvel, and dT/dt qvel (free joints: linear velocity frame)."""
+    T, rate = np.zeros((pin_model.nv, mj_model.nv)), np.zeros(pin_model.nv)
+    for parts in corr.joint_parts.values():
+        for mj_j, spec in parts:
+            dof, iv, n = int(mj_model.jnt_dofadr[mj_j]), spec.iv, spec.nv
+            T[iv : iv + n, dof : dof + n] = np.eye(n)
+            if spec.kind == "free":
+                a = int(mj_model.jnt_qposadr[mj_j])
+                R = pin.Quaternion(*qpos[a + 3 : a + 7]).normalized().matrix()
+                T[iv : iv + 3, dof : dof + 3] = R.T
+                w, vl = qvel[dof + 3 : dof + 6], R.T @ qvel[dof : dof + 3]
+                rate[iv : iv + 3] = -np.cross(w, vl)
+    return T, rate
+
+
+def dynamics_problems(pin_model, mj_model, corr, rng, states: int = 3) -> list[str]:
+    """Mass matrix and bias forces (C v + g) of Pinocchio vs MuJoCo at random states.
+
+    Compared in MuJoCo's coordinates (M_mj = T^T M T, b_mj = T^T (b + M dT/dt qvel)), each to
+    1e-8 of its largest entry; the worst degree of freedom is named by its MuJoCo joint.
+    """
+    data, mjd = pin_model.createData(), mujoco.MjData(mj_model)
+    M_mj = np.zeros((mj_model.nv, mj_model.nv))
+    for trial in range(states):
+        qpos = _random_qpos(mj_model, rng)
+        qvel = rng.uniform(-1, 1, mj_model.nv)
+        mjd.qpos[:], mjd.qvel[:] = qpos, qvel
+        mujoco.mj_forward(mj_model, mjd)
+        mujoco.mj_fullM(mj_model, mjd, M_mj)
+        q = mujoco_to_pinocchio_q(pin_model, mj_model, corr, qpos)
+        T, rate = _velocity_map(pin_model, mj_model, corr, qpos, qvel)
+        M = pin.crba(pin_model, data, q)
+        M = np.triu(M) + np.triu(M, 1).T
+        b = pin.rnea(pin_model, data, q, T @ qvel, np.zeros(pin_model.nv)) + M @ rate
+        pairs = (("mass matrix", T.T @ M @ T, M_mj), ("bias forces", T.T @ b, mjd.qfrc_bias))
+        for what, got, ref in pairs:
+            err = np.abs(got - ref)
+            scale = max(np.abs(ref).max(), 1e-9)
+            if err.max() > 1e-8 * scale:
+                dof = int(np.unravel_index(err.argmax(), err.shape)[0])
+                joint = mj_model.joint(int(mj_model.dof_jntid[dof])).name
+                return [
+                    f"{what} differs from MuJoCo's at random state {trial}: error "
+                    f"{err.max():.3g} (largest entry {scale:.3g}) at the dof of joint '{joint}' "
+                    f"(body '{mj_model.body(int(mj_model.dof_bodyid[dof])).name}')"
+                ]
+    return []
 
 
 def _joint_parameter_problems(pin_model, mj_model, corr) -> list[str]:

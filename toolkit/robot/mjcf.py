@@ -1,0 +1,162 @@
+"""MJCF through MuJoCo's own compiler: MjSpec loading, naming, and refusal of what is not rigid."""
+
+from __future__ import annotations
+
+import os
+import warnings
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import mujoco
+
+from toolkit.errors import ModelError
+from toolkit.robot.source import load_source
+from toolkit.robot.validate import check_element_numbers, check_xml_numbers
+
+#: Parts of a MuJoCo model the toolkit's rigid-body dynamics do not represent; each can be
+#: ignored explicitly with ``ignore=(...)`` (MuJoCo still simulates them).
+IGNORABLE = (
+    "tendon", "equality", "flex", "actuator", "hfield", "stiffness", "frictionloss", "gravcomp",
+)  # fmt: skip
+
+
+def load_spec(
+    source: str | os.PathLike | mujoco.MjSpec, base_dir: str | os.PathLike | None = None
+) -> tuple[mujoco.MjSpec, str, Path | None]:
+    """Parse an MJCF file, MJCF text or an MjSpec (copied) into a spec MuJoCo can compile.
+
+    Includes, default classes, childclass, meshdir/assetdir, frames, replicate, angle units,
+    eulerseq, fromto and autolimits are resolved by MuJoCo. Unnamed bodies and joints get
+    names (``body<k>``, ``<body>_joint<k>``) so that both models agree on them.
+
+    Returns:
+        The spec, a description of the source for messages, and the file path (or None).
+
+    Raises:
+        ModelError: missing file, malformed XML, a missing include or asset (naming the file).
+    """
+    if isinstance(source, mujoco.MjSpec):
+        spec, what, path = source.copy(), "the MjSpec", None
+    elif isinstance(source, str) and source.lstrip().startswith("<"):
+        src = load_source(source, base_dir)  # absolute include and asset paths
+        what, path = "the MJCF string", None
+        check_element_numbers(ET.fromstring(src.xml), what)
+        spec = _parse(lambda: mujoco.MjSpec.from_string(src.xml), what)
+    else:
+        path = Path(source)
+        if not path.is_file():
+            raise ModelError(f"MJCF file not found: {path}")
+        what = f"MJCF file {path}"
+        check_xml_numbers(path)
+        spec = _parse(lambda: mujoco.MjSpec.from_file(str(path)), what)
+    _name_unnamed(spec)
+    return spec, what, path
+
+
+def _parse(fn, what: str) -> mujoco.MjSpec:
+    try:
+        return fn()
+    except (ValueError, RuntimeError) as exc:
+        raise ModelError(f"MuJoCo cannot read {what}: {exc}") from exc
+
+
+def compile_spec(spec: mujoco.MjSpec, what: str) -> mujoco.MjModel:
+    """Compile a spec; any MuJoCo error becomes a ModelError naming the source."""
+    try:
+        return spec.compile()
+    except (ValueError, RuntimeError) as exc:
+        raise ModelError(f"MuJoCo cannot compile {what}: {exc}") from exc
+
+
+def _name_unnamed(spec: mujoco.MjSpec) -> None:
+    used = {e.name for e in list(spec.bodies) + list(spec.joints) if e.name}
+
+    def fresh(base: str) -> str:
+        k, name = 0, base
+        while name in used:
+            k += 1
+            name = f"{base}_{k}"
+        used.add(name)
+        return name
+
+    for i, body in enumerate(spec.bodies):
+        if not body.name:
+            body.name = fresh(f"body{i}")
+    counts: dict[str, int] = {}
+    for joint in spec.joints:
+        if not joint.name:
+            owner = joint.parent.name
+            k = counts.get(owner, 0)
+            counts[owner] = k + 1
+            joint.name = fresh(f"{owner}_joint{k}")
+
+
+def _names(m: mujoco.MjModel, obj: mujoco.mjtObj, ids) -> list[str]:
+    return [mujoco.mj_id2name(m, obj, int(i)) or f"#{int(i)}" for i in ids]
+
+
+def unsupported_parts(m: mujoco.MjModel) -> dict[str, list[str]]:
+    """Elements of a compiled model outside the toolkit's rigid-body dynamics, by kind."""
+    O = mujoco.mjtObj
+    out: dict[str, list[str]] = {
+        "tendon": _names(m, O.mjOBJ_TENDON, range(m.ntendon)),
+        "equality": _names(m, O.mjOBJ_EQUALITY, range(m.neq)),
+        "flex": _names(m, O.mjOBJ_FLEX, range(m.nflex)),
+        "actuator": _names(
+            m, O.mjOBJ_ACTUATOR, [a for a in range(m.nu) if int(m.actuator_trntype[a]) > 1]
+        ),
+        "hfield": _names(
+            m, O.mjOBJ_GEOM, [g for g in range(m.ngeom) if int(m.geom_type[g]) in (1, 8)]
+        ),
+        "stiffness": _names(m, O.mjOBJ_JOINT, [j for j in range(m.njnt) if m.jnt_stiffness[j]]),
+        "frictionloss": _names(
+            m,
+            O.mjOBJ_JOINT,
+            sorted({int(m.dof_jntid[d]) for d in range(m.nv) if m.dof_frictionloss[d]}),
+        ),  # fmt: skip
+        "gravcomp": _names(m, O.mjOBJ_BODY, [b for b in range(m.nbody) if m.body_gravcomp[b]]),
+    }
+    return {k: v for k, v in out.items() if v}
+
+
+_WHAT = {
+    "tendon": "tendons",
+    "equality": "equality constraints",
+    "flex": "flex (deformable) objects",
+    "actuator": "actuators with a transmission other than a joint (tendon, site, body, crank)",
+    "hfield": "height-field or SDF geoms",
+    "stiffness": "joints with springs (stiffness)",
+    "frictionloss": "joints with dry friction (frictionloss)",
+    "gravcomp": "bodies with gravity compensation (gravcomp)",
+}
+
+
+def refuse_unsupported(m: mujoco.MjModel, what: str, ignore: tuple[str, ...]) -> list[str]:
+    """Raise ModelError naming the unsupported elements not in ``ignore``; warn for the others.
+
+    Returns:
+        One line per ignored kind, naming its elements (empty when nothing was ignored).
+
+    Raises:
+        ModelError: an unknown ``ignore`` key, or unsupported elements not ignored.
+    """
+    bad = [k for k in ignore if k not in IGNORABLE]
+    if bad:
+        raise ModelError(f"unknown ignore key(s) {bad}; known: {', '.join(IGNORABLE)}")
+    parts = unsupported_parts(m)
+    refused = {k: v for k, v in parts.items() if k not in ignore}
+    if refused:
+        lines = [
+            f"{_WHAT[k]} {v} (ignore=('{k}',) to load without them)" for k, v in refused.items()
+        ]
+        raise ModelError(
+            f"{what} contains what the toolkit's rigid-body model cannot represent:\n- "
+            + "\n- ".join(lines)
+        )
+    ignored = [f"{_WHAT[k]} {v}" for k, v in parts.items()]
+    if ignored:
+        warnings.warn(
+            f"{what}: the robot model ignores " + "; ".join(ignored) + " (MuJoCo keeps them)",
+            stacklevel=3,
+        )
+    return ignored
