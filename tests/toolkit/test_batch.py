@@ -1,17 +1,40 @@
-"""toolkit.batch: parallel runs in item order, derived seeds, statistics of run summaries."""
+"""toolkit.batch runner: backends agree, failures are recorded, results in order, seeds."""
 
-import importlib.util
+import ctypes
+import json
+import os
 
 import numpy as np
 import pytest
 
-from toolkit.batch import run_parallel, run_seeds, summarize
-from toolkit.errors import SolverOptionError
+from toolkit.batch import (
+    Item,
+    Outcome,
+    execute,
+    make_items,
+    run_batch,
+    run_parallel,
+    run_seeds,
+)
+from toolkit.errors import SolverError, SolverOptionError
 
 
 def noisy_mean(seed: int) -> float:
     """A run that depends only on its seed (module level: picklable)."""
     return float(np.random.default_rng(seed).normal(size=100).mean())
+
+
+def sample(item: Item) -> Outcome:
+    """An item whose record and file depend on its seed only; it can raise or die on request."""
+    mode = item.params.get("fail", {}).get(item.id)
+    if mode == "raise":
+        raise ValueError(f"bad item {item.id}")
+    if mode == "exit":
+        os._exit(3)
+    if mode == "segv":
+        ctypes.string_at(0)  # reads address 0: SIGSEGV
+    x = np.random.default_rng(item.seed).normal(size=50)
+    return Outcome(bool(x.mean() > 0), {"mean": float(x.mean())}, {"data": {"x": x}}, 0.01)
 
 
 def test_results_come_back_in_item_order_and_equal_across_backends():
@@ -29,34 +52,86 @@ def test_derived_seeds_are_reproducible_distinct_and_depend_on_the_master_seed()
     assert run_seeds(7, 3) == a[:3]  # more runs extend the list, they do not reshuffle it
 
 
+def test_items_get_zero_padded_ids_and_the_derived_seeds():
+    items = make_items(3, 7, {"k": 1})
+    assert [it.id for it in items] == ["000000", "000001", "000002"]
+    assert [it.seed for it in items] == run_seeds(7, 3)
+    assert all(it.params == {"k": 1} for it in items)
+
+
 def test_an_unknown_backend_is_a_clear_error():
     with pytest.raises(SolverOptionError, match="unknown backend 'threads'"):
         run_parallel(abs, [1], backend="threads", progress=False)
 
 
-@pytest.mark.skipif(importlib.util.find_spec("ray") is not None, reason="ray is installed")
-def test_ray_backend_without_ray_is_a_clear_error():
-    with pytest.raises(SolverOptionError, match="needs Ray"):
-        run_parallel(abs, [1, -2], backend="ray", progress=False)
+def test_serial_and_process_datasets_hold_the_same_records_and_files(tmp_path):
+    items = make_items(5, 1)
+    a = run_batch(sample, items, tmp_path / "a", backend="serial", progress=False)
+    b = run_batch(sample, items, tmp_path / "b", backend="process", workers=2, progress=False)
+    assert a["done"] == b["done"] == 5 and a["succeeded"] == b["succeeded"]
+    for it in items:
+        ra = json.loads((tmp_path / "a" / "data" / f"{it.id}.json").read_text())
+        rb = json.loads((tmp_path / "b" / "data" / f"{it.id}.json").read_text())
+        x = np.random.default_rng(it.seed).normal(size=50)
+        assert ra == rb and np.array_equal(ra["x"], x)
+    lines = [json.loads(s) for s in (tmp_path / "b" / "index.jsonl").read_text().splitlines()]
+    assert sorted(r["id"] for r in lines) == [it.id for it in items]
+    for r in lines:
+        x = np.random.default_rng(r["seed"]).normal(size=50)
+        assert r["result"]["mean"] == float(x.mean()) and r["success"] == bool(x.mean() > 0)
+        assert r["files"] == {"data": f"data/{r['id']}.json"} and r["error"] is None
 
 
-def test_summary_statistics_are_the_percentiles_of_the_runs():
-    runs = [
-        {"solved": True, "nrmse": 1.0, "nrmse_noise_floor": 0.5, "rel_error": {"m": 0.1}},
-        {"solved": True, "nrmse": 2.0, "nrmse_noise_floor": 1.0, "rel_error": {"m": 0.3}},
-        {"solved": False, "nrmse": 4.0, "nrmse_noise_floor": 1.0, "rel_error": {"m": 0.2}},
-        {"solved": True, "nrmse": 3.0, "nrmse_noise_floor": 0.0, "rel_error": {"m": 0.4}},
+@pytest.mark.parametrize(
+    ("mode", "expected"),
+    [
+        ("raise", "ValueError: bad item 000002"),
+        ("exit", "worker died: exit code 3"),
+        ("segv", "worker died: killed by SIGSEGV"),
+    ],
+)
+def test_an_item_that_raises_or_kills_its_worker_fails_alone_and_the_batch_goes_on(
+    tmp_path, mode, expected
+):
+    items = make_items(6, 2, {"fail": {"000002": mode}})
+    res = run_batch(sample, items, tmp_path, backend="process", workers=2, progress=False)
+    assert (res["done"], res["failed"], res["missing"]) == (5, 1, 0)
+    recs = {json.loads(s)["id"]: json.loads(s) for s in open(tmp_path / "index.jsonl")}
+    bad = recs["000002"]
+    assert bad["status"] == "failed" and bad["error"].startswith(expected)
+    assert bad["files"] == {} and not (tmp_path / "data" / "000002.json").exists()
+    assert all(recs[i]["status"] == "done" for i in recs if i != "000002")
+    assert res["errors"][0]["count"] == 1
+
+
+def test_run_parallel_replaces_a_dead_worker_and_reports_its_item():
+    items = make_items(4, 3, {"fail": {"000001": "exit"}})
+    got = run_parallel(sample, items, "process", 2, progress=False,
+                       on_failure=lambda item, err: (item.id, err))  # fmt: skip
+    assert got[1] == ("000001", "worker died: exit code 3")
+    assert [g.record["mean"] for i, g in enumerate(got) if i != 1] == [
+        float(np.random.default_rng(it.seed).normal(size=50).mean())
+        for i, it in enumerate(items)
+        if i != 1
     ]
-    s = summarize(runs, ["m"])
-    assert (s["runs"], s["solved"]) == (4, 3)
-    assert s["nrmse_median"] == 2.5  # (2 + 3) / 2
-    assert s["nrmse_p10"] == pytest.approx(1.3)  # sorted 1, 2, 3, 4: 1 + 0.3 * (2 - 1)
-    assert s["noise_floor_median"] == 0.75
-    assert s["nrmse_to_floor_median"] == 2.0  # ratios 2, 2, 4; the zero floor gives NaN
-    assert s["rel_error_median"]["m"] == pytest.approx(0.25)
-    assert s["rel_error_max"]["m"] == 0.4
+    with pytest.raises(SolverError, match="item 1 failed: worker died"):
+        run_parallel(sample, items, "process", 2, progress=False)
 
 
-def test_summary_of_no_runs_has_no_statistics():
-    s = summarize([], ["m"])
-    assert s["runs"] == 0 and s["nrmse_median"] is None and s["rel_error_max"]["m"] is None
+def test_execute_yields_every_item_once_with_its_worker_time():
+    items = make_items(7, 4)
+    done = list(execute(sample, items, "process", workers=2))
+    assert sorted(d.key for d in done) == list(range(7))
+    assert all(d.ok and d.time_s >= 0 for d in done)
+
+
+def test_a_function_that_returns_no_outcome_fails_its_item_with_the_reason(tmp_path):
+    res = run_batch(noisy_mean_item, make_items(2, 5), tmp_path, backend="serial", progress=False)
+    assert res["failed"] == 2
+    rec = json.loads(open(tmp_path / "index.jsonl").readline())
+    assert rec["error"] == "the item function returned float, not an Outcome"
+
+
+def noisy_mean_item(item: Item) -> float:
+    """Returns a number, not an Outcome."""
+    return noisy_mean(item.seed)

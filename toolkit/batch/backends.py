@@ -1,0 +1,214 @@
+"""Backends that apply a function to items and yield each result as it finishes (any order)."""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import signal
+import time
+import traceback
+from collections import deque
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
+from multiprocessing.connection import wait
+from typing import Any
+
+from toolkit.errors import SolverOptionError
+
+BACKENDS = ("process", "serial", "ray")
+
+#: Thread counts of numerical libraries in worker processes (one core per worker).
+WORKER_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+@dataclass
+class Done:
+    """One finished item.
+
+    Attributes:
+        key: Position of the item in the submitted sequence.
+        ok: The function returned (False: it raised, or its worker died).
+        value: What the function returned (None unless ok).
+        error: ``"ExceptionType: message"`` or ``"worker died: ..."`` (None if ok).
+        time_s: Wall time of the call in its worker [s] (None if the worker died).
+    """
+
+    key: int
+    ok: bool
+    value: Any = None
+    error: str | None = None
+    time_s: float | None = None
+
+
+def call(fn: Callable, item) -> tuple[bool, Any, str | None, float]:
+    """``fn(item)`` with its wall time [s]; an exception becomes ``(False, None, message, t)``."""
+    t0 = time.perf_counter()
+    try:
+        value = fn(item)
+    except Exception as exc:  # noqa: BLE001 - any failure of one item is recorded, not raised
+        last = traceback.extract_tb(exc.__traceback__)[-1:]
+        where = f" (at {last[0].filename}:{last[0].lineno})" if last else ""
+        return False, None, f"{type(exc).__name__}: {exc}{where}", time.perf_counter() - t0
+    return True, value, None, time.perf_counter() - t0
+
+
+def check_backend(backend: str) -> None:
+    """Refuse an unknown backend name.
+
+    Raises:
+        SolverOptionError: naming the backend and the choices.
+    """
+    if backend not in BACKENDS:
+        raise SolverOptionError(f"unknown backend {backend!r}; choose from {BACKENDS}")
+
+
+def execute(
+    fn: Callable,
+    items: Sequence,
+    backend: str = "process",
+    workers: int | None = None,
+    ray_address: str | None = None,
+) -> Iterator[Done]:
+    """Apply ``fn`` to every item and yield a :class:`Done` per item as soon as it finishes.
+
+    A function that raises, or a worker process that dies (``os._exit``, a segfault, out of
+    memory), gives a ``Done`` with ``ok=False`` and the reason; the other items go on.
+
+    Args:
+        fn: A module-level (picklable) function of one item.
+        items: The items (picklable).
+        backend: "serial" (this process: a hard exit ends the driver too), "process" (one
+            spawned process per worker, replaced when it dies) or "ray".
+        workers: Parallel workers (default: the machine's cores; Ray: the cluster's CPUs).
+        ray_address: Address of a running Ray cluster (None: start a local instance, or use
+            the one already initialised).
+
+    Raises:
+        SolverOptionError: An unknown backend, or "ray" without Ray installed.
+    """
+    check_backend(backend)
+    items = list(items)
+    if not items:
+        return iter(())
+    if backend == "serial":
+        return _serial(fn, items)
+    if backend == "process":
+        return _processes(fn, items, max(1, min(workers or os.cpu_count() or 1, len(items))))
+    from toolkit.batch.ray_backend import run_ray
+
+    return run_ray(fn, items, workers, ray_address)
+
+
+def _serial(fn: Callable, items: list) -> Iterator[Done]:
+    for key, item in enumerate(items):
+        ok, value, error, dt = call(fn, item)
+        yield Done(key, ok, value, error, dt)
+
+
+def _worker_main(conn) -> None:
+    """Loop of a worker process: receive ``(key, fn, item)``, send back ``(key, result)``."""
+    while True:
+        try:
+            msg = conn.recv()
+        except (EOFError, OSError):  # the driver is gone
+            return
+        if msg is None:
+            return
+        key, fn, item = msg
+        result = call(fn, item)
+        try:
+            conn.send((key, result))
+        except (BrokenPipeError, OSError):
+            return
+        except Exception as exc:  # noqa: BLE001 - an unpicklable result
+            conn.send((key, (False, None, f"result not sendable: {exc}", result[3])))
+
+
+def death_reason(exitcode: int | None) -> str:
+    """Why a worker process ended, from its exit code (negative: the signal)."""
+    if exitcode is not None and exitcode < 0:
+        try:
+            return f"worker died: killed by {signal.Signals(-exitcode).name}"
+        except ValueError:
+            return f"worker died: killed by signal {-exitcode}"
+    return f"worker died: exit code {exitcode}"
+
+
+class _Worker:
+    """A spawned worker process, its pipe and the item it is running."""
+
+    def __init__(self, ctx) -> None:
+        self.conn, child = ctx.Pipe()
+        saved = {k: os.environ.get(k) for k in WORKER_ENV}
+        os.environ.update(WORKER_ENV)
+        try:
+            self.proc = ctx.Process(target=_worker_main, args=(child,), daemon=True)
+            self.proc.start()
+        finally:
+            for k, v in saved.items():
+                if v is None:
+                    os.environ.pop(k, None)
+                else:
+                    os.environ[k] = v
+        child.close()
+        self.key: int | None = None
+
+    def submit(self, key: int, fn: Callable, item) -> None:
+        self.key = key
+        self.conn.send((key, fn, item))
+
+    def collect(self) -> Done:
+        """The finished item's result, or a failure if the process died."""
+        key, self.key = self.key, None
+        try:
+            got_key, (ok, value, error, dt) = self.conn.recv()
+            assert got_key == key
+            return Done(key, ok, value, error, dt)
+        except (EOFError, OSError):
+            self.proc.join(5.0)
+            return Done(key, False, None, death_reason(self.proc.exitcode), None)
+
+    def stop(self) -> None:
+        try:
+            self.conn.send(None)
+        except OSError:
+            pass
+        self.proc.join(2.0)
+        if self.proc.is_alive():
+            self.proc.kill()
+            self.proc.join(2.0)
+        self.conn.close()
+
+
+def _processes(fn: Callable, items: list, n: int) -> Iterator[Done]:
+    ctx = mp.get_context("spawn")
+    todo = deque(enumerate(items))
+    pool: list[_Worker] = []
+    try:
+        pool = [_Worker(ctx) for _ in range(n)]
+        for w in pool:
+            if todo:
+                w.submit(*_next(todo, fn))
+        while any(w.key is not None for w in pool):
+            busy = [w for w in pool if w.key is not None]
+            ready = set(wait([w.conn for w in busy] + [w.proc.sentinel for w in busy]))
+            for i, w in enumerate(pool):
+                if w.key is None or not (w.conn in ready or w.proc.sentinel in ready):
+                    continue
+                if not w.conn.poll() and w.proc.is_alive():
+                    continue
+                done = w.collect()
+                if not w.proc.is_alive():
+                    w.stop()
+                    pool[i] = w = _Worker(ctx)
+                if todo:
+                    w.submit(*_next(todo, fn))
+                yield done
+    finally:
+        for w in pool:
+            w.stop()
+
+
+def _next(todo: deque, fn: Callable) -> tuple[int, Callable, Any]:
+    key, item = todo.popleft()
+    return key, fn, item
