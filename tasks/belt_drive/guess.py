@@ -1,4 +1,4 @@
-"""Initial guess of the routing problem: the scripted routing, traced in MuJoCo."""
+"""Initial guesses of the routing problem: from the layout's geometry, or traced in MuJoCo."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ import numpy as np
 from tasks.belt_drive.geometry import belt_pulley_gap
 from tasks.belt_drive.keypoints import KeypointBelt
 from tasks.belt_drive.model import BeltModel
+from tasks.belt_drive.path_guess import eased_path, hand_waypoints, keypoint_guess
 from tasks.belt_drive.routing import spread_routing_path, trace_vertices
 from tasks.belt_drive.tuning import A_MAX, GAP_SCALE, V_KEY
 from toolkit.errors import ProblemError
@@ -81,12 +82,53 @@ def scripted_guess(prob: Problem, model: BeltModel, belt: KeypointBelt) -> dict:
     """
     plan_t, hands = _scripted_hands(prob, model, belt)
     trace = trace_vertices(model, plan_t, hands, belt.grasp_vertices, belt.vertices)
+    return _assemble(prob, model, belt, hands, trace)
+
+
+def _node_times(prob: Problem) -> np.ndarray:
+    """Node times [s] of the plan, phases joined (durations: fixed or their guesses)."""
+    out, t0 = [np.zeros(1)], 0.0
+    for ph in prob.phases:
+        T = ph.duration if ph.duration is not None else ph.duration_guess
+        out.append(t0 + np.linspace(0, T, ph.N + 1)[1:])
+        t0 += T
+    return np.concatenate(out)
+
+
+def geometric_guess(prob: Problem, model: BeltModel, belt: KeypointBelt) -> dict:
+    """Initial guess from the layout alone (no simulation).
+
+    The hands follow cosine-eased waypoints (:func:`hand_waypoints`): lift, carry over pulley
+    2 (phase "over"), lower beyond it and pull back (phase "wrap"), time-scaled to the phases;
+    the keypoints follow the belt's geometry (:func:`keypoint_guess`): the long side from its
+    rest ring to tangent lines and an arc round pulley 1, the grasped strand's middle between
+    the hands and finally against pulley 2's far side.
+
+    Returns:
+        ``{"phases": {name: {variable: values}}}``.
+    """
+    wps, k = hand_waypoints(model, belt)
+    seg = np.max(np.linalg.norm(np.diff(wps, axis=0), axis=2), axis=1)
+    s_over = float(seg[:k].sum() / seg.sum())
+    (p1, p2) = prob.phases
+    T1 = p1.duration if p1.duration is not None else p1.duration_guess
+    T2 = p2.duration if p2.duration is not None else p2.duration_guess
+    t = _node_times(prob)
+    s = np.where(t <= T1, t / T1 * s_over, s_over + (t - T1) / T2 * (1 - s_over))
+    hands = eased_path(wps, s)
+    keys = keypoint_guess(model, belt, s, hands, s_over)
+    return _assemble(prob, model, belt, hands, keys)
+
+
+def _assemble(prob: Problem, model: BeltModel, belt: KeypointBelt, hands, trace) -> dict:
+    """The guess dict from hand positions (T, 2, 3) and keypoints (T, K, 3) at the nodes."""
     free = belt.free
     guess: dict = {"phases": {}}
     k0 = 0
     for ph in prob.phases:
         idx = np.arange(k0, k0 + ph.N + 1)
-        h = ph.duration / ph.N
+        T = ph.duration if ph.duration is not None else ph.duration_guess
+        h = T / ph.N
         tr = trace[idx]
         hv = np.gradient(hands[idx], h, axis=0)
         g = {

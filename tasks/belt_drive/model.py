@@ -9,11 +9,11 @@ import mujoco
 import numpy as np
 
 from tasks.belt_drive.identify import KeypointBeltParams, stretch_test
-from tasks.belt_drive.scenarios import Scenario
+from tasks.belt_drive.scenarios import Scenario, open_belt_length
 from tasks.belt_drive.scene import HANDS, compile_scene
 from toolkit.errors import ModelError, ProblemError
 
-#: Keypoints of the identified keypoint belt (must divide the belt's vertex count).
+#: Keypoints of the identified keypoint belt (if they divide the belt's vertex count, else 10).
 N_KEYPOINTS = 8
 
 
@@ -116,11 +116,7 @@ class BeltModel:
             Centre-line length at radius r + vertex_radius on both pulleys [m].
         """
         rv = self.vertex_radius
-        ra, rb = self.pulleys[0].radius + rv, self.pulleys[1].radius + rv
-        if distance <= abs(ra - rb):
-            return 2.0 * math.pi * max(ra, rb)
-        beta = math.asin((ra - rb) / distance)
-        return 2.0 * distance * math.cos(beta) + math.pi * (ra + rb) + 2.0 * beta * (ra - rb)
+        return open_belt_length(distance, self.pulleys[0].radius + rv, self.pulleys[1].radius + rv)
 
     def compile(self, grasp_vertices: tuple[int, ...] = ()) -> mujoco.MjModel:
         """The MuJoCo model of the scene with grasp connects on the given belt vertices."""
@@ -205,4 +201,5 @@ def load_model(scenario: Scenario) -> BeltModel:
     if not isinstance(scenario, Scenario):
         raise ProblemError(f"load_model needs a belt_drive Scenario, got {type(scenario)}")
     compiled = compile_scene(scenario)
-    return read_model(scenario, compiled, stretch_test(compiled, N_KEYPOINTS))
+    n_keys = N_KEYPOINTS if scenario.n_vertices % N_KEYPOINTS == 0 else 10
+    return read_model(scenario, compiled, stretch_test(compiled, n_keys))

@@ -8,9 +8,10 @@ import casadi as ca
 import numpy as np
 
 from tasks.belt_drive.geometry import belt_pulley_gap, flange_gap, rounded_cylinder_gap
-from tasks.belt_drive.guess import scripted_guess
+from tasks.belt_drive.guess import geometric_guess, scripted_guess
 from tasks.belt_drive.keypoints import GRASP_OFFSET, KEYPOINT_STEP, KeypointBelt, keypoint_belt
 from tasks.belt_drive.model import BeltModel
+from tasks.belt_drive.path_guess import Frame
 from tasks.belt_drive.scenarios import Scenario
 from tasks.belt_drive.tuning import (
     A_MAX,
@@ -77,6 +78,10 @@ def check_reach(model: BeltModel) -> None:
             f"{dist:.3f} m needs {need:.3f} m, the belt is "
             f"{params.belt_length:.3f} m ({have:.3f} m at {F_MAX} N): pulleys too far apart"
         )
+
+
+#: How the initial guess can be made.
+GUESSES = {"geometry": geometric_guess, "mujoco_trace": scripted_guess}
 
 
 @dataclass
@@ -198,7 +203,8 @@ def _strand(ph, name: str, model: BeltModel, var: _Vars) -> None:
         ph.constraint(gap, STRAND_MARGIN, np.inf)
     else:  # lowered beyond the flange: the strand's middle keeps out of it
         ph.constraint(flange_gap(pm, model, pulley2), 0.0, np.inf)
-    ph.constraint(pm[0] - var.mid_x_min, 0.0, np.inf)
+    fr = Frame(model)
+    ph.constraint(ca.dot(pm[:2] - fr.origin, fr.eu) - var.mid_x_min, 0.0, np.inf)
 
 
 def _phase(prob: Problem, name: str, T: float, dt: float, model: BeltModel, var: _Vars) -> None:
@@ -226,15 +232,22 @@ def _phase(prob: Problem, name: str, T: float, dt: float, model: BeltModel, var:
 def _goal(prob: Problem, model: BeltModel, var: _Vars) -> None:
     """Subtask 2's goal: hands at rest on either side of pulley 2, low, not beyond its axis."""
     pulley2, z0 = model.pulleys[1], model.table_z
-    x2, y2 = pulley2.center
+    fr, c2 = Frame(model), pulley2.center
     ha, hb, rv = var.hand_a, var.hand_b, model.vertex_radius
+
+    def u(p):  # along the line of centres from pulley 2's axis
+        return ca.dot(p[:2] - c2, fr.eu)
+
+    def w(p):  # across it
+        return ca.dot(p[:2] - c2, fr.ew)
+
     prob.final_state(var.vel_a, np.zeros(3))
     prob.final_state(var.vel_b, np.zeros(3))
     prob.terminal(ca.vertcat(ha[2], hb[2]) - z0, [rv, rv], [RELEASE_Z, RELEASE_Z])
-    prob.terminal(ca.vertcat(ha[0], hb[0]), [-np.inf, -np.inf], [x2 + PULL_BACK] * 2)
-    prob.terminal(ca.vertcat(ha[1] - y2, y2 - hb[1]), [RELEASE_SPREAD] * 2, [np.inf, np.inf])
+    prob.terminal(ca.vertcat(u(ha), u(hb)), [-np.inf, -np.inf], [PULL_BACK] * 2)
+    prob.terminal(ca.vertcat(w(ha), -w(hb)), [RELEASE_SPREAD] * 2, [np.inf, np.inf])
     pm = var.pos(var.belt.middle)
-    prob.terminal(ca.vertcat(pm[0] - x2, pm[2] - z0), [pulley2.radius, -np.inf],
+    prob.terminal(ca.vertcat(u(pm), pm[2] - z0), [pulley2.radius, -np.inf],
                   [np.inf, pulley2.core_top])  # fmt: skip
 
 
@@ -245,7 +258,7 @@ def _signals(prob: Problem, model: BeltModel) -> dict:
     for ph in prob.phases:
         lo = np.full(ph.N + 1, -1.0)
         if ph.name == "over":
-            lo[-1] = pulley2.center[0] + pulley2.flange_radius + model.vertex_radius
+            lo[-1] = Frame(model).D + pulley2.flange_radius + model.vertex_radius
             lo[-1] += STRAND_MARGIN
         sig[ph.name] = lo[:, None]
     return {"mid_x_min": sig}
@@ -260,6 +273,7 @@ def build(
     durations: tuple[float, float] = DURATIONS,
     check: bool = True,
     max_iter: int = 400,
+    guess: str = "geometry",
 ) -> TaskProblem:
     """Build the two-phase routing problem for a scenario.
 
@@ -285,12 +299,17 @@ def build(
         durations: Durations of the phases "over" and "wrap" [s].
         check: Run :func:`check_reach` first.
         max_iter: Ipopt iterations per homotopy step.
+        guess: ``"geometry"`` (from the layout alone, :func:`geometric_guess`) or
+            ``"mujoco_trace"`` (the scripted routing traced in MuJoCo, :func:`scripted_guess`).
 
     Raises:
-        ProblemError: The model was not loaded for the scenario, or k/step do not fit.
+        ProblemError: The model was not loaded for the scenario, k/step do not fit, or an
+            unknown guess.
         InfeasibleError: The layout is out of the belt's reach (with ``check``).
     """
     check_model(scenario, model)
+    if guess not in GUESSES:
+        raise ProblemError(f"belt_drive: unknown guess {guess!r}; choose from {sorted(GUESSES)}")
     if check:
         check_reach(model)
     belt = keypoint_belt(model, k, step)
@@ -299,17 +318,20 @@ def build(
     for name, T in zip(("over", "wrap"), durations, strict=True):
         _phase(prob, name, T, dt, model, var)
     _goal(prob, model, var)
-    guess = scripted_guess(prob, model, belt)
-    return TaskProblem(prob, guess, _signals(prob, model), solve_options(max_iter))
+    initial = GUESSES[guess](prob, model, belt)
+    return TaskProblem(prob, initial, _signals(prob, model), solve_options(max_iter))
 
 
-def plan(scenario: Scenario, model: BeltModel, max_iter: int = 400) -> Plan:
-    """Build and solve the routing (homotopy from the scripted guess); metadata for replay.
+def plan(
+    scenario: Scenario, model: BeltModel, max_iter: int = 400, guess: str = "geometry"
+) -> Plan:
+    """Build and solve the routing (homotopy from the initial guess); metadata for replay.
 
     Args:
         scenario: The scenario.
         model: ``load_model(scenario)``.
         max_iter: Ipopt iterations per homotopy step.
+        guess: How the initial guess is made (``"geometry"`` or ``"mujoco_trace"``).
 
     Returns:
         The plan, ``meta`` holding the layout, keypoint model, keypoint and grasp vertices.
@@ -317,11 +339,12 @@ def plan(scenario: Scenario, model: BeltModel, max_iter: int = 400) -> Plan:
     Raises:
         InfeasibleError: The layout is out of the belt's reach (before any solve).
     """
-    task = build(scenario, model, max_iter=max_iter)
+    task = build(scenario, model, max_iter=max_iter, guess=guess)
     belt = keypoint_belt(model)
     result = task.solve()
     result.meta.update(
         task="belt_drive",
+        guess=guess,
         layout=scenario.to_dict(),
         keypoint_params=model.keypoints.to_dict(),
         keypoint_vertices=belt.vertices,

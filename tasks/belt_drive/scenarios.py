@@ -15,7 +15,8 @@ class Scenario:
     """Geometry and physics of a two-pulley belt drive on a table (the scene generator's input).
 
     Pulley 1 stands at the origin on a driven hinge; pulley 2 on a passive hinge carried by a
-    tensioner slide along +x whose retracted stop is at ``(x2, y2)``. The belt is a closed 1D
+    tensioner slide along the line of centres (away from pulley 1) whose retracted stop is at
+    ``(x2, y2)``. The belt is a closed 1D
     flexcomp ring of ``n_vertices`` spheres lying on the table around pulley 1. The scene
     (:func:`tasks.belt_drive.scene.scene_xml`) is generated from these numbers; the planner and
     the checks read them back from the compiled MuJoCo model (:func:`tasks.belt_drive.load_model`).
@@ -74,6 +75,33 @@ class Scenario:
         gap = self.flange_extra + 0.004
         return np.array([-(self.ring_radius - self.r1 - self.vertex_radius - gap), 0.0])
 
+    @property
+    def belt_length(self) -> float:
+        """Rest length of the belt: perimeter of the initial vertex polygon [m]."""
+        return self.n_vertices * self.spacing
+
+    @property
+    def slide_axis(self) -> np.ndarray:
+        """Unit direction of the tensioner slide in the table plane (pulley 1 to pulley 2)."""
+        d = np.array([self.x2, self.y2], dtype=float)
+        return d / np.linalg.norm(d)
+
+    @property
+    def center_distance(self) -> float:
+        """Distance of the pulley axes with the tensioner retracted [m]."""
+        return math.hypot(self.x2, self.y2)
+
+    def open_length(self, extension: float = 0.0) -> float:
+        """Length of the taut belt centre line round both pulleys, the slide extended [m].
+
+        The centre line runs at r + vertex_radius on each pulley (tangent lines and arcs).
+
+        Args:
+            extension: Tensioner extension beyond the retracted stop [m].
+        """
+        rv = self.vertex_radius
+        return open_belt_length(self.center_distance + extension, self.r1 + rv, self.r2 + rv)
+
     def validate(self) -> None:
         """Raise ProblemError if the numbers cannot make a scene."""
         positive = ("r1", "r2", "pulley_height", "spacing", "vertex_radius", "belt_mass")
@@ -90,13 +118,117 @@ class Scenario:
         clearance = math.hypot(self.x2, self.y2) - (self.r1 + self.r2 + 2 * self.flange_extra)
         if clearance <= 0:
             raise ProblemError(f"belt layout {self.name!r}: pulleys overlap")
+        ring = np.hypot(*(np.array([self.x2, self.y2]) - self.ring_center)) - self.ring_radius
+        if ring < self.r2 + self.flange_extra + 2 * self.vertex_radius:
+            raise ProblemError(
+                f"belt layout {self.name!r}: the belt's initial ring around pulley 1 "
+                f"(radius {self.ring_radius:.3f} m) reaches pulley 2"
+            )
 
     def to_dict(self) -> dict:
         """All fields as a JSON-friendly dict."""
         return asdict(self)
 
 
+def open_belt_length(distance: float, ra: float, rb: float) -> float:
+    """Length of an open belt (tangent lines and arcs) round two circles [m].
+
+    Args:
+        distance: Centre distance [m].
+        ra: Radius of the first circle [m].
+        rb: Radius of the second circle [m].
+    """
+    if distance <= abs(ra - rb):
+        return 2.0 * math.pi * max(ra, rb)
+    beta = math.asin((ra - rb) / distance)
+    return 2.0 * distance * math.cos(beta) + math.pi * (ra + rb) + 2.0 * beta * (ra - rb)
+
+
 NOMINAL = Scenario()
+
+#: Target rest distance of neighbouring vertices of a generated belt [m] (the nominal's).
+TARGET_SPACING = NOMINAL.spacing
+#: Belt mass per length [kg/m] (the nominal's).
+MASS_PER_LENGTH = NOMINAL.belt_mass / NOMINAL.belt_length
+#: The vertex count of a generated belt is a multiple of this (the keypoint grid needs it).
+VERTEX_MULTIPLE = 10
+
+
+def default_belt_length(x2: float, y2: float, r1: float, r2: float) -> float:
+    """The belt a user would buy for a drive: taut with the tensioner at mid-travel [m]."""
+    base = replace(NOMINAL, x2=x2, y2=y2, r1=r1, r2=r2)
+    return base.open_length(0.5 * base.tensioner_travel)
+
+
+def belt_span(scenario: Scenario) -> tuple[float, float]:
+    """Shortest and longest belt [m] the drive can tension (slide retracted / fully out)."""
+    return scenario.open_length(0.0), scenario.open_length(scenario.tensioner_travel)
+
+
+def layout(
+    x2: float,
+    y2: float,
+    r1: float,
+    r2: float,
+    belt_length: float | None = None,
+    name: str | None = None,
+) -> Scenario:
+    """A layout from its numbers: pulley 2's retracted position, both radii, the belt length.
+
+    The belt gets a multiple of VERTEX_MULTIPLE vertices at (about) TARGET_SPACING apart, never
+    closer, and the nominal belt's mass per length.
+
+    Args:
+        x2: Retracted position of pulley 2 along x [m].
+        y2: Position of pulley 2 along y [m].
+        r1: Radius of pulley 1 [m].
+        r2: Radius of pulley 2 [m].
+        belt_length: Belt rest length [m] (default :func:`default_belt_length`).
+        name: Layout name (default from the numbers).
+
+    Raises:
+        ProblemError: The pulleys overlap, or the belt is too long or too short for the drive
+            (the message names the lengths it could be).
+    """
+    vals = {"x2": x2, "y2": y2, "r1": r1, "r2": r2}
+    if not all(math.isfinite(v) for v in vals.values()):
+        raise ProblemError(f"belt layout: non-finite numbers {vals}")
+    if belt_length is None:
+        belt_length = default_belt_length(x2, y2, r1, r2)
+    if not (math.isfinite(belt_length) and belt_length > 0):
+        raise ProblemError(f"belt layout: belt length must be > 0 [m], got {belt_length}")
+    if name is None:
+        name = f"x{x2:.3f}_y{y2:.3f}_r{r1:.3f}_{r2:.3f}_L{belt_length:.3f}"
+    n = VERTEX_MULTIPLE * max(2, int(belt_length / TARGET_SPACING / VERTEX_MULTIPLE))
+    scen = replace(NOMINAL, name=name, x2=float(x2), y2=float(y2), r1=float(r1), r2=float(r2),
+                   n_vertices=n, spacing=belt_length / n,
+                   belt_mass=MASS_PER_LENGTH * belt_length)  # fmt: skip
+    check_span(scen)
+    scen.validate()
+    return scen
+
+
+def check_span(scenario: Scenario) -> None:
+    """Raise ProblemError unless the tensioner can take up the belt's slack.
+
+    Raises:
+        ProblemError: The pulleys overlap, or the belt is shorter than the open belt round the
+            retracted pulleys or longer than round the fully extended ones; the message names
+            the length the drive needs.
+    """
+    s = scenario
+    if s.center_distance <= s.r1 + s.r2 + 2 * s.flange_extra:
+        raise ProblemError(f"belt layout {s.name!r}: pulleys overlap")
+    lo, hi = belt_span(s)
+    mid = s.open_length(0.5 * s.tensioner_travel)
+    have = s.belt_length
+    if not lo <= have <= hi:
+        what = "too long" if have > hi else "too short"
+        raise ProblemError(
+            f"belt layout {s.name!r}: a {have:.3f} m belt is {what} for this drive: it needs "
+            f"{lo:.3f}-{hi:.3f} m (tensioner travel {s.tensioner_travel} m), "
+            f"{mid:.3f} m with the tensioner at mid-travel"
+        )
 
 #: The built-in layouts: nominal, pulley 2 moved -2 cm / +2 cm, and one out of the belt's reach.
 SCENARIOS: dict[str, Scenario] = {

@@ -52,6 +52,12 @@ def _header(lay: Scenario) -> str:
 """
 
 
+def _axis(lay: Scenario) -> str:
+    """The tensioner slide's axis (the line of centres) as MJCF text ("1 0 0" along x)."""
+    ax, ay = lay.slide_axis
+    return "1 0 0" if ay == 0 and ax > 0 else f"{ax:.9f} {ay:.9f} 0"
+
+
 def _pulleys(lay: Scenario) -> str:
     """Table, driven pulley 1 and pulley 2 on its tensioner slide."""
     return f"""  <light pos="0 0 1" dir="0 0 -1"/>
@@ -62,7 +68,7 @@ def _pulleys(lay: Scenario) -> str:
     <joint name="pulley1_hinge" type="hinge" axis="0 0 1" damping="0.001"/>
 {_pulley_body("pulley1", lay.r1, lay)}  </body>
   <body name="tensioner" pos="{lay.x2} {lay.y2} {TABLE_Z}">
-    <joint name="tensioner_slide" type="slide" axis="1 0 0" range="0 {lay.tensioner_travel}"
+    <joint name="tensioner_slide" type="slide" axis="{_axis(lay)}" range="0 {lay.tensioner_travel}"
            damping="2"/>
     <geom name="carriage" type="box" size="0.01 0.01 0.002" pos="0 0 -0.003" mass="0.2"
           contype="0" conaffinity="0" rgba="0.3 0.3 0.3 1"/>
