@@ -19,7 +19,11 @@ from toolkit.robot.from_mujoco import build_geometry, build_model
 from toolkit.robot.mjcf import compile_spec, load_spec, refuse_unsupported
 from toolkit.robot.mujoco_check import compare_with_mujoco
 from toolkit.robot.rbd import RigidBodyTree
-from toolkit.robot.validate import check_mujoco_numbers, check_pinocchio_numbers
+from toolkit.robot.validate import (
+    check_element_numbers,
+    check_mujoco_numbers,
+    check_pinocchio_numbers,
+)
 
 Array = np.ndarray | ca.SX | ca.MX
 
@@ -162,6 +166,11 @@ class Robot:
         if not path.is_file():
             raise ModelError(f"URDF file not found: {path}")
         dirs = [str(Path(d)) for d in package_dirs]
+        try:
+            root = ET.parse(path).getroot()
+        except ET.ParseError as exc:
+            raise ModelError(f"URDF {path} is not valid XML: {exc}") from exc
+        check_element_numbers(root, f"URDF {path}")  # urdfdom replaces NaN by a default
         if geometry:
             _check_meshes(path, dirs)
         try:

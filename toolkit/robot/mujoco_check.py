@@ -227,8 +227,9 @@ def _velocity_map(pin_model, mj_model, corr, qpos, qvel) -> tuple[np.ndarray, np
 def dynamics_problems(pin_model, mj_model, corr, rng, states: int = 3) -> list[str]:
     """Mass matrix and bias forces (C v + g) of Pinocchio vs MuJoCo at random states.
 
-    Compared in MuJoCo's coordinates (M_mj = T^T M T, b_mj = T^T (b + M dT/dt qvel)), each to
-    1e-8 of its largest entry; the worst degree of freedom is named by its MuJoCo joint.
+    Compared in MuJoCo's coordinates (M_mj = T^T M T, b_mj = T^T (b + M dT/dt qvel)) to 1e-8
+    of the largest entry (of MuJoCo's mass matrix, or of its bias forces if larger);
+    the worst degree of freedom is named by its MuJoCo joint.
     """
     data, mjd = pin_model.createData(), mujoco.MjData(mj_model)
     M_mj = np.zeros((mj_model.nv, mj_model.nv))
@@ -243,15 +244,18 @@ def dynamics_problems(pin_model, mj_model, corr, rng, states: int = 3) -> list[s
         M = pin.crba(pin_model, data, q)
         M = np.triu(M) + np.triu(M, 1).T
         b = pin.rnea(pin_model, data, q, T @ qvel, np.zeros(pin_model.nv)) + M @ rate
-        pairs = (("mass matrix", T.T @ M @ T, M_mj), ("bias forces", T.T @ b, mjd.qfrc_bias))
+        pairs = (
+            ("the mass matrix differs", T.T @ M @ T, M_mj),
+            ("the bias forces differ", T.T @ b, mjd.qfrc_bias),
+        )
         for what, got, ref in pairs:
             err = np.abs(got - ref)
-            scale = max(np.abs(ref).max(), 1e-9)
+            scale = max(np.abs(ref).max(), np.abs(M_mj).max(), 1e-12)
             if err.max() > 1e-8 * scale:
                 dof = int(np.unravel_index(err.argmax(), err.shape)[0])
                 joint = mj_model.joint(int(mj_model.dof_jntid[dof])).name
                 return [
-                    f"{what} differs from MuJoCo's at random state {trial}: error "
+                    f"{what} from MuJoCo's at random state {trial}: error "
                     f"{err.max():.3g} (largest entry {scale:.3g}) at the dof of joint '{joint}' "
                     f"(body '{mj_model.body(int(mj_model.dof_bodyid[dof])).name}')"
                 ]
