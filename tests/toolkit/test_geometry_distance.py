@@ -1,6 +1,10 @@
 """Signed distances through Coal: casadi callbacks, gradients and Hessians, robot links."""
 
+import importlib.metadata
+from pathlib import Path
+
 import casadi as ca
+import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -253,3 +257,72 @@ def test_disk_passes_the_square_with_the_coal_signed_distance_callback(passage):
     plan = solve(prob, guess={"pos": passage.guess_path()})
     np.testing.assert_allclose(q, plan.x("pos"), atol=1e-4)
     assert float(sol["f"]) == pytest.approx(plan.stats["objective"], rel=1e-5)
+
+
+# ----------------------------------------------------------------------------- model geometry
+
+
+def _mujoco_distance(m, d, g1: int, g2: int) -> float:
+    return mujoco.mj_geomDistance(m, d, g1, g2, 10.0, np.zeros(6))
+
+
+def test_panda_link_hulls_and_finger_boxes_from_the_model_match_mujoco_geom_distances():
+    """Coal bodies from the panda scene's own collision geoms vs mj_geomDistance, at random
+    joint poses with a free block placed near a link (separated and penetrating)."""
+    from toolkit.robot.model import Robot
+    from toolkit.robot.urdf_scene import urdf_to_mujoco
+
+    share = Path(
+        importlib.metadata.distribution("example-robot-data").locate_file("cmeel.prefix/share")
+    )
+    urdf = share / "example-robot-data/robots/panda_description/urdf/panda.urdf"
+    scene = urdf_to_mujoco(
+        urdf, [share], lock_joints=["panda_finger_joint1", "panda_finger_joint2"]
+    )
+    scene.add_box("block", [0.08, 0.12, 0.2], [0.5, 0.0, 0.3], mass=1.0)
+    robot = Robot.from_mjcf(scene.spec)
+    m, d = robot.mj_model, mujoco.MjData(robot.mj_model)
+    bodies = {b.name: b for b in bodies_from_robot(robot)}
+    block = bodies.pop("block")
+    assert {type(b.shape).__name__ for b in bodies.values()} == {"Convex", "Box"}
+    rng, gaps = np.random.default_rng(5), []
+    for k in range(6):
+        qpos = m.qpos0.copy()
+        qpos[:7] = rng.uniform(m.jnt_range[:7, 0], m.jnt_range[:7, 1])
+        d.qpos[:] = qpos
+        mujoco.mj_kinematics(m, d)
+        near = m.geom(sorted(bodies)[1 + k]).id  # a different link each time
+        qpos[7:10] = d.geom_xpos[near] + rng.uniform(-0.08, 0.08, 3)
+        quat = rng.normal(size=4)
+        qpos[10:14] = quat / np.linalg.norm(quat)
+        d.qpos[:] = qpos
+        mujoco.mj_kinematics(m, d)
+        q = robot.q_from_qpos(qpos)
+        p2, R2 = block.pose_numeric(q)
+        for name, body in bodies.items():
+            p1, R1 = body.pose_numeric(q)
+            ours = query(body.shape, p1, R1, block.shape, p2, R2).distance
+            theirs = _mujoco_distance(m, d, m.geom(name).id, m.geom("block").id)
+            assert ours == pytest.approx(theirs, abs=1e-6), (k, name)
+            gaps.append(ours)
+    assert min(gaps) < 0 < max(gaps)  # both penetrating and separated pairs were compared
+
+
+def test_capsules_and_the_floor_half_space_of_an_mjcf_robot_match_mujoco_geom_distances(arm3):
+    m, d = arm3.mj_model, mujoco.MjData(arm3.mj_model)
+    bodies = {b.name: b for b in bodies_from_robot(arm3)}
+    floor = bodies.pop("floor")
+    assert type(floor.shape).__name__ == "Halfspace"
+    rng = np.random.default_rng(1)
+    for _ in range(4):
+        q = rng.uniform(-2, 2, 3)
+        d.qpos[:] = q
+        mujoco.mj_kinematics(m, d)
+        for name in ("link1", "link2", "link3"):
+            for other in ("link3", "floor") if name != "link3" else ("floor",):
+                b2 = floor if other == "floor" else bodies[other]
+                p1, R1 = bodies[name].pose_numeric(q)
+                p2, R2 = b2.pose_numeric(q)
+                ours = query(bodies[name].shape, p1, R1, b2.shape, p2, R2).distance
+                theirs = _mujoco_distance(m, d, m.geom(name).id, m.geom(other).id)
+                assert ours == pytest.approx(theirs, abs=1e-9), (name, other)

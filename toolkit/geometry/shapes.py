@@ -311,6 +311,11 @@ def _coal_shape(geometry) -> coal.CollisionGeometry:
 def bodies_from_robot(robot, names: Sequence[str] | None = None) -> list[CollisionBody]:
     """Collision bodies from ``robot.collision_model`` (Pinocchio GeometryModel).
 
+    For a robot from ``Robot.from_mjcf`` the collision model holds every MuJoCo geom with
+    nonzero contype or conaffinity, named as in MuJoCo (unnamed: ``<body>_geom<k>``): spheres,
+    capsules, cylinders, boxes, ellipsoids, planes (half-spaces z <= 0) and meshes as their
+    convex hulls, as MuJoCo collides them; world geoms get constant poses.
+
     Each geometry's pose is its parent frame's placement (``robot.frame_position`` /
     ``robot.frame_rotation``, casadi in q) composed with the geometry's placement relative to
     that frame. Meshes become their convex hulls (through trimesh).

@@ -27,7 +27,8 @@ def load_spec(
 
     Includes, default classes, childclass, meshdir/assetdir, frames, replicate, angle units,
     eulerseq, fromto and autolimits are resolved by MuJoCo. Unnamed bodies and joints get
-    names (``body<k>``, ``<body>_joint<k>``) so that both models agree on them.
+    names (``body<k>``, ``<body>_joint<k>``), unnamed geoms ``<body>_geom<k>``, so that both
+    models agree on them.
 
     Returns:
         The spec, a description of the source for messages, and the file path (or None).
@@ -69,7 +70,7 @@ def compile_spec(spec: mujoco.MjSpec, what: str) -> mujoco.MjModel:
 
 
 def _name_unnamed(spec: mujoco.MjSpec) -> None:
-    used = {e.name for e in list(spec.bodies) + list(spec.joints) if e.name}
+    used = {e.name for e in list(spec.bodies) + list(spec.joints) + list(spec.geoms) if e.name}
 
     def fresh(base: str) -> str:
         k, name = 0, base
@@ -89,6 +90,13 @@ def _name_unnamed(spec: mujoco.MjSpec) -> None:
             k = counts.get(owner, 0)
             counts[owner] = k + 1
             joint.name = fresh(f"{owner}_joint{k}")
+    counts = {}
+    for geom in spec.geoms:
+        if not geom.name:
+            owner = geom.parent.name
+            k = counts.get(owner, 0)
+            counts[owner] = k + 1
+            geom.name = fresh(f"{owner}_geom{k}")
 
 
 def _names(m: mujoco.MjModel, obj: mujoco.mjtObj, ids) -> list[str]:
