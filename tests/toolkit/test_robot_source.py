@@ -1,13 +1,12 @@
-"""MJCF text preparation: the normalised and the Pinocchio texts compile to the same physics."""
+"""MJCF text preparation: the normalised text compiles to the same physics, paths resolve."""
 
 import mujoco
 import numpy as np
 import pytest
 
 from toolkit.errors import ModelError
-from toolkit.robot.source import FRAME_PREFIX, ROOT_NAME, load_source, pinocchio_text
+from toolkit.robot.source import load_source
 
-# no free joint: MuJoCo refuses one below the root body that the Pinocchio text adds
 UNNAMED = """
 <mujoco><compiler angle="degree"/><option gravity="0 0 -9.81"/><worldbody>
   <body pos="0 0 0.5" euler="0 10 0"><joint axis="0 1 0"/>
@@ -46,21 +45,6 @@ def test_unnamed_bodies_and_joints_get_unique_names_and_the_same_physics():
     assert all(mujoco.mj_id2name(m1, mujoco.mjtObj.mjOBJ_BODY, b) for b in range(1, m1.nbody))
     for field in ("body_mass", "body_pos", "body_quat", "body_inertia", "jnt_axis", "qpos0"):
         np.testing.assert_array_equal(getattr(m1, field), getattr(m0, field), err_msg=field)
-
-
-def test_the_pinocchio_text_wraps_top_level_bodies_and_turns_frames_into_bodies():
-    src = load_source(UNNAMED)
-    text = pinocchio_text(src.xml)
-    qpos = mujoco.MjModel.from_xml_string(src.xml).qpos0.copy()
-    qpos[:3] = [0.4, -0.3, 0.2]
-    qpos[3:] = [0.5, 0.5, 0.5, 0.5]  # the ball joint's quaternion
-    before, _ = world_poses(src.xml, qpos)
-    after, m = world_poses(text, qpos)
-    assert ROOT_NAME in after and any(n.startswith(FRAME_PREFIX) for n in after)
-    for name, pose in before.items():
-        np.testing.assert_allclose(after[name], pose, atol=1e-12, err_msg=name)
-    top = [b for b in range(1, m.nbody) if m.body_parentid[b] == 0]
-    assert [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b) for b in top] == [ROOT_NAME]
 
 
 def test_asset_paths_of_a_string_resolve_against_its_base_dir_from_anywhere(tmp_path, monkeypatch):

@@ -13,7 +13,7 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
-from toolkit.errors import FrameError, ModelError, ShapeError
+from toolkit.errors import FrameError, GeometryError, ModelError, ShapeError
 from toolkit.robot import coordinates
 from toolkit.robot.from_mujoco import build_geometry, build_model
 from toolkit.robot.mjcf import compile_spec, load_spec, refuse_unsupported
@@ -123,7 +123,7 @@ class Robot:
                 skip = (1, 8) if "hfield" in ignore else ()
                 collision = build_geometry(mj_model, where, True, skip)
                 visual = build_geometry(mj_model, where, False, skip)
-        except ModelError as exc:
+        except (ModelError, GeometryError) as exc:
             raise ModelError(f"{what}: {exc}") from exc
         except (RuntimeError, ValueError) as exc:
             raise ModelError(f"{what}: building the Pinocchio model failed: {exc}") from exc

@@ -1,4 +1,4 @@
-"""Consistency of a Pinocchio model with MuJoCo's compiled model of the same MJCF, and repair."""
+"""Consistency of a Pinocchio model with MuJoCo's compiled model: bodies, inertias, M, bias."""
 
 from __future__ import annotations
 
@@ -287,36 +287,3 @@ def _joint_parameter_problems(pin_model, mj_model, corr) -> list[str]:
             elif np.isfinite(lo) or np.isfinite(hi):
                 out.append(f"joint '{name}': limits [{lo}, {hi}] but unlimited in MuJoCo")
     return out
-
-
-def repair_from_mujoco(pin_model: pin.Model, mj_model: mujoco.MjModel) -> list[str]:
-    """Copy inertias, joint limits, damping, armature and gravity from MuJoCo into pin_model.
-
-    Only what can be copied is repaired: structural problems (missing bodies, other joint types)
-    are left for compare_with_mujoco to report.
-
-    Returns:
-        What was changed, one line per kind of change.
-    """
-    corr = match(pin_model, mj_model)
-    done = []
-    if np.abs(pin_model.gravity.linear - mj_model.opt.gravity).max() > 0:
-        pin_model.gravity = pin.Motion(np.r_[mj_model.opt.gravity, np.zeros(3)])
-        done.append("gravity")
-    if corr.problems:
-        return done
-    for jid, inertia in mujoco_inertias(pin_model, mj_model, corr).items():
-        pin_model.inertias[jid] = inertia
-    done.append("inertias")
-    for parts in corr.joint_parts.values():
-        for mj_j, spec in parts:
-            dof = int(mj_model.jnt_dofadr[mj_j])
-            sl_v, sl_d = slice(spec.iv, spec.iv + spec.nv), slice(dof, dof + spec.nv)
-            pin_model.damping[sl_v] = mj_model.dof_damping[sl_d]
-            pin_model.armature[sl_v] = mj_model.dof_armature[sl_d]
-            if spec.kind == "screw":
-                lim = mj_model.jnt_range[mj_j] if mj_model.jnt_limited[mj_j] else (-np.inf, np.inf)
-                pin_model.lowerPositionLimit[spec.iq] = lim[0]
-                pin_model.upperPositionLimit[spec.iq] = lim[1]
-    done.append("joint limits, damping and armature")
-    return done

@@ -1,19 +1,13 @@
-"""MJCF text preparation for Pinocchio's parser: names, absolute asset paths, root wrap, frames."""
+"""MJCF text preparation for MuJoCo's parser: unique names and absolute asset and include paths."""
 
 from __future__ import annotations
 
 import os
-import tempfile
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
 from toolkit.errors import ModelError
-
-#: Name of the jointless body that the repair wraps around all top-level bodies.
-ROOT_NAME = "__root__"
-#: Prefix of the jointless bodies that replace <frame> elements in the repaired text.
-FRAME_PREFIX = "__frame_"
 
 
 @dataclass
@@ -112,40 +106,3 @@ def load_source(source: str | os.PathLike, base_dir: str | os.PathLike | None = 
     _absolutize(root, base.resolve())
     _name_everything(root)
     return MjcfSource(ET.tostring(root, encoding="unicode"), base.resolve(), path)
-
-
-def pinocchio_text(xml: str) -> str:
-    """The text Pinocchio parses completely: frames become jointless bodies, one root body.
-
-    Pinocchio's parser keeps only the first top-level body and drops bodies inside <frame>.
-    A <frame> takes the same placement attributes as a <body> (pos, quat, euler, axisangle,
-    xyaxes, zaxis, childclass), so replacing it by a jointless body does not change the physics;
-    neither does wrapping all top-level bodies into one jointless body at the origin (done even
-    for a single top-level body: Pinocchio ignores the pos/quat of a jointless top-level body).
-    """
-    root = _parse(xml, "the MJCF text")
-    world = root.find("worldbody")
-    if world is None:
-        return xml
-    k = 0
-    for frame in list(world.iter("frame")):
-        frame.tag = "body"
-        name = frame.attrib.pop("name", None)
-        frame.set("name", f"{FRAME_PREFIX}{name or k}")
-        k += 1
-    bodies = [e for e in world if e.tag == "body"]
-    if bodies:  # always: Pinocchio also drops the placement of a jointless top-level body
-        wrapper = ET.Element("body", {"name": ROOT_NAME})
-        world.insert(list(world).index(bodies[0]), wrapper)
-        for body in bodies:
-            world.remove(body)
-            wrapper.append(body)
-    return ET.tostring(root, encoding="unicode")
-
-
-def write_temp(xml: str) -> tuple[Path, tempfile.TemporaryDirectory]:
-    """Write MJCF text to a fresh temporary directory (Pinocchio's parser needs a file)."""
-    tmp = tempfile.TemporaryDirectory(prefix="toolkit_mjcf_")
-    path = Path(tmp.name) / "model.xml"
-    path.write_text(xml)
-    return path, tmp
