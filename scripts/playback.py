@@ -1,4 +1,4 @@
-"""Replay a saved pushing plan in MuJoCo and write its playback HTML and report next to it.
+"""Replay a saved pushing plan in MuJoCo; write its playback HTML and replay.json next to it.
 
 Usage: python scripts/playback.py out/pushing/corridor/plan.npz [--out DIR] [--no-sim]
 """

@@ -4,52 +4,82 @@ Usage: python scripts/plan_pushing.py [--scenario corridor] [--goal X Y THETA] .
 By default the plan is executed in MuJoCo twice: open loop (the planned pusher path) and in
 closed loop (re-planning from the simulated slider pose at 10 Hz); `--open-loop` or
 `--closed-loop` run only one of them, `--no-sim` none.
-Writes DIR/{plan.npz, report.json, playback.html, plots.png} (DIR = out/pushing/<scenario>).
+Writes DIR/{plan.npz, report.json, playback.html, plots.png}: DIR = out/pushing/<scenario>
+for a built-in scenario, out/pushing/<scenario>-<what changed> for a variant (e.g.
+corridor-goal_0.4_0.5_0), or --out.
+Exit codes: 0 solved, audit passed (clearance between nodes, residuals, bounds) and the
+closed loop (if run) on target; 1 a valid request not achieved (the last line says why);
+2 bad input (one `error: ...` line on stderr; --debug shows the traceback).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import time
 from dataclasses import replace
 from pathlib import Path
 
-import numpy as np
-
 from tasks.pushing.calibration import Calibration, calibrate
 from tasks.pushing.geometry import FACES, squares
-from tasks.pushing.model import PushingScene, load_model
-from tasks.pushing.outputs import plan_meta, report, write_playback, write_plots
-from tasks.pushing.problem import solve_options
+from tasks.pushing.model import TABLE_GEOM, PushingScene, load_model
+from tasks.pushing.outputs import plan_meta, report, write_playback
+from tasks.pushing.problem import check_feasible, solve_options
+from tasks.pushing.progress import ClosedLoopBar, homotopy_printer
+from tasks.pushing.provenance import command_line, versions
+from tasks.pushing.request import (
+    ArgParser,
+    RequestError,
+    check_args,
+    check_on_table,
+    check_out,
+    check_scenario,
+    reach_reason,
+    request_record,
+    variant_name,
+)
 from tasks.pushing.scenarios import SCENARIOS, Scenario, scenario
 from tasks.pushing.solve import plan as plan_push
+from tasks.pushing.summary import print_summary, verdict
 from tasks.pushing.validate import Validation, run_validation
-from toolkit.errors import ToolkitError
+from toolkit.errors import InfeasibleError, ToolkitError
 from toolkit.fileio import write_json
 
 CALIBRATION_FILE = Path("out/pushing/calibration.json")
+DEFAULTS = {"reformulation": "penalty", "calibration": "scene"}
+"""Options that are not scenario fields, at their defaults (a change names a variant)."""
 
 
 def parse(argv=None) -> argparse.Namespace:
-    """Parse the command line of plan_pushing."""
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    """Parse the command line of plan_pushing (errors: :class:`RequestError`)."""
+    ap = ArgParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", default="corridor", choices=sorted(SCENARIOS))
     ap.add_argument("--goal", nargs=3, type=float, metavar=("X", "Y", "THETA"))
     ap.add_argument(
-        "--obstacle", nargs=3, type=float, action="append", metavar=("X", "Y", "HALF_SIZE"),
+        "--obstacle",
+        nargs=3,
+        type=float,
+        action="append",
+        metavar=("X", "Y", "HALF_SIZE"),
         help="square obstacle (repeatable)",
-    )  # fmt: skip
+    )
     ap.add_argument("--no-obstacles", action="store_true")
     ap.add_argument("--face", choices=FACES, help="pushed face (single-phase scenarios)")
-    ap.add_argument("--N", type=int, help="grid intervals per phase")
+    ap.add_argument("--N", type=int, help="grid intervals per phase (>= 2)")
     ap.add_argument(
-        "--reformulation", default="penalty", choices=["per_pair", "per_step", "penalty"]
+        "--reformulation",
+        default=DEFAULTS["reformulation"],
+        choices=["per_pair", "per_step", "penalty"],
     )
-    ap.add_argument("--calibration", choices=["scene", "fit", "file"], default="scene",
-                    help="planner c, mu: from the scene (default), fitted to MuJoCo now, or "
-                    "from out/pushing/calibration.json")  # fmt: skip
-    ap.add_argument("--out", type=Path)
+    ap.add_argument(
+        "--calibration",
+        choices=["scene", "fit", "file"],
+        default=DEFAULTS["calibration"],
+        help="planner c, mu: from the scene (default), fitted to MuJoCo now, or "
+        "from out/pushing/calibration.json",
+    )
+    ap.add_argument("--out", type=Path, help="output folder (default out/pushing/<variant>)")
     ap.add_argument("--no-sim", action="store_true", help="plan only")
     mode = ap.add_mutually_exclusive_group()
     mode.add_argument("--open-loop", action="store_true", help="MuJoCo replay open loop only")
@@ -58,7 +88,8 @@ def parse(argv=None) -> argparse.Namespace:
         action="store_true",
         help="MuJoCo run in closed loop only (re-planning at 10 Hz)",
     )
-    ap.add_argument("--no-html", action="store_true")
+    ap.add_argument("--no-html", action="store_true", help="do not write playback.html")
+    ap.add_argument("--debug", action="store_true", help="show tracebacks of errors")
     return ap.parse_args(argv)
 
 
@@ -78,17 +109,6 @@ def make_scenario(args: argparse.Namespace) -> Scenario:
     return scenario(args.scenario, **over)
 
 
-def progress(entry: dict) -> None:
-    """Print one homotopy step."""
-    res = entry.get("residual", float("nan"))
-    print(
-        f"  homotopy {entry['step']:2d}/{entry['steps_planned']}: delta={entry['delta']:.0e} "
-        f"{entry['status']:<10s} {entry['iterations']:4d} it  residual={res:.1e}  "
-        f"{entry['time_s']:.2f} s",
-        flush=True,
-    )
-
-
 def _calibration(mode: str) -> Calibration | None:
     """The planner's c and mu: none (the scene's), fitted in MuJoCo now, or from the file."""
     if mode == "fit":
@@ -96,86 +116,190 @@ def _calibration(mode: str) -> Calibration | None:
         cal.save(CALIBRATION_FILE)
         return cal
     if mode == "file":
-        return Calibration.load(CALIBRATION_FILE)
+        try:
+            return Calibration.load(CALIBRATION_FILE)
+        except ToolkitError as exc:
+            raise RequestError(str(exc), "--calibration file") from exc
     return None
 
 
-def print_summary(task: Scenario, plan, rep: dict) -> None:
-    """Print the solve, open-loop and closed-loop lines of a run."""
-    st = plan.stats
-    sim, cl = rep["sim"] or {}, rep["closed_loop"] or {}
-    print(
-        f"{task.name}: {plan.status} in {st.get('solve_time_s', 0):.2f} s, "
-        f"{st.get('iterations')} it, {st.get('homotopy_steps')} homotopy steps"
-    )
-    clear = rep["min_clearance_m"] if rep["min_clearance_m"] is not None else np.nan
-    print(
-        f"residuals: dynamics {st.get('max_dynamics_defect', np.nan):.1e}, complementarity "
-        f"{st.get('max_complementarity_residual', np.nan):.1e}; min clearance "
-        f"{clear:.4f} m"
-    )
-    if sim:
-        print(
-            f"MuJoCo open loop: final error {sim['final_position_error_m'] * 100:.2f} cm / "
-            f"{np.degrees(sim['final_heading_error_rad']):.1f} deg, rms "
-            f"{sim['rms_position_error_m'] * 100:.2f} cm"
-        )
-        print(
-            f"penetration {sim['max_penetration_m'] * 1000:.1f} mm, contact agreement "
-            f"{sim['contact_agreement']:.2f}"
-        )
-    else:
-        print("MuJoCo open loop: not run")
-    if cl:
-        print(
-            f"MuJoCo closed loop: final error {cl['final_position_error_m'] * 100:.2f} cm / "
-            f"{np.degrees(cl['final_heading_error_rad']):.1f} deg, penetration "
-            f"{cl['max_penetration_m'] * 1000:.1f} mm; {cl['replans']} re-plans at "
-            f"{cl['control_rate_hz']:.0f} Hz, median {cl['replan_time_median_s'] * 1e3:.0f} ms, "
-            f"max {cl['replan_time_max_s'] * 1e3:.0f} ms, {cl['fallbacks']} fallbacks"
-        )
-    else:
-        print("MuJoCo closed loop: not run")
+def _note_overwrite(out: Path, request: dict) -> None:
+    """Say so when ``out`` holds the result of a different request (it is then replaced)."""
+    old = out / "report.json"
+    if not old.is_file():
+        return
+    try:
+        before = json.loads(old.read_text()).get("request")
+    except (ToolkitError, OSError, ValueError, AttributeError):
+        before = None
+    if before != request:
+        print(f"note: {out} holds the result of a different request; replacing it", flush=True)
 
 
-def write_outputs(out: Path, plan, task: Scenario, scene, val: Validation, html: bool) -> None:
-    """plots.png and playback.html of a solved plan."""
-    replans = val.controller.rh.records if val.controller is not None else None
-    write_plots(out / "plots.png", plan, task, val.reference, val.open_loop, val.closed_loop,
-                replans)  # fmt: skip
-    if html:
-        write_playback(out / "playback.html", scene, val.reference, val.open_loop,
-                       val.closed_loop)  # fmt: skip
+def prepare(args: argparse.Namespace):
+    """Everything checked before solving: the scenario, its variant name, folder and scene."""
+    check_args(args)
+    task = make_scenario(args)
+    check_scenario(task, SCENARIOS[args.scenario])
+    name = variant_name(args, DEFAULTS)
+    out = args.out or Path("out/pushing") / name
+    scene = load_model(task)
+    check_on_table(task, scene)
+    try:
+        check_feasible(task, scene.params)
+    except InfeasibleError as exc:
+        raise RequestError(str(exc), "--goal / --obstacle") from exc
+    check_out(out)
+    return task, name, out, scene
+
+
+def write_outputs(
+    out: Path, plan, task: Scenario, scene, val: Validation, html: bool, name: str
+) -> list:
+    """plots.png and (unless ``html`` is False) playback.html of a solved plan; their names."""
+    from tasks.pushing.figure import write_plots
+
+    ctrl = val.controller
+    replans = ctrl.rh.records if ctrl is not None else None
+    budget = ctrl.opt.time_budget_s if ctrl is not None else None
+    table = scene.model.geom(TABLE_GEOM).size[:2]
+    write_plots(
+        out / "plots.png",
+        plan,
+        task,
+        scene.params,
+        val.reference,
+        val.open_loop,
+        val.closed_loop,
+        replans,
+        budget,
+        table,
+        val.report.get("audit"),
+        title=f"pusher-slider: {name} ({plan.status})",
+    )
+    if not html:
+        return ["plots.png"]
+    write_playback(
+        out / "playback.html", scene, val.reference, val.open_loop, val.closed_loop, goal=task.goal
+    )
+    return ["plots.png", "playback.html"]
+
+
+def _not_attempted(out: Path, task: Scenario, name: str, args, why: str) -> int:
+    """Write the report of a request that cannot succeed (not solved) and say why."""
+    rep = {
+        "task": "pusher_slider",
+        "scenario": task.name,
+        "variant": name,
+        "status": "out_of_reach",
+        "reason": why,
+        "goal": list(task.goal),
+        "start": list(task.start),
+        "request": request_record(task, args),
+        "command": command_line(args.argv, "plan_pushing"),
+        "versions": versions(),
+    }
+    write_json(out / "report.json", rep)
+    print(f"{name}: not solved, out of reach: {why}")
+    print(f"wrote {out}/report.json")
+    print(f"result: not achieved (out of reach): {why}")
+    return 1
+
+
+def run(args: argparse.Namespace) -> int:
+    """Check, plan, audit, run in MuJoCo, write the outputs; return the exit code."""
+    t_start = time.perf_counter()
+    task, name, out, scene = prepare(args)
+    request = request_record(task, args)
+    cal = _calibration(args.calibration)
+    if cal is not None:
+        task = replace(task, c=cal.c, mu_pusher=cal.mu_pusher)
+    _note_overwrite(out, request)
+    why = reach_reason(task)
+    if why is not None:
+        return _not_attempted(out, task, name, args, why)
+    how = "minimum time" if task.minimize_time else "free duration"
+    print(
+        f"planning {name}: push on {' then '.join(task.faces)}, N = {task.N} per phase, "
+        + (how if task.duration is None else f"{task.duration:g} s"),
+        flush=True,
+    )
+    opts = solve_options(progress=homotopy_printer(), reformulation=args.reformulation)
+    plan = plan_push(task, scene, opts)
+    solver_status = plan.status
+    sim = not args.no_sim
+    bar = ClosedLoopBar()
+    try:
+        val = run_validation(
+            plan,
+            task,
+            scene,
+            open_loop=sim and not args.closed_loop,
+            closed_loop=sim and not args.open_loop,
+            log=lambda line: print(line, flush=True),
+            progress=bar,
+        )
+    finally:
+        bar.close()
+    audit = val.report.get("audit")
+    if audit is not None and not audit["passed"]:
+        plan.status = audit["status"]
+        print(f"audit failed: {audit['reason']}; MuJoCo not run", flush=True)
+    plan.stats["solver_status"] = solver_status
+    plan.meta.update(plan_meta(task, scene.params), variant=name)
+    code, reason = verdict(plan, val.report, solver_status)
+    extra = {
+        "variant": name,
+        "solver_status": solver_status,
+        "verdict": {"exit_code": code, "reason": reason},
+        "request": request,
+        "command": command_line(args.argv, "plan_pushing"),
+        "versions": versions(),
+    }
+    if solver_status != "solved":
+        extra["durations_s"] = None
+    rep = report(plan, task, None if cal is None else cal.__dict__, val.report, extra)
+    files = [plan.save(out / "plan.npz").name]
+    write_json(out / "report.json", rep)
+    files.append("report.json")
+    if val.reference is not None:
+        files += write_outputs(out, plan, task, scene, val, not args.no_html, name)
+    print_summary(name, task, plan, rep, solver_status)
+    print(f"wrote {out}/{{{', '.join(files)}}} in {time.perf_counter() - t_start:.1f} s")
+    print(f"result: {'achieved' if code == 0 else 'not achieved'} ({reason})")
+    return code
 
 
 def main(argv=None) -> int:
-    """Run plan_pushing; return 0 for a solved plan, 1 for a failed solve, 2 for bad input."""
-    args = parse(argv)
-    t_start = time.perf_counter()
+    """Run plan_pushing; exit 0 achieved, 1 valid but not achieved, 2 bad input.
+
+    Errors end in one line ``error: <what> (<where>)`` on stderr (``--debug``: traceback).
+    """
+    argv = sys.argv[1:] if argv is None else list(argv)
     try:
-        task = make_scenario(args)
-        out = args.out or Path("out/pushing") / task.name
-        out.mkdir(parents=True, exist_ok=True)
-        scene = load_model(task)
-        cal = _calibration(args.calibration)
-        if cal is not None:
-            task = replace(task, c=cal.c, mu_pusher=cal.mu_pusher)
-        opts = solve_options(progress=progress, reformulation=args.reformulation)
-        plan = plan_push(task, scene, opts)
-    except ToolkitError as exc:
+        args = parse(argv)
+        args.argv = argv
+        return run(args)
+    except RequestError as exc:
+        if "--debug" in argv:
+            raise
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    plan.meta.update(plan_meta(task, scene.params))
-    plan.save(out / "plan.npz")
-    sim = not args.no_sim
-    val = run_validation(plan, task, scene, open_loop=sim and not args.closed_loop,
-                         closed_loop=sim and not args.open_loop,
-                         log=lambda line: print(line, flush=True))  # fmt: skip
-    rep = report(plan, task, None if cal is None else cal.__dict__, val.report)
-    write_json(out / "report.json", rep)
-    if plan.success:
-        write_outputs(out, plan, task, scene, val, html=not args.no_html)
-    print_summary(task, plan, rep)
-    print(f"wrote {out}/{{plan.npz, report.json, playback.html, plots.png}} in "
-          f"{time.perf_counter() - t_start:.1f} s")  # fmt: skip
-    return 0 if plan.success else 1
+    except (ToolkitError, OSError) as exc:
+        if "--debug" in argv:
+            raise
+        print(f"error: {one_line(exc)}", file=sys.stderr)
+        return 2
+    except Exception as exc:  # a bug, not the user's input: still one line, exit 1
+        if "--debug" in argv:
+            raise
+        print(f"error: internal: {one_line(exc)}; --debug shows the traceback", file=sys.stderr)
+        return 1
+
+
+def one_line(exc: BaseException) -> str:
+    """An exception as one line: its message and, for files, which file."""
+    if isinstance(exc, OSError) and exc.filename is not None:
+        return f"{exc.strerror or exc} ({exc.filename})"
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    return f"{text} ({type(exc).__name__})"

@@ -10,6 +10,7 @@ over its time budget it keeps following the previous plan (a "fallback").
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -96,6 +97,7 @@ class PushMPC:
         params: slider parameters of the planner's model.
         nominal: the nominal plan of ``task`` (the first reference and warm start).
         options: controller settings.
+        on_tick: called at every control tick with (simulated time [s], :meth:`summary`).
     """
 
     def __init__(
@@ -104,8 +106,10 @@ class PushMPC:
         params: SliderParams,
         nominal: Plan,
         options: ClosedLoopOptions | None = None,
+        on_tick: Callable[[float, dict], None] | None = None,
     ):
         self.task, self.params = task, params
+        self.on_tick = on_tick
         self.opt = options or ClosedLoopOptions()
         self.nominal_duration = nominal.duration
         self.stages = [self._stage_task(i) for i in range(len(task.faces))]
@@ -214,6 +218,12 @@ class PushMPC:
 
     def __call__(self, st: SimState) -> PusherCommand:
         """Pusher command at a control tick (re-planning when due)."""
+        cmd = self._command(st)
+        if self.on_tick is not None:
+            self.on_tick(st.t, self.summary())
+        return cmd
+
+    def _command(self, st: SimState) -> PusherCommand:
         t = st.t
         if not self._primed:
             # one untimed solve on the re-planning grid before the loop starts
@@ -248,6 +258,7 @@ def run_closed_loop(
     nominal: Plan,
     options: ClosedLoopOptions | None = None,
     params: SliderParams | None = None,
+    progress: Callable[[float, float, dict], None] | None = None,
 ) -> tuple[Rollout, dict, PushMPC]:
     """Roll the push out in MuJoCo under the re-planning controller.
 
@@ -257,6 +268,8 @@ def run_closed_loop(
         nominal: the nominal plan of the task.
         options: controller settings.
         params: the planner's slider parameters (default: the scene's).
+        progress: called at every control tick with (simulated time [s], the rollout's
+            length [s], the re-plan summary: replans, fallbacks, ...).
 
     Returns:
         The rollout, the report (the fields of the open-loop ``sim`` report against the nominal
@@ -265,11 +278,13 @@ def run_closed_loop(
     """
     params = params or scene.params
     opt = options or ClosedLoopOptions()
-    ctrl = PushMPC(task, params, nominal, opt)
     ref = pusher_reference(nominal, task, params)
+    length = ref.duration + opt.settle_s
+    tick = None if progress is None else (lambda t, summ: progress(t, length, summ))
+    ctrl = PushMPC(task, params, nominal, opt, on_tick=tick)
     sim = PushingSim(scene)
     sim.reset(ref.slider_pose[0], ref.pusher_xy[0])
-    rollout = sim.rollout(ctrl, ref.duration + opt.settle_s, control_period=opt.control_period)
+    rollout = sim.rollout(ctrl, length, control_period=opt.control_period)
     report = replay_report(ref, rollout)
     report.update(ctrl.summary())
     report["control_rate_hz"] = 1.0 / opt.replan_period

@@ -1,4 +1,4 @@
-"""Outputs of a pushing run: plan metadata, report, meshcat playback HTML, matplotlib plots."""
+"""Outputs of a pushing run: plan metadata, report, meshcat playback HTML (plots: figure.py)."""
 
 from __future__ import annotations
 
@@ -13,6 +13,26 @@ from tasks.pushing.scenarios import Scenario
 from tasks.pushing.sim import Rollout
 from toolkit.plan import Plan
 
+#: Colours (RGB in [0, 1]) of the plan and the MuJoCo runs, in the playback and plots.png.
+COLORS = {
+    "plan": (0.58, 0.40, 0.74),
+    "open loop": (1.0, 0.5, 0.05),
+    "closed loop": (0.17, 0.63, 0.17),
+    "goal": (0.85, 0.65, 0.0),
+}
+
+
+def footprint(pose, half_x: float, half_y: float) -> np.ndarray:
+    """Corners (4, 2) [m] of the slider's rectangle at a planar pose (x, y, theta)."""
+    c, s = np.cos(pose[2]), np.sin(pose[2])
+    local = np.array([[half_x, half_y], [-half_x, half_y], [-half_x, -half_y], [half_x, -half_y]])
+    return np.asarray(pose[:2]) + local @ np.array([[c, s], [-s, c]])
+
+
+def thin(n: int, step: int) -> np.ndarray:
+    """Indices 0, step, 2 step, ... and always the last of n samples (n >= 1)."""
+    return np.unique(np.r_[np.arange(0, n, step), n - 1])
+
 
 def write_playback(
     path: Path,
@@ -20,77 +40,66 @@ def write_playback(
     ref: PushReference,
     rollout: Rollout | None,
     closed: Rollout | None = None,
+    goal=None,
 ):
-    """Write the MuJoCo rollouts and the plan (translucent ghost) to one HTML file.
+    """Write the MuJoCo rollouts and the plan (translucent ghosts) to one HTML file.
 
     The closed-loop rollout, if any, moves the opaque scene; the plan and the open-loop
-    rollout are ghosts (without a closed loop the open-loop rollout is the opaque one).
+    rollout are ghosts (without a closed loop the open-loop rollout is the opaque one). Each
+    has its colour in a key over the view, with the goal footprint and the planned path.
     """
     from toolkit.viz.animate import BodyTrajectory, Marker, write_animation_html
 
     z_pusher = float(scene.model.body("pusher").pos[2])
-    plan = BodyTrajectory.from_planar(
-        ref.t, {"slider": ref.slider_pose, "pusher": ref.pusher_xy},
-        {"slider": 0.0, "pusher": z_pusher}, name="plan",
-    )  # fmt: skip
 
-    def as_traj(ro: Rollout, name: str) -> BodyTrajectory:
-        return BodyTrajectory.from_planar(
-            ro.t, {"slider": ro.slider_pose, "pusher": ro.pusher_xy},
-            {"slider": 0.0, "pusher": z_pusher}, name=name,
-        )  # fmt: skip
+    def as_traj(t, pose, pusher, name: str) -> BodyTrajectory:
+        poses = {"slider": pose} if pusher is None else {"slider": pose, "pusher": pusher}
+        return BodyTrajectory.from_planar(t, poses, {"slider": 0.0, "pusher": z_pusher}, name=name)
 
-    trajs = [plan]
-    if rollout is not None:
-        trajs = [as_traj(rollout, "mujoco_open_loop"), plan]
-    if closed is not None:
-        trajs = [as_traj(closed, "mujoco_closed_loop"), *trajs]
-    path_line = Marker("planned_path", np.column_stack([ref.slider_pose[:, :2],
-                       np.full(len(ref.t), 0.001)])[::5], kind="line", radius=0.002,
-                       color=(0.2, 0.6, 0.2))  # fmt: skip
-    return write_animation_html(path, scene.to_xml(), trajs, [path_line])
-
-
-def write_plots(
-    path: Path,
-    plan,
-    task: Scenario,
-    ref: PushReference,
-    rollout: Rollout | None,
-    closed: Rollout | None = None,
-    replans=None,
-):
-    """Plot slider pose (plan, MuJoCo open/closed loop), contact point, forces and residuals.
-
-    Also the slip rates, the homotopy residuals and, with a closed loop, the re-plan times.
-    """
-    from toolkit.viz.plots import plot_time_series
-
-    t = plan.t()
-    x = plan.x("x")
-    series = {}
-    for i, lab in enumerate(("x [m]", "y [m]", "theta [rad]")):
-        curves = {"plan": (t, x[:, i])}
-        if rollout is not None:
-            curves["MuJoCo open loop"] = (rollout.t, rollout.slider_pose[:, i])
-        if closed is not None:
-            curves["MuJoCo closed loop"] = (closed.t, closed.slider_pose[:, i])
-        series[lab] = curves
-    series["contact point s [m]"] = {f: (t, x[:, 3 + i]) for i, f in
-                                     enumerate(dict.fromkeys(task.faces))}  # fmt: skip
-    ti = plan.t_intervals()
-    series["force [N]"] = {"f_n": (ti, plan.u("fn")[:, 0]), "f_t": (ti, plan.u("ft")[:, 0])}
-    series["slip rate [m/s]"] = {"ds+": (ti, plan.y("dsp")[:, 0]), "ds-": (ti, plan.y("dsm")[:, 0])}
-    log = plan.stats.get("homotopy_log", [])
-    res = [e.get("residual", np.nan) for e in log]
-    deltas = [e["delta"] for e in log]
-    extra = {}
-    if replans:
-        extra = {"replan_times": [r.t for r in replans],
-                 "replan_values": [r.solve_time_s for r in replans]}  # fmt: skip
-    return plot_time_series(path, series, residuals=res or None, deltas=deltas or None,
-                            residual_tol=1e-6, title=f"pusher-slider: {task.name}",
-                            **extra)  # fmt: skip
+    runs = [("plan", as_traj(ref.t, ref.slider_pose, ref.pusher_xy, "plan"))]
+    for name, ro in (("open loop", rollout), ("closed loop", closed)):
+        if ro is not None:
+            label = "mujoco_" + name.replace(" ", "_")
+            runs.insert(0, (name, as_traj(ro.t, ro.slider_pose, ro.pusher_xy, label)))
+    k = thin(len(ref.t), 5)
+    xy = ref.slider_pose[k, :2]
+    if len(xy) < 2:  # a line needs two points
+        xy = ref.slider_pose[[0, -1], :2]
+    path_xyz = np.column_stack([xy, np.full(len(xy), 0.001)])
+    markers = [Marker("planned_path", path_xyz, kind="line", radius=0.002, color=COLORS["plan"])]
+    first, *ghosts = runs
+    what = {"plan": "plan", "open loop": "MuJoCo open loop", "closed loop": "MuJoCo closed loop"}
+    slider_rgb = tuple(float(c) for c in scene.model.geom("slider_box").rgba[:3])
+    legend = [(f"{what[first[0]]} (solid, model colours)", slider_rgb)]
+    legend += [(f"{what[n]} (ghost)", COLORS[n]) for n, _ in ghosts]
+    colors = [COLORS[n] for n, _ in ghosts]
+    if goal is not None:
+        pose = np.repeat(np.asarray(goal, float)[None], 2, axis=0)
+        ghosts.append(("goal", as_traj(ref.t[[0, -1]], pose, None, "goal")))
+        colors.append(COLORS["goal"])
+        corners = footprint(goal, scene.params.half_x, scene.params.half_y)
+        outline = np.column_stack([corners, np.full(4, 0.002)])
+        markers.append(
+            Marker(
+                "goal_outline",
+                outline,
+                kind="line",
+                closed=True,
+                radius=0.003,
+                color=COLORS["goal"],
+            )
+        )
+        legend.append(("goal pose (ghost and outline)", COLORS["goal"]))
+    legend.append(("planned slider path", COLORS["plan"]))
+    return write_animation_html(
+        path,
+        scene.to_xml(),
+        [first[1], *(tr for _, tr in ghosts)],
+        markers,
+        ghost_colors=colors,
+        legend=legend,
+        title="pusher-slider",
+    )
 
 
 def plan_meta(task: Scenario, params: SliderParams) -> dict:
@@ -106,10 +115,22 @@ def plan_meta(task: Scenario, params: SliderParams) -> dict:
     }
 
 
-def report(plan: Plan, task: Scenario, calibration: dict | None, checks: dict) -> dict:
-    """The report.json of a run: solve figures, calibration and the validation blocks."""
+def report(
+    plan: Plan,
+    task: Scenario,
+    calibration: dict | None,
+    checks: dict,
+    extra: dict | None = None,
+) -> dict:
+    """The report.json of a run: solve figures, calibration, validation, what was asked.
+
+    The first fields are those of earlier versions; then ``goal``, ``start``,
+    ``obstacles`` (rows [x, y, half size] [m]), ``faces``, ``N``, ``durations_s`` (per
+    phase, None for a failed solve), ``audit``, and whatever ``extra`` holds (the runner
+    adds variant, verdict, command line and versions).
+    """
     st = plan.stats
-    return {
+    out = {
         "task": "pusher_slider",
         "scenario": task.name,
         "status": plan.status,
@@ -123,4 +144,13 @@ def report(plan: Plan, task: Scenario, calibration: dict | None, checks: dict) -
         "calibration": calibration,
         "sim": checks["sim"],
         "closed_loop": checks["closed_loop"],
+        "goal": [float(v) for v in task.goal],
+        "start": [float(v) for v in task.start],
+        "obstacles": [as_row(o) for o in task.obstacles],
+        "faces": list(task.faces),
+        "N": task.N,
+        "durations_s": dict(plan.durations) if plan.durations else None,
+        "audit": checks.get("audit"),
     }
+    out.update(extra or {})
+    return out

@@ -51,8 +51,9 @@ def check_feasible(task: Scenario, params: SliderParams) -> None:
             if d < task.margin:
                 x, y = ob.position[:2]
                 raise InfeasibleError(
-                    f"the slider's {what} pose {tuple(np.round(pose, 3))} is {d:.3f} m from "
-                    f"obstacle {i} at ({x}, {y}) (needs >= {task.margin} m)"
+                    f"the slider's {what} pose ({', '.join(f'{v:.3g}' for v in pose)}) is "
+                    f"{d:.3f} m from obstacle {i} at ({x:.3g}, {y:.3g}) (needs >= "
+                    f"{task.margin:g} m)"
                 )
 
 

@@ -59,22 +59,31 @@ def plan_with(
     prob, guess = build_problem(task, params)
     done = []
     if task.duration is not None:
-        done.append(("direct", solve(prob, options, guess=guess)))
+        done.append(("direct", solve(prob, _named(options, "direct"), guess=guess)))
     else:
         dil, dguess = build_problem(task, params, time_dilation=True)
         mono = {**options.ipopt, "mu_strategy": "monotone", "mu_init": 1e-2}
-        first = solve(dil, replace(options, ipopt=mono), guess=dguess)
+        first = solve(dil, _named(replace(options, ipopt=mono), "dilated"), guess=dguess)
         done.append(("dilated", first))
         if first.success:
-            done.append(("direct", solve(prob, options, guess=undilate(first, task))))
+            done.append(("direct", solve(prob, _named(options, "direct"),
+                                         guess=undilate(first, task))))  # fmt: skip
     if not done[-1][1].success and retry:
         again = replace(options, ipopt={**options.ipopt, "mu_strategy": "monotone", "mu_init": 0.1})
-        done.append(("retry", solve(prob, again, guess=guess)))
+        done.append(("retry", solve(prob, _named(again, "retry"), guess=guess)))
     out = done[-1][1]
     for key in ("solve_time_s", "iterations", "eval_time_s", "build_time_s"):
         out.stats[key] = sum(p.stats.get(key, 0) for _, p in done)
     out.stats["attempts"] = [name for name, _ in done]
     return out
+
+
+def _named(options: SolveOptions, attempt: str) -> SolveOptions:
+    """The options with a progress callback that adds ``attempt`` to every homotopy entry."""
+    if options.progress is None:
+        return options
+    inner = options.progress
+    return replace(options, progress=lambda entry: inner({**entry, "attempt": attempt}))
 
 
 def undilate(dilated: Plan, task: Scenario) -> dict:

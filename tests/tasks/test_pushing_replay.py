@@ -62,8 +62,9 @@ def test_validation_report_has_the_open_and_closed_loop_blocks_the_runner_writes
     model = load_model(task)
     p = plan(task, model)
     rep = validate(p, task, model, open_loop=True, closed_loop=False)
-    assert set(rep) == {"min_clearance_m", "sim", "closed_loop"}
+    assert set(rep) == {"min_clearance_m", "sim", "closed_loop", "audit"}
     assert rep["min_clearance_m"] is None and rep["closed_loop"] is None
+    assert rep["audit"]["passed"] and rep["audit"]["status"] == "solved"
     for key in ("final_position_error_m", "final_heading_error_rad", "rms_position_error_m",
                 "max_penetration_m", "contact_agreement"):  # fmt: skip
         assert np.isfinite(rep["sim"][key])

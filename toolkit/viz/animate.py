@@ -31,6 +31,7 @@ __all__ = [
     "Marker",
     "build_animation",
     "ghost_color",
+    "with_legend",
     "write_animation_html",
 ]
 
@@ -179,6 +180,8 @@ def write_animation_html(
     markers: Sequence[Marker] = (),
     *,
     timeout_s: float = 60.0,
+    legend: Sequence[tuple[str, tuple[float, float, float]]] = (),
+    title: str | None = None,
     **options,
 ) -> Path:
     """Animate trajectories of a scene and write one self-contained HTML file (atomically).
@@ -192,6 +195,9 @@ def write_animation_html(
         trajectories: One trajectory, or rollout first then ghosts (see :func:`build_animation`).
         markers: Points / polylines to draw.
         timeout_s: Time-out for the meshcat server [s].
+        legend: (label, RGB in [0, 1]) rows of a key drawn over the view's top-left corner,
+            e.g. what the opaque scene and each ghost show.
+        title: A heading above the legend.
         **options: Passed to :func:`build_animation` (ghost_opacity, camera, fps, ...).
 
     Returns:
@@ -204,7 +210,32 @@ def write_animation_html(
     with meshcat_session(timeout_s) as vis:
         build_animation(vis, scene, list(trajectories), list(markers), **options)
         html = static_html(vis)
+    if legend or title:
+        html = with_legend(html, legend, title)
     return atomic_write_bytes(path, html.encode("utf-8"))
+
+
+def with_legend(
+    html: str, legend: Sequence[tuple[str, tuple[float, float, float]]], title: str | None = None
+) -> str:
+    """Insert a fixed key (title and coloured rows) over the viewer of a static HTML page."""
+    from html import escape
+
+    rows = "".join(
+        f'<div><span style="display:inline-block;width:0.9em;height:0.9em;margin-right:0.4em;'
+        f"background:rgb({','.join(str(int(round(255 * c))) for c in rgb)});"
+        f'vertical-align:middle"></span>{escape(label)}</div>'
+        for label, rgb in legend
+    )
+    head = f'<div style="font-weight:bold">{escape(title)}</div>' if title else ""
+    div = (
+        '<div id="legend" style="position:fixed;top:8px;left:8px;z-index:10;padding:6px 10px;'
+        "background:rgba(255,255,255,0.85);border-radius:4px;font:13px sans-serif;"
+        f'color:#222;pointer-events:none">{head}{rows}</div>'
+    )
+    if "</body>" in html:
+        return html.replace("</body>", div + "</body>", 1)
+    return html + div
 
 
 def ghost_color(i: int) -> tuple[float, float, float]:

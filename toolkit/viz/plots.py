@@ -95,7 +95,11 @@ def time_series_figure(
     replan_times: ArrayLike | None = None,
     replan_values: ArrayLike | None = None,
     replan_label: str = "solve time [s]",
+    replan_budget: float | None = None,
+    replan_fallbacks: ArrayLike | None = None,
+    replan_lines: bool = True,
     labels: Mapping[str, Sequence[str]] | None = None,
+    colors: Mapping[str, object] | None = None,
     title: str | None = None,
     steps: Sequence[str] = (),
     panel_height: float = 1.8,
@@ -114,7 +118,11 @@ def time_series_figure(
         replan_times: Times of re-plans [s]: dotted lines on every time panel and a panel.
         replan_values: A value per re-plan (e.g. its solve time) for the re-plan panel.
         replan_label: Y label of the re-plan panel.
+        replan_budget: A time budget per re-plan drawn as a horizontal line [s].
+        replan_fallbacks: One flag per re-plan; flagged ones (e.g. fallbacks) are marked.
+        replan_lines: Draw the re-plan instants as dotted lines on every time panel.
         labels: Panel name → one label per column.
+        colors: Curve label → matplotlib colour, the same in every panel (e.g. plan, sim).
         title: Figure title.
         steps: Panel names drawn as step functions (values held over each interval).
         panel_height: Height of each panel [in].
@@ -133,13 +141,13 @@ def time_series_figure(
     axes = fig.subplots(n_panels, 1, squeeze=False)[:, 0]
     time_axes = list(axes[: len(series)])
     for ax, (name, panel) in zip(time_axes, series.items(), strict=False):
-        _draw_panel(ax, name, panel, tg, (labels or {}).get(name), name in steps)
+        draw_panel(ax, name, panel, tg, (labels or {}).get(name), name in steps, colors)
     if rp is not None:
-        for ax in time_axes:
+        for ax in time_axes if replan_lines else ():
             for tr in rp:
                 ax.axvline(tr, color="0.5", lw=0.6, ls=":")
         ax = axes[len(series)]
-        _draw_replans(ax, rp, replan_values, replan_label)
+        draw_replans(ax, rp, replan_values, replan_label, replan_budget, replan_fallbacks)
         time_axes.append(ax)
     if time_axes:
         time_axes[-1].set_xlabel("t [s]" if tg is not None or rp is not None else "sample")
@@ -153,41 +161,117 @@ def time_series_figure(
     return fig
 
 
-def _draw_panel(ax, name: str, panel: Panel, tg, cols, step: bool) -> None:
-    """One time-series panel: every curve of ``panel``, one line per column."""
+def draw_panel(
+    ax: Axes,
+    name: str,
+    panel: Panel,
+    tg: np.ndarray | None = None,
+    cols: Sequence[str] | None = None,
+    step: bool = False,
+    colors: Mapping[str, object] | None = None,
+) -> None:
+    """One time-series panel: every curve of ``panel``, one line per column.
+
+    Curves of one column each get a colour per curve (``colors[label]`` when given) and a
+    line style per curve; curves of several columns get a colour per column and a line style
+    per curve.
+
+    Args:
+        ax: Axes to draw on.
+        name: Panel name (the y label).
+        panel: A curve, or label → curve (see :func:`time_series_figure`).
+        tg: Common time grid [s], or None.
+        cols: One label per column, or None.
+        step: Draw step functions (values held over each interval).
+        colors: Curve label → colour.
+    """
     curves = panel if isinstance(panel, Mapping) else {"": panel}
-    for li, (label, value) in enumerate(curves.items()):
-        tt, y = _curve(f"{name}/{label}" if label else name, value, tg)
+    resolved = [(label, *_curve(f"{name}/{label}" if label else name, value, tg))
+                for label, value in curves.items()]  # fmt: skip
+    single = all(y.shape[1] == 1 for _, _, y in resolved)
+    for li, (label, tt, y) in enumerate(resolved):
         style = {"ls": _LINESTYLES[li % len(_LINESTYLES)]}
         if cols is not None and len(cols) != y.shape[1]:
             raise DataError(f"{len(cols)} labels for {y.shape[1]} columns of {name!r}")
         for j in range(y.shape[1]):
             col = cols[j] if cols is not None else (f"[{j}]" if y.shape[1] > 1 else "")
             lab = " ".join(s for s in (label, col) if s) or None
-            style["color"] = f"C{j % 10}" if len(curves) > 1 else None
+            if colors is not None and label in colors and (single or y.shape[1] == 1):
+                style["color"] = colors[label]
+            elif len(curves) > 1:
+                style["color"] = f"C{(li if single else j) % 10}"
+            else:
+                style["color"] = None
             if step:
                 ax.step(tt, y[:, j], where="pre", label=lab, **style)
             else:
                 ax.plot(tt, y[:, j], label=lab, **style)
+    _readable_limits(ax, [y for _, _, y in resolved])
     ax.set_ylabel(name)
     ax.grid(True, alpha=0.3)
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize="small", loc="best")
 
 
-def _draw_replans(ax, rp: np.ndarray, values, label: str) -> None:
-    """The re-plan panel: a stem per re-plan value, or the re-plan instants as events."""
+def _readable_limits(ax: Axes, values: Sequence[np.ndarray]) -> None:
+    """No offset notation, and a constant (or round-off flat) curve gets a visible span."""
+    ax.ticklabel_format(axis="y", useOffset=False)
+    finite = np.concatenate([v[np.isfinite(v)].ravel() for v in values] or [np.zeros(0)])
+    if finite.size == 0:
+        return
+    lo, hi = float(finite.min()), float(finite.max())
+    if hi - lo < 1e-9 * max(1.0, abs(lo), abs(hi)):
+        mid = 0.0 if max(abs(lo), abs(hi)) < 1e-9 else 0.5 * (lo + hi)
+        pad = max(0.1 * abs(mid), 1e-3)
+        ax.set_ylim(mid - pad, mid + pad)
+
+
+def draw_replans(
+    ax: Axes,
+    rp: np.ndarray,
+    values: ArrayLike | None = None,
+    label: str = "solve time [s]",
+    budget: float | None = None,
+    flagged: ArrayLike | None = None,
+    flag_label: str = "fallback",
+) -> None:
+    """The re-plan panel: a stem per re-plan value (or the instants), the budget, flagged ones.
+
+    Args:
+        ax: Axes to draw on.
+        rp: Re-plan times [s].
+        values: A value per re-plan (e.g. its solve time), or None to draw the instants.
+        label: Y label.
+        budget: A horizontal budget line (same unit as the values), or None.
+        flagged: One flag per re-plan; flagged re-plans get a red cross.
+        flag_label: Legend label of the flagged re-plans.
+    """
+    rp = np.asarray(rp, dtype=float).ravel()
     if values is not None:
         v = np.asarray(values, dtype=float).ravel()
         if v.shape != rp.shape:
             raise DataError(f"{v.size} re-plan values for {rp.size} re-plan times")
-        ax.stem(rp, v)
+        ax.stem(rp, v, basefmt=" ", label="re-plan")
         ax.set_ylabel(label)
     else:
+        v = np.zeros_like(rp)
         ax.eventplot([rp], colors="tab:purple")
         ax.set_yticks([])
         ax.set_ylabel("re-plans")
+    if budget is not None:
+        ax.axhline(budget, color="tab:red", lw=1.0, ls="--", label=f"budget {budget:g}")
+    if flagged is not None:
+        f = np.asarray(flagged, dtype=bool).ravel()
+        if f.shape != rp.shape:
+            raise DataError(f"{f.size} re-plan flags for {rp.size} re-plan times")
+        ax.plot(rp[f], v[f], "x", color="tab:red", ms=8, mew=2,
+                label=f"{flag_label} ({int(f.sum())})")  # fmt: skip
+    if values is not None:
+        top = max(float(np.max(v, initial=0.0)), budget or 0.0)
+        ax.set_ylim(0.0, 1.35 * top if top > 0 else 1.0)
     ax.grid(True, alpha=0.3)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize="small", loc="upper left", ncol=3)
 
 
 def save_figure(fig: Figure, path: str | os.PathLike, dpi: int = 120) -> Path:

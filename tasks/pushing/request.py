@@ -1,0 +1,169 @@
+"""What a plan_pushing command asks for: checked arguments, the variant's name, its folder."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+
+from tasks.pushing.geometry import as_row
+from tasks.pushing.model import TABLE_GEOM, PushingScene
+from tasks.pushing.scenarios import Scenario
+from toolkit.errors import ToolkitError
+
+MIN_N = 2
+"""Fewest grid intervals per phase the runner accepts (the plan and its figures need 2)."""
+
+
+class RequestError(ToolkitError):
+    """A command line that cannot be run; ``where`` names the argument or file."""
+
+    def __init__(self, what: str, where: str) -> None:
+        super().__init__(f"{what} ({where})")
+        self.what, self.where = what, where
+
+
+class ArgParser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors raise :class:`RequestError` (one line, no usage dump)."""
+
+    def error(self, message: str):  # noqa: D102 - argparse's hook
+        raise RequestError(message, "command line; see --help")
+
+
+def _finite(flag: str, names: tuple[str, ...], values) -> None:
+    for name, v in zip(names, values, strict=True):
+        if not math.isfinite(v):
+            raise RequestError(f"{name} is {v}; give a finite number", flag)
+
+
+def check_args(args: argparse.Namespace) -> None:
+    """Refuse non-finite numbers, too small grids and flags that contradict each other.
+
+    Raises:
+        RequestError: Naming the argument.
+    """
+    if args.goal is not None:
+        _finite("--goal", ("X", "Y", "THETA"), args.goal)
+    for ob in args.obstacle or ():
+        _finite("--obstacle", ("X", "Y", "HALF_SIZE"), ob)
+        if ob[2] <= 0:
+            raise RequestError(f"HALF_SIZE is {ob[2]:g} m; give a size > 0", "--obstacle")
+    if args.N is not None and args.N < MIN_N:
+        raise RequestError(f"N = {args.N}: a plan needs at least {MIN_N} intervals", "--N")
+    if args.no_obstacles and args.obstacle:
+        raise RequestError("--obstacle and --no-obstacles contradict each other", "--obstacle")
+    if args.no_sim and (args.open_loop or args.closed_loop):
+        which = "--open-loop" if args.open_loop else "--closed-loop"
+        raise RequestError(f"--no-sim runs no MuJoCo, {which} asks for one", which)
+
+
+def check_scenario(task: Scenario, base: Scenario) -> None:
+    """Refuse a face override on a mode sequence (its faces are the sequence).
+
+    Raises:
+        RequestError: Naming --face.
+    """
+    if len(base.faces) > 1 and task.faces != base.faces:
+        raise RequestError(
+            f"scenario {base.name} pushes on {', '.join(base.faces)} in sequence; --face "
+            "applies to single-face scenarios",
+            "--face",
+        )
+
+
+def _num(v: float) -> str:
+    return f"{v:g}".replace("-", "m")
+
+
+def variant_name(args: argparse.Namespace, defaults: dict) -> str:
+    """``<scenario>`` for the built-in request, else ``<scenario>-<what changed>``.
+
+    Args:
+        args: The parsed command line.
+        defaults: Default values of the options that are not scenario fields
+            (``reformulation``, ``calibration``).
+    """
+    parts = []
+    if args.goal is not None:
+        parts.append("goal_" + "_".join(_num(v) for v in args.goal))
+    if args.no_obstacles:
+        parts.append("no_obstacles")
+    elif args.obstacle:
+        parts.append("obstacles_" + "_".join(_num(v) for ob in args.obstacle for v in ob))
+    if args.face is not None:
+        parts.append(f"face_{args.face}")
+    if args.N is not None:
+        parts.append(f"N{args.N}")
+    for key, default in defaults.items():
+        val = getattr(args, key)
+        if val != default:
+            parts.append(f"{key}_{val}")
+    return "-".join([args.scenario, *parts])
+
+
+def check_out(out: Path) -> None:
+    """Create the output folder and check it can be written, before any solve.
+
+    Raises:
+        RequestError: Naming --out and the folder.
+    """
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / f".write-test-{os.getpid()}"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise RequestError(f"cannot write to {out}: {exc.strerror or exc}", "--out") from exc
+
+
+def check_on_table(task: Scenario, scene: PushingScene) -> None:
+    """Refuse a start or goal whose slider footprint is not on the table.
+
+    Raises:
+        RequestError: Naming --goal.
+    """
+    half = scene.model.geom(TABLE_GEOM).size[:2]
+    reach = float(np.hypot(scene.params.half_x, scene.params.half_y))
+    for what, pose in (("goal", task.goal), ("start", task.start)):
+        if abs(pose[0]) + reach > half[0] or abs(pose[1]) + reach > half[1]:
+            raise RequestError(
+                f"the {what} ({pose[0]:g}, {pose[1]:g}) m puts the slider off the table "
+                f"(|x| <= {half[0] - reach:.2f} m, |y| <= {half[1] - reach:.2f} m)",
+                "--goal",
+            )
+
+
+def reach_reason(task: Scenario) -> str | None:
+    """Why the goal cannot be reached in the allowed time at the pusher's speed, or None.
+
+    The slider moves no faster than the pusher, so it travels at most v_max times the
+    longest allowed duration.
+    """
+    dist = float(np.hypot(task.goal[0] - task.start[0], task.goal[1] - task.start[1]))
+    longest = (
+        task.duration if task.duration is not None else sum(hi for _, hi in task.duration_bounds)
+    )
+    most = task.v_max * longest
+    if dist <= most:
+        return None
+    return (
+        f"the goal is {dist:.2f} m from the start but the pusher covers at most "
+        f"{task.v_max:g} m/s x {longest:g} s = {most:.2f} m"
+    )
+
+
+def request_record(task: Scenario, args: argparse.Namespace) -> dict:
+    """What defines a result (compared with an existing report before overwriting it)."""
+    return {
+        "scenario": args.scenario,
+        "goal": [float(v) for v in task.goal],
+        "start": [float(v) for v in task.start],
+        "obstacles": [as_row(ob) for ob in task.obstacles],
+        "faces": list(task.faces),
+        "N": task.N,
+        "reformulation": args.reformulation,
+        "calibration": args.calibration,
+    }
