@@ -13,15 +13,21 @@ from tasks.belt_drive.geometry import audit_hands
 from tasks.belt_drive.keypoints import hand_path, keypoint_path
 from tasks.belt_drive.model import BeltModel, load_model
 from tasks.belt_drive.outputs import plan_forces, plot_belt_plan, write_belt_playback
+from tasks.belt_drive.problem import GUESSES
 from tasks.belt_drive.problem import plan as make_plan
 from tasks.belt_drive.routing import spread_routing_path
-from tasks.belt_drive.scenarios import SCENARIOS
+from tasks.belt_drive.scenarios import NOMINAL, SCENARIOS, Scenario, belt_span, layout
 from tasks.belt_drive.tuning import TOL
 from tasks.belt_drive.validate import keypoint_agreement, plan_belt, replay_path, sim_entry
-from toolkit.errors import InfeasibleError, ToolkitError
+from toolkit.errors import InfeasibleError, ProblemError, ToolkitError
 from toolkit.fileio import write_json
 from toolkit.plan import Plan
 
+#: What each phase of the plan does (the seed's subtasks).
+SUBTASKS = {
+    "over": "subtask 1: hook the belt off pulley 1's side and carry it over pulley 2",
+    "wrap": "subtask 2: lower it beyond pulley 2 and pull it round pulley 2's far side",
+}
 #: Frame period of the recorded replay for playback [s].
 RECORD_DT = 1 / 30
 
@@ -29,7 +35,19 @@ RECORD_DT = 1 / 30
 def parse(argv: list[str] | None = None) -> argparse.Namespace:
     """The runner's command line."""
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--layout", default="nominal", choices=sorted(SCENARIOS))
+    named = "a named layout (default nominal; not with the numbers below)"
+    ap.add_argument("--layout", default=None, choices=sorted(SCENARIOS), help=named)
+    for key, what in (
+        ("x2", "retracted x of pulley 2"),
+        ("y2", "y of pulley 2"),
+        ("r1", "radius of pulley 1"),
+        ("r2", "radius of pulley 2"),
+    ):
+        ap.add_argument(f"--{key}", type=float, default=None, help=f"{what} [m] (default nominal)")
+    length = "belt rest length [m] (default: taut with the tensioner at mid-travel)"
+    ap.add_argument("--belt-length", type=float, default=None, help=length)
+    guess = "initial guess: from the layout's geometry, or traced in MuJoCo"
+    ap.add_argument("--guess", default="geometry", choices=sorted(GUESSES), help=guess)
     ap.add_argument("--out", default=None, help="output folder (default out/belt_drive/LAYOUT)")
     ap.add_argument("--max-iter", type=int, default=400, help="Ipopt iterations per δ step")
     ap.add_argument(
@@ -39,6 +57,50 @@ def parse(argv: list[str] | None = None) -> argparse.Namespace:
     )
     ap.add_argument("--png", action="store_true", help="also render playback.html to PNG")
     return ap.parse_args(argv)
+
+
+def scenario_from(args: argparse.Namespace) -> Scenario:
+    """The named layout, or one generated from the numbers given (the rest the nominal's).
+
+    Raises:
+        ProblemError: Both a name and numbers, or numbers the belt cannot span.
+    """
+    nums = {k: getattr(args, k) for k in ("x2", "y2", "r1", "r2", "belt_length")}
+    if all(v is None for v in nums.values()):
+        return SCENARIOS[args.layout or "nominal"]
+    if args.layout is not None:
+        raise ProblemError("give either --layout or the layout's numbers, not both")
+    length = nums.pop("belt_length")
+    geo = {k: (getattr(NOMINAL, k) if v is None else v) for k, v in nums.items()}
+    return layout(**geo, belt_length=length)
+
+
+def layout_numbers(scen: Scenario, model: BeltModel) -> dict:
+    """The layout's numbers for the report: distances, radii, belt and its span [m]."""
+    lo, hi = belt_span(scen)
+    return {
+        "center_distance_m": scen.center_distance,
+        "direction_deg": float(np.degrees(np.arctan2(scen.y2, scen.x2))),
+        "r1_m": scen.r1,
+        "r2_m": scen.r2,
+        "belt_length_m": scen.belt_length,
+        "identified_belt_length_m": model.keypoints.belt_length,
+        "belt_span_m": [lo, hi],
+        "belt_length_mid_travel_m": scen.open_length(0.5 * scen.tensioner_travel),
+        "n_vertices": scen.n_vertices,
+    }
+
+
+def contact_report(plan: Plan, model: BeltModel) -> dict:
+    """Planned pulley contact forces at the end [N] (sum over keypoints, per pulley) and tension."""
+    belt = plan_belt(plan, model)
+    last = plan.phases[-1]
+    fn = plan.y(f"f_n_{last}", last)[-1].reshape(-1, 2) * belt.force_unit
+    fel = plan.y(f"f_el_{last}", last)[-1] * belt.force_unit
+    return {
+        "planned_contact_force_n": fn.sum(axis=0).tolist(),
+        "planned_final_tension_n": fel.tolist(),
+    }
 
 
 def _plan_report(plan: Plan, model: BeltModel, audit, accepted: bool) -> dict:
@@ -60,7 +122,12 @@ def _plan_report(plan: Plan, model: BeltModel, audit, accepted: bool) -> dict:
         clearance=audit.to_dict() | {"what": "hand spheres vs pulley cores and flanges (Coal)"},
         keypoint_params=model.keypoints.to_dict(),
         keypoint_vertices=plan.meta["keypoint_vertices"],
-    )
+        guess=plan.meta.get("guess"),
+        phases=[
+            {"name": ph, "subtask": SUBTASKS.get(ph, ""), "duration_s": float(plan.durations[ph])}
+            for ph in plan.phases
+        ],
+    ) | contact_report(plan, model)
 
 
 def _replay(args, out: Path, model: BeltModel, plan: Plan, accepted: bool, report: dict):
@@ -96,19 +163,20 @@ def _replay(args, out: Path, model: BeltModel, plan: Plan, accepted: bool, repor
 
 def run(args: argparse.Namespace) -> int:
     """Plan, audit, replay and write the outputs of one layout; the exit code."""
-    scen = SCENARIOS[args.layout]
+    scen = scenario_from(args)
     out = Path(args.out or f"out/belt_drive/{scen.name}")
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.time()
     report: dict = {"task": "belt_drive", "scenario": scen.name, "layout": scen.to_dict()}
     try:
         model = load_model(scen)
-        plan = make_plan(scen, model, max_iter=args.max_iter)
+        report["layout_numbers"] = layout_numbers(scen, model)
+        plan = make_plan(scen, model, max_iter=args.max_iter, guess=args.guess)
     except InfeasibleError as err:
         report.update(status="infeasible", message=str(err), solve_time_s=0.0, sim=None)
         report["wall_time_s"] = time.time() - t0
         write_json(out / "report.json", report)
-        print(f"{scen.name}: infeasible: {err}")
+        print(f"error: {scen.name}: infeasible: {err}", file=sys.stderr)
         return 2
     plan.save(out / "plan.npz")
     st = plan.stats
@@ -141,10 +209,11 @@ def run(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point: ``plan_belt_drive [--layout NAME] [--out DIR] ...``; the exit code.
+    """Entry point: ``plan_belt_drive [--layout NAME | --x2 --y2 --r1 --r2 --belt-length]``.
 
-    0: the plan was accepted and routed the belt in MuJoCo; 1: it was not; 2: bad input or a
-    layout out of the belt's reach (``error: ...`` / ``LAYOUT: infeasible: ...``).
+    Returns the exit code: 0 the plan was solved, audited and routed the belt in MuJoCo; 1 a
+    valid request that was not met; 2 bad input, a layout the belt cannot span or one out of
+    its reach (one line ``error: ...`` on stderr, before any solve).
     """
     args = parse(argv)
     try:

@@ -10,8 +10,12 @@ from tasks.belt_drive.model import BeltModel
 from toolkit.errors import ProblemError
 from toolkit.plan import Plan
 
-#: Hand a holds vertex GRASP_OFFSET, hand b vertex n - GRASP_OFFSET.
-GRASP_OFFSET = 5
+#: Hand a holds vertex GRASP_OFFSET, hand b vertex n - GRASP_OFFSET (the smallest of these
+#: whose grasped strand reaches round pulley 2, :func:`grasp_offset`).
+GRASP_OFFSETS = (5, 10, 15)
+GRASP_OFFSET = GRASP_OFFSETS[0]
+#: Lateral clearance of a hand to pulley 2's flange at the release [m] (hand margin included).
+RELEASE_REACH = 0.011
 #: Belt vertices between neighbouring keypoints on the long (slack) side of the belt.
 KEYPOINT_STEP = 10
 
@@ -84,8 +88,33 @@ def keypoint_vertices(n: int, k: int = GRASP_OFFSET, step: int = KEYPOINT_STEP) 
     return list(range(k, n - k + 1, step)) + [0]
 
 
+def release_spread(model: BeltModel) -> float:
+    """Distance [m] of each hand from pulley 2's line of centres at the release (a guess)."""
+    p2 = model.pulleys[1]
+    return p2.flange_radius + model.hand_radius + RELEASE_REACH - model.vertex_radius
+
+
+def grasp_offset(model: BeltModel, step: int = KEYPOINT_STEP) -> int:
+    """The grasp offset k whose strand (2k edges) reaches round pulley 2 from the hands.
+
+    At the release the hands stand beside pulley 2's axis, clear of its flange, and the strand's
+    middle lies against its far side: the two chords need 2 sqrt(w^2 + (r2 + r_v)^2) with
+    w = :func:`release_spread`; the smallest of GRASP_OFFSETS whose strand is that long and
+    that fits the belt's keypoint grid.
+    """
+    p2, n = model.pulleys[1], model.n_vertices
+    need = 2.0 * float(np.hypot(release_spread(model), p2.radius + model.vertex_radius))
+    fits = [k for k in GRASP_OFFSETS if 0 < k < n // 4 and (n - 2 * k) % step == 0]
+    if not fits:
+        raise ProblemError(f"no grasp offset of {GRASP_OFFSETS} fits {n} belt vertices")
+    for k in fits:
+        if 2 * k * model.spacing >= need:
+            return k
+    return fits[-1]
+
+
 def keypoint_belt(
-    model: BeltModel, k: int = GRASP_OFFSET, step: int = KEYPOINT_STEP
+    model: BeltModel, k: int | None = None, step: int = KEYPOINT_STEP
 ) -> KeypointBelt:
     """The keypoint belt on a model: segment lengths and stiffnesses from the stretch test.
 
@@ -93,9 +122,16 @@ def keypoint_belt(
     the identified belt length L and axial stiffness EA; a keypoint carries half of the mass of
     each adjacent span.
 
+    Args:
+        model: The belt model.
+        k: Grasp offset (default :func:`grasp_offset`).
+        step: Vertices between keypoints on the long side.
+
     Raises:
         ProblemError: k and step do not fit the belt.
     """
+    if k is None:
+        k = grasp_offset(model, step)
     n = model.n_vertices
     kv = keypoint_vertices(n, k, step)
     K = len(kv)

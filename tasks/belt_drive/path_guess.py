@@ -6,9 +6,9 @@ import math
 
 import numpy as np
 
-from tasks.belt_drive.keypoints import KeypointBelt
+from tasks.belt_drive.keypoints import KeypointBelt, release_spread
 from tasks.belt_drive.model import BeltModel
-from tasks.belt_drive.tuning import HAND_MARGIN, STRAND_MARGIN
+from tasks.belt_drive.tuning import STRAND_MARGIN
 
 #: Height of the carry above pulley 2's flange [m].
 LIFT = 0.03
@@ -18,8 +18,6 @@ BEYOND = 0.05
 LOW = 0.012
 #: Forward step of the hands while lifting the loop off the table [m].
 LEAD_IN = 0.02
-#: Lateral clearance of the hands to their pulley-2 obstacle at release [m].
-RELEASE_CLEAR = 0.002
 #: Clearance of the long side's strands to pulley 2's flange while it is carried over [m].
 SIDE_CLEAR = 0.012
 
@@ -71,13 +69,13 @@ def hand_waypoints(model: BeltModel, belt: KeypointBelt) -> tuple[np.ndarray, np
     its own side of it.
     """
     fr, p2 = Frame(model), model.pulleys[1]
-    z0, rv = model.table_z, model.vertex_radius
+    z0 = model.table_z
     start = fr.local(model.rest_vertices[list(belt.grasp_vertices)])
     top = z0 + p2.flange_top + LIFT
     low = z0 + LOW
     spread = carry_spread(model, belt)
     u_far = fr.D + p2.radius + BEYOND
-    w_rel = p2.flange_radius + model.hand_radius + HAND_MARGIN + RELEASE_CLEAR
+    w_rel = release_spread(model)
     way = []
     for h, side in enumerate((1.0, -1.0)):
         u0, w0, zs = start[h]
@@ -196,10 +194,7 @@ def keypoint_guess(
     half = 0.5 * float(seg[hb:].sum())
     mid_over = fr.world(fr.D + p2.flange_radius + rv + STRAND_MARGIN + 0.01, 0.0,
                         z0 + p2.flange_top + rv + STRAND_MARGIN + 0.005)  # fmt: skip
-    w_end = 0.5 * np.linalg.norm(hands[-1, 0, :2] - hands[-1, 1, :2])
-    u_end = math.sqrt(max(half**2 - w_end**2, 0.0)) * 0.97
-    u_end = max(u_end, p2.radius + rv + 0.001)
-    mid_end = fr.world(fr.D + u_end, 0.0, z0 + rv)
+    mid_end = fr.world(fr.D + p2.radius + rv + 0.003, 0.0, z0 + rv)
     for t in range(len(s)):
         cur[0], cur[hb] = hands[t, 0], hands[t, 1]
         # long side: from hand a forwards and from hand b backwards, meeting in the middle

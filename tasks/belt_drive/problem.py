@@ -9,14 +9,15 @@ import numpy as np
 
 from tasks.belt_drive.geometry import belt_pulley_gap, flange_gap, rounded_cylinder_gap
 from tasks.belt_drive.guess import geometric_guess, scripted_guess
-from tasks.belt_drive.keypoints import GRASP_OFFSET, KEYPOINT_STEP, KeypointBelt, keypoint_belt
+from tasks.belt_drive.keypoints import KEYPOINT_STEP, KeypointBelt, keypoint_belt
 from tasks.belt_drive.model import BeltModel
-from tasks.belt_drive.path_guess import Frame
+from tasks.belt_drive.path_guess import Frame, phase_lengths
 from tasks.belt_drive.scenarios import Scenario
 from tasks.belt_drive.tuning import (
     A_MAX,
     CHORD_POINTS,
     DT,
+    DURATION_RANGE,
     DURATIONS,
     F_CONTACT_MAX,
     F_MAX,
@@ -29,6 +30,7 @@ from tasks.belt_drive.tuning import (
     RELEASE_Z,
     STRAND_MARGIN,
     TOL,
+    V_GUESS,
     V_KEY,
     V_MAX,
     W_KEY_SPEED,
@@ -51,6 +53,15 @@ def solve_options(max_iter: int = 400) -> SolveOptions:
         ipopt={"max_iter": max_iter, "print_level": 0, "mu_strategy": "monotone"},
         warm_start_duals=True,
     )
+
+
+def phase_durations(model: BeltModel, belt: KeypointBelt) -> tuple[float, float]:
+    """Durations [s] of phases "over" and "wrap": the geometric hand path at V_GUESS on average.
+
+    Never shorter than the DURATIONS the nominal layout was tuned with.
+    """
+    lengths = phase_lengths(model, belt)
+    return tuple(max(d, ell / V_GUESS) for d, ell in zip(DURATIONS, lengths, strict=True))
 
 
 def check_model(scenario: Scenario, model: BeltModel) -> None:
@@ -207,10 +218,17 @@ def _strand(ph, name: str, model: BeltModel, var: _Vars) -> None:
     ph.constraint(ca.dot(pm[:2] - fr.origin, fr.eu) - var.mid_x_min, 0.0, np.inf)
 
 
-def _phase(prob: Problem, name: str, T: float, dt: float, model: BeltModel, var: _Vars) -> None:
-    """One phase: the quasi-static belt, the hands' double integrators, bounds and cost."""
+def _phase(
+    prob: Problem, name: str, T: float, free: bool, dt: float, model: BeltModel, var: _Vars
+) -> None:
+    """One phase: the quasi-static belt, the hands' double integrators, bounds and cost.
+
+    A free duration lies in DURATION_RANGE times the guess ``T``; the grid has T / dt intervals.
+    """
     N = max(4, int(round(T / dt)))
-    ph = prob.phase(name, N=N, duration=float(T))
+    lo, hi = DURATION_RANGE
+    dur = (lo * T, hi * T) if free else float(T)
+    ph = prob.phase(name, N=N, duration=dur, duration_guess=float(T) if free else None)
     # forces in units of a keypoint weight W, gaps in cm: both sides of a pair are O(1)
     forces, f_el = _springs(ph, name, var)
     _balance(ph, name, model, var, forces)
@@ -267,10 +285,11 @@ def _signals(prob: Problem, model: BeltModel) -> dict:
 def build(
     scenario: Scenario,
     model: BeltModel,
-    k: int = GRASP_OFFSET,
+    k: int | None = None,
     step: int = KEYPOINT_STEP,
     dt: float = DT,
-    durations: tuple[float, float] = DURATIONS,
+    durations: tuple[float, float] | None = None,
+    free_durations: bool = True,
     check: bool = True,
     max_iter: int = 400,
     guess: str = "geometry",
@@ -293,10 +312,13 @@ def build(
     Args:
         scenario: The scenario.
         model: ``load_model(scenario)``: the numbers of its MJCF and the keypoint belt.
-        k: Hand a holds vertex k, hand b vertex n - k.
+        k: Hand a holds vertex k, hand b vertex n - k (default: :func:`grasp_offset`).
         step: Vertices between keypoints on the long side of the belt.
         dt: Grid step [s].
-        durations: Durations of the phases "over" and "wrap" [s].
+        durations: Durations (or, free, their guesses) of the phases "over" and "wrap" [s]
+            (default :func:`phase_durations`).
+        free_durations: The durations are decision variables within DURATION_RANGE times
+            ``durations``.
         check: Run :func:`check_reach` first.
         max_iter: Ipopt iterations per homotopy step.
         guess: ``"geometry"`` (from the layout alone, :func:`geometric_guess`) or
@@ -315,8 +337,10 @@ def build(
     belt = keypoint_belt(model, k, step)
     prob = Problem(f"belt_drive_{scenario.name}")
     var = _declare(prob, model, belt)
+    if durations is None:
+        durations = phase_durations(model, belt)
     for name, T in zip(("over", "wrap"), durations, strict=True):
-        _phase(prob, name, T, dt, model, var)
+        _phase(prob, name, T, free_durations, dt, model, var)
     _goal(prob, model, var)
     initial = GUESSES[guess](prob, model, belt)
     return TaskProblem(prob, initial, _signals(prob, model), solve_options(max_iter))

@@ -184,7 +184,7 @@ def layout(
         r1: Radius of pulley 1 [m].
         r2: Radius of pulley 2 [m].
         belt_length: Belt rest length [m] (default :func:`default_belt_length`).
-        name: Layout name (default from the numbers).
+        name: Layout name (default from the numbers in mm, e.g. ``x200_y0_r40_35_L826mm``).
 
     Raises:
         ProblemError: The pulleys overlap, or the belt is too long or too short for the drive
@@ -198,7 +198,8 @@ def layout(
     if not (math.isfinite(belt_length) and belt_length > 0):
         raise ProblemError(f"belt layout: belt length must be > 0 [m], got {belt_length}")
     if name is None:
-        name = f"x{x2:.3f}_y{y2:.3f}_r{r1:.3f}_{r2:.3f}_L{belt_length:.3f}"
+        mm = [round(1000 * v) for v in (x2, y2, r1, r2, belt_length)]
+        name = "x{}_y{}_r{}_{}_L{}mm".format(*mm).replace("-", "m")
     n = VERTEX_MULTIPLE * max(2, int(belt_length / TARGET_SPACING / VERTEX_MULTIPLE))
     scen = replace(NOMINAL, name=name, x2=float(x2), y2=float(y2), r1=float(r1), r2=float(r2),
                    n_vertices=n, spacing=belt_length / n,
@@ -229,6 +230,7 @@ def check_span(scenario: Scenario) -> None:
             f"{lo:.3f}-{hi:.3f} m (tensioner travel {s.tensioner_travel} m), "
             f"{mid:.3f} m with the tensioner at mid-travel"
         )
+
 
 #: The built-in layouts: nominal, pulley 2 moved -2 cm / +2 cm, and one out of the belt's reach.
 SCENARIOS: dict[str, Scenario] = {

@@ -26,8 +26,12 @@ PULL_BACK = 0.005
 RELEASE_SPREAD = 0.02
 #: Complementarity gaps are in cm (forces in keypoint weights) so both sides are O(1).
 GAP_SCALE = 100.0
-#: Phase durations [s]: "over" (subtask 1) and "wrap" (subtask 2).
+#: Shortest phase durations [s]: "over" (subtask 1) and "wrap" (subtask 2).
 DURATIONS = (1.2, 0.8)
+#: Average hand speed of the geometric guess [m/s] (its cosine-eased peaks stay near V_MAX).
+V_GUESS = 0.2
+#: A free phase duration lies within these multiples of its guess.
+DURATION_RANGE = (0.6, 2.0)
 #: Grid step [s].
 DT = 0.04
 #: Chord points (fractions) of the grasped strand kept out of pulley 2's core.

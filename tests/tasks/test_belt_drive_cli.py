@@ -16,7 +16,8 @@ def test_too_far_layout_gives_a_clear_infeasibility_report_and_exit_code_2(tmp_p
     assert rep["layout"]["x2"] == pytest.approx(0.40)
     assert rep["sim"] is None and rep["solve_time_s"] == 0.0
     assert not (tmp_path / "plan.npz").exists()
-    assert capsys.readouterr().out.startswith("too_far: infeasible: layout 'too_far'")
+    err = capsys.readouterr().err
+    assert err.startswith("error: too_far: infeasible: layout 'too_far'") and err.count("\n") == 1
 
 
 def test_bad_input_prints_one_error_line_and_exits_2(tmp_path, capsys, monkeypatch):
