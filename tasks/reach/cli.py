@@ -21,13 +21,47 @@ DESCRIPTION = (
 )
 
 
+DEFAULT_FORMULATION = "signed_distance"
+
+
+class BadRequest(ToolkitError):
+    """A command line that cannot be run (printed as one ``error:`` line, exit 2)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # one line instead of argparse's usage dump
+        raise BadRequest(f"{message} (command line; see --help)")
+
+
 def parse(argv: list[str] | None = None) -> argparse.Namespace:
-    """Arguments: --formulation, --scenario, --out (default ./out/reach)."""
-    ap = argparse.ArgumentParser(description=DESCRIPTION)
-    ap.add_argument("--formulation", choices=FORMULATIONS, default="signed_distance")
+    """Arguments: --formulation, --scenario, --out, --debug.
+
+    The default folder is out/reach/<scenario> under the working directory, with
+    "-<formulation>" appended for a formulation other than the default.
+    """
+    ap = _Parser(description=DESCRIPTION)
+    ap.add_argument("--formulation", choices=FORMULATIONS, default=DEFAULT_FORMULATION)
     ap.add_argument("--scenario", choices=list(SCENARIOS), default="two_boxes")
-    ap.add_argument("--out", type=Path, default=Path.cwd() / "out" / "reach")
-    return ap.parse_args(argv)
+    ap.add_argument("--out", type=Path, help="output folder (default out/reach/<variant>)")
+    ap.add_argument("--debug", action="store_true", help="show tracebacks of errors")
+    args = ap.parse_args(argv)
+    if args.out is None:
+        name = args.scenario
+        if args.formulation != DEFAULT_FORMULATION:
+            name += f"-{args.formulation}"
+        args.out = Path("out") / "reach" / name
+    return args
+
+
+def check_out(out: Path) -> None:
+    """Create the output folder and check it can be written (BadRequest naming --out)."""
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / f".write-test-{os.getpid()}"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise BadRequest(f"cannot write to {out}: {exc.strerror or exc} (--out)") from exc
 
 
 def _progress(e: dict) -> None:
@@ -66,18 +100,39 @@ def _print_summary(r: dict) -> None:
         )
 
 
+def verdict(r: dict) -> tuple[int, str]:
+    """Exit code and reason: 0 solved with a passed clearance audit, else 1 and why."""
+    if r["status"] != "solved":
+        return 1, f"not solved ({r['status']})"
+    audit = r.get("audit") or {}
+    if not audit.get("ok", True):
+        pair = " / ".join(audit.get("worst_pair") or [])
+        return 1, (
+            f"unsafe_between_nodes: {pair} penetrate by "
+            f"{-audit['min_distance'] * 1e3:.2f} mm between grid nodes (Coal audit)"
+        )
+    return 0, "solved, audit passed"
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Run the reach; exit 0 when solved, 1 when not, 2 on bad input (one ``error:`` line)."""
+    """Run the reach; exit 0 solved and audited, 1 not achieved, 2 bad input.
+
+    Errors end in one line ``error: <what> (<where>)`` on stderr (``--debug``: traceback).
+    """
     os.environ.setdefault("MUJOCO_GL", "egl")
-    args = parse(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
     t0 = time.perf_counter()
     try:
-        args.out.mkdir(parents=True, exist_ok=True)  # fail before solving, not after
+        args = parse(argv)
+        check_out(args.out)  # fail before solving, not after
         res = plan_and_check(args.formulation, args.scenario, _progress)
         write_outputs(args.out, res["scenario"], res["model"], res["plan"], res["report"],
                       res["rollout"])  # fmt: skip
     except (ToolkitError, OSError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        if "--debug" in argv:
+            raise
+        msg = str(exc) if isinstance(exc, ToolkitError) else f"{exc.strerror} ({exc.filename})"
+        print(f"error: {' '.join(msg.split())}", file=sys.stderr)
         return 2
     r = res["report"]
     _print_summary(r)
@@ -85,4 +140,6 @@ def main(argv: list[str] | None = None) -> int:
         f"  wrote {args.out}/{{plan.npz, report.json, playback.html, plots.png}} "
         f"({time.perf_counter() - t0:.1f} s total)"
     )
-    return 0 if r["status"] == "solved" else 1
+    code, reason = verdict(r)
+    print(f"result: {'achieved' if code == 0 else 'not achieved'} ({reason})")
+    return code

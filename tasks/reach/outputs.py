@@ -89,7 +89,18 @@ def write_playback(path: Path, scenario: Scenario, model: ReachModel, plan: Plan
     if ro is not None:
         k = slice(None, None, 10)
         trajs.insert(0, BodyTrajectory.from_qpos(scene, ro.t[k], ro.qpos[k], name="mujoco"))
-    write_animation_html(path, scene, trajs, markers)
+    legend = [
+        (f"{'MuJoCo replay' if ro is not None else 'plan'} (solid, model colours)", (0.6, 0.6, 0.6))
+    ]
+    if ro is not None:
+        legend.append(("plan (ghost)", (0.55, 0.55, 0.55)))
+    legend += [
+        ("start A and goal B", (0.1, 0.7, 0.2)),
+        ("planned end-effector path", (0.2, 0.4, 0.9)),
+    ]
+    write_animation_html(
+        path, scene, trajs, markers, legend=legend, title=f"reach: {scenario.name}"
+    )
 
 
 def write_outputs(out: Path, scenario: Scenario, model: ReachModel, plan: Plan, report: dict,
@@ -105,7 +116,7 @@ def write_outputs(out: Path, scenario: Scenario, model: ReachModel, plan: Plan, 
     write_playback(out / "playback.html", scenario, model, plan, ro)
     hom = plan.stats.get("homotopy_log") or []
     kwargs = {}
-    if hom and plan.stats.get("homotopy_steps"):  # no pairs: no residual panel
+    if len(hom) > 1 and plan.stats.get("homotopy_steps"):  # one step or no pairs: no panel
         kwargs = {"residuals": [h.get("residual", np.nan) for h in hom],
                   "deltas": [h["delta"] for h in hom], "residual_tol": 1e-6}  # fmt: skip
     plot_time_series(out / "plots.png", _series(model, plan, ro), plan.t(), steps=("tau [N m]",),

@@ -1,10 +1,10 @@
 """The reach runner: report, plan, playback and plots written; bad input is one error line."""
 
 import json
-
-import pytest
+from pathlib import Path
 
 from tasks.reach.cli import main
+from tasks.reach.scenarios import FORMULATIONS
 from toolkit.plan import Plan
 from toolkit.viz.session import read_html_commands
 
@@ -13,6 +13,7 @@ def test_the_runner_writes_report_plan_html_and_plots(tmp_path, capsys):
     assert main(["--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "reach/two_boxes (signed_distance): solved" in out and "MuJoCo: final ee error" in out
+    assert out.strip().splitlines()[-1] == "result: achieved (solved, audit passed)"
     r = json.loads((tmp_path / "report.json").read_text())
     keys = ("task", "scenario", "formulation", "status", "solve_time_s", "build_time_s",
             "iterations", "homotopy_steps", "max_dynamics_defect",
@@ -39,8 +40,25 @@ def test_an_unwritable_output_path_is_one_error_line_and_exit_2(tmp_path, capsys
     assert len(err) == 1 and err[0].startswith("error:")
 
 
-def test_an_unknown_scenario_exits_2_naming_the_choices(capsys):
-    with pytest.raises(SystemExit) as exc:
-        main(["--scenario", "nowhere"])
-    assert exc.value.code == 2
-    assert "two_boxes" in capsys.readouterr().err
+def test_an_unknown_scenario_exits_2_with_one_line_naming_the_choices(capsys):
+    assert main(["--scenario", "nowhere"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert (
+        len(err) == 1 and err[0].startswith("error: argument --scenario") and "two_boxes" in err[0]
+    )
+
+
+def test_proc_as_output_folder_is_one_line_before_solving(capsys):
+    assert main(["--out", "/proc/x"]) == 2
+    cap = capsys.readouterr()
+    assert cap.err.strip() == "error: cannot write to /proc/x: No such file or directory (--out)"
+    assert cap.out == ""  # nothing was solved
+
+
+def test_the_default_folder_names_the_scenario_and_a_changed_formulation(tmp_path, monkeypatch):
+    from tasks.reach.cli import parse
+
+    monkeypatch.chdir(tmp_path)
+    assert parse([]).out == Path("out/reach/two_boxes")
+    other = [f for f in FORMULATIONS if f != "signed_distance"][0]
+    assert parse(["--formulation", other]).out == Path(f"out/reach/two_boxes-{other}")

@@ -46,3 +46,44 @@ def test_a_figure_that_fails_to_render_leaves_the_old_png(tmp_path):
         save_figure(fig, png)
     assert png.read_bytes() == b"old png"
     assert [p.name for p in tmp_path.iterdir()] == ["fig.png"]
+
+
+def test_single_column_curves_get_one_colour_each_and_named_ones_keep_theirs():
+    from matplotlib.colors import to_rgb
+
+    t = np.linspace(0, 1, 11)
+    pairs = {f"link{i}|box": t * i for i in range(6)}  # six clearance curves
+    fig = time_series_figure({"clearance [m]": pairs, "x [m]": {"plan": t, "sim": t + 1}}, t,
+                             colors={"sim": "tab:green"})  # fmt: skip
+    lines = fig.axes[0].lines
+    assert len({to_rgb(ln.get_color()) for ln in lines}) == 6
+    plan, sim = fig.axes[1].lines
+    assert to_rgb(sim.get_color()) == to_rgb("tab:green")
+    assert to_rgb(plan.get_color()) != to_rgb(sim.get_color())
+
+
+def test_replan_panel_draws_the_budget_and_marks_the_fallbacks_only():
+    rp, vals = np.array([0.1, 0.2, 0.3, 0.4]), np.array([20.0, 150.0, 30.0, 90.0])
+    fig = time_series_figure({"x [m]": (rp, rp)}, replan_times=rp, replan_values=vals,
+                             replan_budget=140.0, replan_fallbacks=[False, True, False, True],
+                             replan_lines=False)  # fmt: skip
+    top, panel = fig.axes
+    assert not [ln for ln in top.lines if ln.get_linestyle() == ":"]  # no dotted re-plan lines
+    budget = [ln for ln in panel.lines if list(ln.get_ydata()) == [140.0, 140.0]]
+    assert len(budget) == 1
+    marks = [ln for ln in panel.lines if ln.get_marker() == "x"][0]
+    np.testing.assert_array_equal(marks.get_xdata(), [0.2, 0.4])
+    np.testing.assert_array_equal(marks.get_ydata(), [150.0, 90.0])
+    labels = panel.get_legend_handles_labels()[1]
+    assert "budget 140" in labels and "fallback (2)" in labels
+    with pytest.raises(DataError, match="2 re-plan flags for 4"):
+        time_series_figure({}, replan_times=rp, replan_values=vals, replan_fallbacks=[1, 0])
+
+
+def test_a_flat_curve_gets_a_readable_axis_without_offset_notation():
+    t = np.linspace(0, 1, 5)
+    fig = time_series_figure({"y [m]": 1e-21 * t, "slip [m/s]": np.full(5, -9.97e-11)}, t)
+    for ax in fig.axes:
+        lo, hi = ax.get_ylim()
+        assert hi - lo >= 1e-3
+        assert ax.yaxis.get_major_formatter().get_useOffset() is False

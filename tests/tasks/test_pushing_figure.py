@@ -1,0 +1,67 @@
+"""plots.png of a pushing run: the top view first, distinct run colours, degrees, panels."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from matplotlib.colors import to_rgb
+
+from tasks.pushing.figure import pushing_figure, write_plots
+from tasks.pushing.geometry import square
+from tasks.pushing.model import load_model
+from tasks.pushing.outputs import COLORS
+from tasks.pushing.problem import solve_options
+from tasks.pushing.reference import pusher_reference
+from tasks.pushing.replay import replay
+from tasks.pushing.scenarios import scenario
+from tasks.pushing.solve import plan as plan_push
+from tasks.pushing.validate import audit
+
+
+@pytest.fixture(scope="module")
+def two_intervals():
+    task = scenario("slipping", N=2, obstacles=())
+    scene = load_model(task)
+    p = plan_push(task, scene, solve_options(reformulation="per_pair"))
+    assert p.success, p.summary()
+    ref = pusher_reference(p, task, scene.params)
+    rollout, _ = replay(scene, ref)
+    return task, scene, p, ref, rollout
+
+
+def test_the_figure_of_a_two_interval_plan_starts_with_the_top_view(two_intervals, tmp_path):
+    task, scene, p, ref, rollout = two_intervals
+    fig = pushing_figure(p, task, scene.params, ref, rollout)
+    top = fig.axes[0]
+    assert top.get_aspect() == 1.0 and top.get_xlabel() == "x [m]"
+    labels = top.get_legend().get_texts()
+    names = [t.get_text() for t in labels]
+    assert names[:2] == ["plan: slider", "MuJoCo open loop: slider"]
+    assert "goal" in names and "start" in names
+    # the goal footprint is drawn at the goal pose
+    goal = [q for q in top.patches if q.get_label() == "goal"][0]
+    np.testing.assert_allclose(goal.get_xy()[:4].mean(axis=0), task.goal[:2], atol=1e-12)
+    # heading in degrees, plan and open loop in their own colours
+    heading = [ax for ax in fig.axes if ax.get_ylabel() == "heading [deg]"][0]
+    plan_line, ol_line = heading.lines[:2]
+    np.testing.assert_allclose(plan_line.get_ydata(), np.degrees(ref.slider_pose[:, 2]))
+    assert to_rgb(plan_line.get_color()) == COLORS["plan"]
+    assert to_rgb(ol_line.get_color()) == COLORS["open loop"]
+    # the per-pair homotopy took several steps: its panel is there
+    assert len(p.stats["homotopy_log"]) > 1
+    assert fig.axes[-1].get_xlabel() == "homotopy step"
+    png = write_plots(tmp_path / "plots.png", p, task, scene.params, ref, rollout)
+    assert png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_one_homotopy_step_draws_no_homotopy_panel_and_a_failed_audit_is_marked(two_intervals):
+    task, scene, p, ref, _ = two_intervals
+    one = replace(p, stats={**p.stats, "homotopy_log": p.stats["homotopy_log"][:1]})
+    mid = ref.slider_pose[len(ref.t) // 2]  # an obstacle on the planned path
+    blocked = scenario("slipping", N=2, obstacles=(square(mid[0], mid[1], 0.01),))
+    check = audit(one, ref, blocked, scene.params)
+    assert not check["passed"] and check["status"] == "unsafe_between_nodes"
+    fig = pushing_figure(one, blocked, scene.params, ref, audit=check)
+    assert all(ax.get_xlabel() != "homotopy step" for ax in fig.axes)
+    marked = [q for q in fig.axes[0].patches if q.get_label().startswith("audit: in obstacle")]
+    assert len(marked) == 1
