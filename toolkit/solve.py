@@ -179,7 +179,8 @@ class Solver:
         """The plan's status from the last step's and the toolkit's own audit.
 
         The audit recomputes, at the returned iterate, the dynamics defects and the bound,
-        path and terminal constraint violations (against Ipopt's ``constr_viol_tol`` as
+        path and terminal constraint violations beyond Ipopt's relaxation of inequality
+        bounds (``bound_relax_factor``·max(1, |bound|)), against Ipopt's ``constr_viol_tol`` as
         requested, the toolkit's or Ipopt's default 1e-4) and the complementarity stop test
         (against ``homotopy.tol``). A step Ipopt solved or solved to an acceptable level is
         "solved" only when the audit passes; otherwise it is "complementarity_not_reached",
@@ -190,11 +191,8 @@ class Solver:
         """
         feas_tol = float(self.ipopt_used.get("constr_viol_tol", 1e-4))
         comp_tol = self.options.homotopy.tol
-        feasible = max(
-            stats["max_dynamics_defect"],
-            stats["max_bound_violation"],
-            stats["max_constraint_violation"],
-        )
+        # bounds and inequalities beyond Ipopt's own relaxation of them (bound_relax_factor)
+        feasible = max(stats["max_dynamics_defect"], stats.pop("_excess"))
         checks = {
             "feasibility": bool(feasible <= feas_tol),
             "complementarity": bool(self.tr.n_pairs == 0 or res["residual"] <= comp_tol),
@@ -235,22 +233,22 @@ class Solver:
         return residuals(np.array(a), np.array(b))
 
     def _diagnostics(self, w, pv, lbx, ubx) -> dict:
+        """Defects and violations at w; ``_excess``: violations beyond Ipopt's relaxed bounds."""
         tr = self.tr
+        relax = float(self.ipopt_used.get("bound_relax_factor", 1e-8))
         g = np.array(tr.g_fun(w, pv)).ravel()
         dyn = np.concatenate([tr.groups.take(g, "dynamics"), tr.groups.take(g, "equations")])
-        viol_g = 0.0
+        viol_g = excess_g = 0.0
         for grp in ("path", "terminal"):
             for a, b in tr.groups.ranges.get(grp, []):
-                viol_g = max(
-                    viol_g,
-                    float(np.max(np.maximum(tr.lbg[a:b] - g[a:b], 0.0), initial=0.0)),
-                    float(np.max(np.maximum(g[a:b] - tr.ubg[a:b], 0.0), initial=0.0)),
-                )
-        bound = np.maximum(np.maximum(lbx - w, w - ubx), 0.0)
+                lo, hi = tr.lbg[a:b], tr.ubg[a:b]
+                viol_g = max(viol_g, _violation(g[a:b], lo, hi, 0.0))
+                excess_g = max(excess_g, _violation(g[a:b], lo, hi, relax))
         return {
             "max_dynamics_defect": float(np.max(np.abs(dyn), initial=0.0)),
-            "max_bound_violation": float(np.max(bound, initial=0.0)),
+            "max_bound_violation": _violation(w, lbx, ubx, 0.0),
             "max_constraint_violation": viol_g,
+            "_excess": max(_violation(w, lbx, ubx, relax), excess_g),
         }
 
     def _plan(self, w, lam_x, lam_g, status, stats, pv) -> Plan:
@@ -287,3 +285,16 @@ def solve(problem: Problem, options: SolveOptions | None = None, **kwargs) -> Pl
     except RuntimeError as exc:  # casadi errors while building: report as a solver error
         raise SolverError(f"could not build the NLP of '{problem.name}': {exc}") from exc
     return solver.solve(**kwargs)
+
+
+def _violation(x: np.ndarray, lo: np.ndarray, hi: np.ndarray, relax: float) -> float:
+    """Largest violation of lo <= x <= hi, inequality bounds relaxed as Ipopt relaxes them.
+
+    Bounds with lo < hi move out by ``relax``·max(1, |bound|); equalities stay exact.
+    """
+    ineq = lo < hi
+    with np.errstate(invalid="ignore"):
+        lo_r = np.where(ineq, lo - relax * np.maximum(1.0, np.abs(lo)), lo)
+        hi_r = np.where(ineq, hi + relax * np.maximum(1.0, np.abs(hi)), hi)
+    v = np.maximum(np.maximum(lo_r - x, x - hi_r), 0.0)
+    return float(np.max(np.nan_to_num(v, nan=0.0), initial=0.0))
