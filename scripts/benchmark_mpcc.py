@@ -1,0 +1,279 @@
+"""Benchmark section "mpcc": the hand-written MPCC floor, the defaults table, Ipopt's options.
+
+- ``floor``: the soft-wall cart-pole (``tasks/cartpole`` soft_walls_lcs, N = 200) as a
+  hand-written casadi NLP (implicit Euler, relaxation 2a, δ from 0.1 by ×0.1 to 1e-8, each
+  step warm-started from the last, Ipopt at its defaults) against the toolkit's default
+  solve of the same task, timed in the same run.
+- ``table``: task × reformulation × δ0 -> status, cost, iterations, time over the MPCC tasks,
+  each built through the task contract and solved with the task's own options except the
+  reformulation and δ0; ``best`` per task.
+- ``ipopt``: the Ipopt options the toolkit sets itself (``mu_strategy``, ``constr_viol_tol``)
+  against Ipopt's defaults, on the same tasks and the smooth cart-pole swing-ups.
+
+Run alone with ``python scripts/benchmark_mpcc.py`` or within ``scripts/benchmark.py``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+import tasks
+from tasks.cartpole.dynamics import mass_matrix_rhs, wall_terms
+from toolkit.fileio import write_json
+from toolkit.solve import SolveOptions, Solver
+
+ROOT = Path(__file__).resolve().parents[1]
+REFORMULATIONS = ("per_pair", "per_step", "penalty")
+DELTA0 = (1.0, 0.1, 0.01)
+FLOOR_DELTAS = tuple(10.0**-k for k in range(1, 9))  # 0.1 ... 1e-8
+
+
+def _cartpole(key: str, N: int):
+    mod = tasks.get("cartpole")
+    sc = tasks.scenario(mod, key, N=N)
+    return mod.build(sc, mod.load_model(sc)), mod.load_model(sc)
+
+
+def mpcc_tasks():
+    """(name, TaskProblem) of the MPCC tasks, built through the task contract."""
+    for key in ("soft_walls_lcs", "soft_walls_light"):
+        for N in (100, 200):
+            yield f"cartpole_{key}_N{N}", _cartpole(key, N)[0]
+    pend = tasks.get("pendulum")
+    sc = pend.SCENARIOS["soft_walls"]
+    yield "pendulum_soft_walls", pend.build(sc, pend.load_model(sc))
+    push = tasks.get("pushing")
+    for key, sc in push.SCENARIOS.items():
+        yield f"pushing_{key}", push.build(sc, push.load_model(sc))
+    reach = tasks.get("reach")
+    sc = tasks.scenario(reach, "two_boxes", formulation="polytope")
+    yield "reach_two_boxes_polytope", reach.build(sc, reach.load_model(sc))
+    belt = tasks.get("belt_drive")
+    sc = belt.SCENARIOS["nominal"]
+    yield "belt_drive_nominal", belt.build(sc, belt.load_model(sc))
+
+
+def solve_once(tp, options: SolveOptions) -> dict:
+    """Build and solve a task problem once with options: status, cost, iterations, times."""
+    t0 = time.perf_counter()
+    solver = Solver(tp.problem, options)
+    build_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    kw = {"guess": tp.guess}
+    if tp.signals is not None:
+        kw["signals"] = tp.signals
+    plan = solver.solve(**kw)
+    st = plan.stats
+    return {
+        "status": plan.status,
+        "cost": st["objective"],
+        "iterations": st["iterations"],
+        "steps": st["homotopy_steps"],
+        "solve_s": time.perf_counter() - t0,
+        "build_s": build_s,
+        "residual": st["max_complementarity_residual"],
+    }
+
+
+def variant(tp, reformulation: str | None = None, delta0: float | None = None, **ipopt):
+    """The task's own options with another reformulation, δ0 or Ipopt options."""
+    o = tp.solve_options
+    hom = o.homotopy if delta0 is None else replace(o.homotopy, delta0=delta0)
+    if hom.delta_min > hom.delta0:
+        hom = replace(hom, delta_min=hom.delta0)
+    return replace(
+        o,
+        reformulation=reformulation or o.reformulation,
+        homotopy=hom,
+        ipopt={**o.ipopt, **ipopt},
+        progress=None,
+    )
+
+
+def _fmt(r: dict) -> str:
+    return (
+        f"{r['status'][:14]:14s} J={r['cost']:10.5g} it={r['iterations']:5d} t={r['solve_s']:7.3f}s"
+    )
+
+
+def table_rows(names: list[str] | None = None) -> dict:
+    """Rows per task: "task" (its own options), "<reformulation>@<δ0>", and the "best" key."""
+    out = {}
+    for name, tp in mpcc_tasks():
+        if names is not None and name not in names:
+            continue
+        rows = {"task": solve_once(tp, variant(tp))}
+        rows["task"]["options"] = (
+            f"{tp.solve_options.reformulation}@{tp.solve_options.homotopy.delta0:g}"
+        )
+        print(f"  {name:28s} {'task ' + rows['task']['options']:20s} {_fmt(rows['task'])}")
+        for ref in REFORMULATIONS:
+            for d0 in DELTA0:
+                key = f"{ref}@{d0:g}"
+                rows[key] = solve_once(tp, variant(tp, ref, d0))
+                print(f"  {name:28s} {key:20s} {_fmt(rows[key])}")
+        rows["best"] = best_key(rows)
+        print(f"  {name:28s} best: {rows['best']}")
+        out[name] = rows
+    return out
+
+
+def best_key(rows: dict, rel: float = 1e-3) -> str | None:
+    """The solved row of least time among those within ``rel`` of the least solved cost."""
+    ok = {k: r for k, r in rows.items() if isinstance(r, dict) and r["status"] == "solved"}
+    if not ok:
+        return None
+    jmin = min(r["cost"] for r in ok.values())
+    near = {k: r for k, r in ok.items() if r["cost"] <= jmin + rel * max(abs(jmin), 1e-9)}
+    return min(near, key=lambda k: near[k]["solve_s"])
+
+
+# ----------------------------------------------------------------------------- the floor
+def floor_nlp(N: int = 200):
+    """The soft-wall cart-pole NLP written by hand: solver, bounds, initial point (δ in p)."""
+    sc = tasks.get("cartpole").SCENARIOS["soft_walls_lcs"]
+    model = tasks.get("cartpole").load_model(sc)
+    par = replace(model.params, x_max=sc.x_max)
+    walls, dt = model.walls, sc.dt
+    X, Y, U = ca.SX.sym("X", 4, N + 1), ca.SX.sym("Y", 4, N), ca.SX.sym("U", 1, N)
+    delta = ca.SX.sym("delta")
+    dyn, eq, comp, J = [], [], [], 0
+    for k in range(N):
+        q1, v0, v1, lam, s = X[:2, k + 1], X[2:, k], X[2:, k + 1], Y[:2, k], Y[2:, k]
+        M, rhs = mass_matrix_rhs(q1, v1, U[0, k], par)
+        gap, Q = wall_terms(q1, lam, par, walls)
+        dyn += [X[:2, k + 1] - X[:2, k] - dt * v1, M @ (v1 - v0) - dt * (rhs + Q)]
+        eq.append(s - gap - lam / walls.k)
+        comp.append(lam * s)  # 2a: λ_i s_i <= δ per pair
+        J += dt * U[0, k] ** 2
+    term = [X[:2, N] - ca.DM([0.0, np.pi]), X[2:, N]]
+    g = ca.vertcat(*dyn, *eq, *comp, *term)
+    n_eq, n_comp = 4 * N + 2 * N, 2 * N
+    w = ca.vertcat(ca.vec(X), ca.vec(Y), ca.vec(U))
+    nlp = {"x": w, "p": delta, "f": J, "g": g}
+    solver = ca.nlpsol("mpcc_floor", "ipopt", nlp, {"ipopt": {"print_level": 0, "sb": "yes"},
+                                                   "print_time": False})  # fmt: skip
+    lbg = np.zeros(g.numel())
+    ubg = np.zeros(g.numel())
+    lbg[n_eq : n_eq + n_comp] = -np.inf
+    ubg_comp = slice(n_eq, n_eq + n_comp)
+    nX, nY = 4 * (N + 1), 4 * N
+    lbx, ubx = np.full(w.numel(), -np.inf), np.full(w.numel(), np.inf)
+    Xlo = np.tile([[-par.x_max], [-np.inf], [-np.inf], [-np.inf]], N + 1)
+    Xlo[:, 0] = 0.0
+    Xhi = -Xlo
+    lbx[:nX], ubx[:nX] = Xlo.T.ravel(), Xhi.T.ravel()
+    lbx[nX : nX + nY] = 0.0  # λ >= 0, s >= 0
+    lbx[nX + nY :], ubx[nX + nY :] = -par.u_max, par.u_max
+    x0 = np.zeros(w.numel())  # q from (0, 0) to (0, π), the rest 0 (the toolkit's guess)
+    frac = np.linspace(0.0, 1.0, N + 1)
+    x0[:nX] = np.column_stack([0 * frac, np.pi * frac, 0 * frac, 0 * frac]).ravel()
+    return solver, {"lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}, x0, ubg_comp
+
+
+def floor_solve(N: int = 200) -> dict:
+    """Run the floor's homotopy (δ 0.1 -> 1e-8, primal warm starts): cost, iterations, time."""
+    solver, args, x, comp = floor_nlp(N)
+    its, t = 0, 0.0
+    for d in FLOOR_DELTAS:
+        ubg = args["ubg"].copy()
+        ubg[comp] = d
+        t0 = time.perf_counter()
+        sol = solver(x0=x, p=d, **{**args, "ubg": ubg})
+        t += time.perf_counter() - t0
+        its += solver.stats()["iter_count"]
+        status = solver.stats()["return_status"]
+        x = np.array(sol["x"]).ravel()
+        g = np.array(sol["g"]).ravel()
+    return {"cost": float(sol["f"]), "iterations": its, "solve_s": t, "status": status,
+            "max_product": float(np.max(g[comp]))}  # fmt: skip
+
+
+def floor_row(N: int = 200, repeats: int = 3) -> dict:
+    """The toolkit's default solve of soft_walls_lcs at N against the hand-written floor."""
+    tp, _ = _cartpole("soft_walls_lcs", N)
+    fl = min((floor_solve(N) for _ in range(repeats)), key=lambda r: r["solve_s"])
+    tk = min((solve_once(tp, tp.solve_options) for _ in range(repeats)),
+             key=lambda r: r["solve_s"])  # fmt: skip
+    row = {
+        "N": N,
+        "floor": fl,
+        "toolkit": tk,
+        "ratio": tk["solve_s"] / fl["solve_s"],
+        "cost_ratio": tk["cost"] / fl["cost"],
+    }
+    print(
+        f"  mpcc floor N={N}: toolkit {tk['solve_s']:.3f}s ({tk['iterations']} it, "
+        f"J={tk['cost']:.5f}, {tk['status']}) vs hand-written {fl['solve_s']:.3f}s "
+        f"({fl['iterations']} it, J={fl['cost']:.5f}): ratio {row['ratio']:.2f}, "
+        f"cost ratio {row['cost_ratio']:.4f}"
+    )
+    return row
+
+
+# ----------------------------------------------------------------------------- Ipopt options
+#: Ipopt's own values of the options the toolkit sets (mu_strategy, constr_viol_tol).
+IPOPT_DEFAULTS = {"mu_strategy": "monotone", "constr_viol_tol": 1e-4}
+IPOPT_VARIANTS = {
+    "toolkit": {},
+    "mu_monotone": {"mu_strategy": "monotone"},
+    "cvt_1e-4": {"constr_viol_tol": 1e-4},
+    "ipopt_defaults": IPOPT_DEFAULTS,
+}
+
+
+def _swing_ups():
+    mod = tasks.get("cartpole")
+    for N in (100, 400, 1600):
+        sc = tasks.scenario(mod, "swing_up", N=N, dt=3.3 / N)
+        yield f"cartpole_swing_up_N{N}", mod.build(sc, mod.load_model(sc))
+
+
+def ipopt_rows(names: list[str] | None = None) -> dict:
+    """Rows per task and variant: the toolkit's Ipopt options against Ipopt's defaults.
+
+    Tasks that state an option themselves keep it (the variant changes only the others).
+    """
+    out = {}
+    for name, tp in [*_swing_ups(), *mpcc_tasks()]:
+        if names is not None and name not in names:
+            continue
+        rows = {}
+        for key, ip in IPOPT_VARIANTS.items():
+            given = {k: v for k, v in ip.items() if k not in tp.solve_options.ipopt}
+            rows[key] = solve_once(tp, variant(tp, **given))
+            print(f"  {name:28s} {key:16s} {_fmt(rows[key])}")
+        out[name] = rows
+    return out
+
+
+def run(names: list[str] | None = None, repeats: int = 3) -> dict:
+    """The section: the floor, the defaults table, the Ipopt options (see the module doc)."""
+    print(" floor:")
+    floor = floor_row(200, repeats)
+    print(" table (task x reformulation@delta0):")
+    table = table_rows(names)
+    print(" ipopt options:")
+    ipopt = ipopt_rows(names)
+    return {"floor": floor, "table": table, "ipopt": ipopt}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--tasks", nargs="*", default=None, help="table rows to run (default all)")
+    ap.add_argument("--repeats", type=int, default=3, help="runs of the floor comparison")
+    ap.add_argument("--out", default=str(ROOT / "out" / "benchmark_mpcc.json"))
+    args = ap.parse_args(argv)
+    out = write_json(args.out, run(args.tasks, args.repeats))
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
