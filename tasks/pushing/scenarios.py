@@ -109,7 +109,8 @@ SCENARIOS = {
         phase_turns=((-0.75 * np.pi, -0.25 * np.pi), (-0.75 * np.pi, -0.25 * np.pi)),
     ),
 }
-"""Built-in scenarios after REFERENCE.md's table (min_time obstacles: 6 cm squares, chosen).
+"""Built-in scenarios after the benchmark table of docs/model_and_physics.md (min_time
+obstacles: 6 cm squares, chosen).
 
 mode_sequence: the slider turns by 180 degrees back to its start position, pushed on the
 left face, then on the top face. The turn is clockwise (goal heading -pi, the same pose as

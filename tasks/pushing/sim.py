@@ -102,7 +102,8 @@ class PushingSim:
     Args:
         scene: The pushing scene (model and obstacles).
         frictionless_vertical: Keep the vertical tangent of the pusher contact frictionless,
-            so that it does not eat the horizontal friction budget (REFERENCE.md, cause 1).
+            so that it does not eat the horizontal friction budget
+            (docs/model_and_physics.md#pushing-in-mujoco, cause 1).
         contact_threshold: Normal force above which the pusher counts as in contact [N].
     """
 
