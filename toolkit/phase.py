@@ -59,6 +59,21 @@ class Phase:
     local_blocks: list = field(default_factory=list)
     externals: list = field(default_factory=list)  # (Function, [SX args], lb, ub)
 
+    def __repr__(self) -> str:
+        """One line: name, grid, duration (fixed, free with bounds, or a constant), counts."""
+        if self.duration_constant is not None:
+            dur = f"duration = constant {self.duration_constant!r}"
+        elif self.duration is None:
+            lo, hi = self.duration_bounds
+            dur = f"free duration in [{lo:g}, {hi:g}] s"
+        else:
+            dur = f"{self.duration:g} s"
+        return (
+            f"Phase({self.name!r}, N={self.N}, {dur}, {self.scheme}, "
+            f"{len(self.dae_rows)} dynamics block(s), {len(self.constraints)} constraint(s), "
+            f"{len(self.pairs)} complementarity pair(s))"
+        )
+
     @property
     def free_duration(self) -> bool:
         """Whether the duration is a decision variable."""

@@ -43,6 +43,19 @@ class Problem:
         self.t = ca.SX.sym("t")
         self._der_syms: set = set()
 
+    def __repr__(self) -> str:
+        """One line: name, variable blocks per kind with sizes, phases, terminal rows."""
+        kinds = []
+        for kind, names in self.order.items():
+            if names:
+                body = ", ".join(f"{n}[{self.blocks[n].size}]" for n in names)
+                kinds.append(f"{kind}s: {body}")
+        phases = ", ".join(repr(ph) for ph in self.phases)
+        return (
+            f"Problem({self.name!r}; {'; '.join(kinds) or 'no variables'}; "
+            f"phases: [{phases}]; {len(self.terminal_constraints)} terminal constraint(s))"
+        )
+
     # ------------------------------------------------------------------ declarations
     def declare(
         self,
