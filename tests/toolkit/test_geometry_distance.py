@@ -326,3 +326,28 @@ def test_capsules_and_the_floor_half_space_of_an_mjcf_robot_match_mujoco_geom_di
                 ours = query(bodies[name].shape, p1, R1, b2.shape, p2, R2).distance
                 theirs = _mujoco_distance(m, d, m.geom(name).id, m.geom(other).id)
                 assert ours == pytest.approx(theirs, abs=1e-9), (name, other)
+
+
+def test_recentred_and_scaled_obj_and_stl_mesh_hulls_match_mujoco_geom_distances():
+    """The corpus' mesh robot (MuJoCo moves mesh vertices to their inertial frame) + a box."""
+    from toolkit.robot.model import Robot
+
+    path = Path(__file__).resolve().parent / "data" / "models" / "good" / "meshdir.xml"
+    spec = mujoco.MjSpec.from_file(str(path))
+    spec.worldbody.add_geom(name="post", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.05, 0.05, 0.3],
+                            pos=[0.18, 0.05, 0.5], quat=[0.9, 0.0, 0.1, 0.4])  # fmt: skip
+    robot = Robot.from_mjcf(spec)
+    m, d = robot.mj_model, mujoco.MjData(robot.mj_model)
+    bodies = {b.name: b for b in bodies_from_robot(robot)}
+    post, rng, gaps = bodies.pop("post"), np.random.default_rng(2), []
+    for _ in range(8):
+        q = rng.uniform(-1, 1, 2)
+        d.qpos[:] = q
+        mujoco.mj_kinematics(m, d)
+        for name, body in bodies.items():
+            (p1, R1), (p2, R2) = body.pose_numeric(q), post.pose_numeric(q)
+            ours = query(body.shape, p1, R1, post.shape, p2, R2).distance
+            theirs = _mujoco_distance(m, d, m.geom(name).id, m.geom("post").id)
+            assert ours == pytest.approx(theirs, abs=1e-6)
+            gaps.append(ours)
+    assert min(gaps) < 0 < max(gaps)

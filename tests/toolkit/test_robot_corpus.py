@@ -30,6 +30,8 @@ BAD = {
     "tendon.xml": r"tendons \['coupling'\] \(ignore=\('tendon',\)",
     "equality.xml": r"equality constraints \['mirror'\] \(ignore=\('equality',\)",
     "site_actuator.xml": r"transmission other than a joint.*\['push'\]",
+    "hfield.xml": r"height-field or SDF geoms \['ground'\] \(ignore=\('hfield',\)",
+    "spring.xml": r"joints with springs \(stiffness\) \['sprung'\]",
     "nan_inertia.urdf": r"nan_inertia.urdf: <inertia> ixx='nan' is not finite",
     "triangle.urdf": r"triangle.urdf: body of joint 'j1'.*triangle inequality",
 }
@@ -141,6 +143,9 @@ def test_ignored_parts_load_with_a_warning_naming_them():
     with pytest.warns(UserWarning, match=r"ignores tendons \['coupling'\]"):
         robot = Robot.from_mjcf(DATA / "bad" / "tendon.xml", ignore=("tendon",))
     assert robot.nv == 2 and "coupling" in repr(robot)
+    with pytest.warns(UserWarning, match="height-field"):
+        robot = Robot.from_mjcf(DATA / "bad" / "hfield.xml", ignore=("hfield",))
+    assert [g.name for g in robot.collision_model.geometryObjects] == ["b_geom0"]
     with pytest.raises(ModelError, match="unknown ignore key"):
         Robot.from_mjcf(DATA / "bad" / "tendon.xml", ignore=("tendons",))
 

@@ -46,7 +46,7 @@ def test_the_scene_compiles_and_agrees_with_pinocchios_model_of_the_urdf(arm):
     assert np.allclose(robot.model.effortLimit, scene.effort)
     assert all(m.geom_contype == 1) and all(m.geom_conaffinity == 0)
     assert (m.geom_type == mujoco.mjtGeom.mjGEOM_MESH).sum() >= robot.nv
-    from_scene = Robot.from_mjcf(scene.spec)
+    from_scene = scene.robot()
     assert from_scene.nq == robot.nq and len(from_scene.collision_model.geometryObjects) == m.ngeom
 
 

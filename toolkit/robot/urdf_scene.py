@@ -46,6 +46,16 @@ class UrdfScene:
         """Compile the scene (ModelError naming the URDF if MuJoCo refuses it)."""
         return compile_spec(self.spec, f"the MuJoCo scene of URDF {self.urdf}")
 
+    def robot(self, **kwargs):
+        """The scene as a toolkit Robot (Robot.from_mjcf of the spec; q = MuJoCo's qpos).
+
+        Call it before adding free objects for the arm alone (q = the arm's joints), or after
+        for the whole scene (objects' free joints included, see Robot.q_from_qpos).
+        """
+        from toolkit.robot.model import Robot
+
+        return Robot.from_mjcf(self.spec, **kwargs)
+
     def add_box(
         self,
         name: str,
