@@ -29,7 +29,9 @@ class SolveOptions:
     Attributes:
         reformulation: complementarity relaxation: "per_pair" (2a, α·a·b <= δ for every pair),
             "per_step" (2b, Σ α·a·b <= δ per grid point) or "penalty" (cost += w/δ · Σ a·b).
-        homotopy: δ schedule (see :class:`~toolkit.complementarity.Homotopy`).
+        homotopy: δ schedule (see :class:`~toolkit.complementarity.Homotopy`); None takes
+            :func:`default_homotopy` of the reformulation (δ0 = 0.01 for the relaxations,
+            δ0 = 1 for the penalty).
         ipopt: Ipopt options passed through (e.g. {"max_iter": 500, "linear_solver": "spral"}).
         expand: expand the MX graph to SX for fast evaluation (recommended).
         warm_start_duals: warm start the multipliers too (a second Ipopt instance with
@@ -40,7 +42,7 @@ class SolveOptions:
     """
 
     reformulation: str = "per_pair"
-    homotopy: Homotopy = field(default_factory=Homotopy)
+    homotopy: Homotopy | None = None
     ipopt: dict = field(default_factory=dict)
     expand: bool = True
     warm_start_duals: bool = False
@@ -49,6 +51,8 @@ class SolveOptions:
 
     def __post_init__(self):
         self.reformulation = normalize_reformulation(self.reformulation)
+        if self.homotopy is None:
+            self.homotopy = default_homotopy(self.reformulation)
         if not isinstance(self.homotopy, Homotopy):
             raise SolverOptionError("homotopy must be a toolkit.Homotopy")
         if not isinstance(self.ipopt, dict):
@@ -66,6 +70,21 @@ class SolveOptions:
         for key in self.ipopt:
             if not isinstance(key, str) or not key.replace("_", "").isalnum():
                 raise SolverOptionError(f"malformed Ipopt option name {key!r}")
+
+
+def default_homotopy(reformulation: str) -> Homotopy:
+    """The δ schedule a reformulation is solved with unless one is given (measured).
+
+    The relaxations (2a, 2b) start at δ0 = 0.01. Measured with ``scripts/benchmark_mpcc.py``
+    on the tasks that take the default (soft-wall cart-poles lcs and light at N = 100 and
+    200, the soft-wall pendulum), 2a from 0.01 against 2a from 1: cost -72% (pendulum),
+    -4.2%, +2.3%, +1.6%, +1.5% (the local optimum found), time 0.4-1.0x; from 0.1 the
+    pendulum ends 50% worse. The penalty form starts at δ0 = 1 (weight 1/δ = 1): from 0.01
+    the pushing scenarios take 10-16x longer or fail.
+    """
+    if normalize_reformulation(reformulation) == "penalty":
+        return Homotopy()
+    return Homotopy(delta0=0.01)
 
 
 def ipopt_options(options: SolveOptions, has_externals: bool, has_pairs: bool, warm: bool) -> dict:

@@ -125,3 +125,15 @@ def test_sides_are_unknown_unless_lower_or_upper():
     assert Side.parse("UPPER") is Side.UPPER
     with pytest.raises(ProblemError, match="'lower' or 'upper'"):
         Side.parse("middle")
+
+
+def test_the_default_and_the_penalty_reformulation_reach_the_same_cost_on_the_soft_walls(
+    cartpole,
+):
+    default = solve(cartpole.soft_walls(N=100))
+    penalty = solve(cartpole.soft_walls(N=100), SolveOptions(reformulation="penalty"))
+    assert default.success and penalty.success
+    assert default.stats["reformulation"] == "per_pair" and default.stats["homotopy_log"][0][
+        "delta"
+    ] == pytest.approx(0.01)
+    assert penalty.stats["objective"] == pytest.approx(default.stats["objective"], rel=1e-4)

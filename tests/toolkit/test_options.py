@@ -2,6 +2,7 @@
 
 import pytest
 
+from toolkit.complementarity import Homotopy
 from toolkit.errors import SolverOptionError
 from toolkit.options import SolveOptions, ipopt_options
 
@@ -28,3 +29,12 @@ def test_the_ipopt_set_depends_on_pairs_externals_and_warm_starts_and_user_optio
     ext = ipopt_options(opts, has_externals=True, has_pairs=True, warm=True)
     assert "mu_strategy" not in ext and ext["constr_viol_tol"] == 1e-10
     assert ext["warm_start_init_point"] == "yes" and ext["mu_init"] == 0.5
+
+
+def test_the_default_schedule_depends_on_the_reformulation_and_a_given_one_is_kept():
+    assert SolveOptions().homotopy.delta0 == 0.01
+    assert SolveOptions(reformulation="2b").homotopy.delta0 == 0.01
+    assert SolveOptions(reformulation="penalty").homotopy.delta0 == 1.0
+    assert SolveOptions(homotopy=Homotopy(delta0=0.5)).homotopy.delta0 == 0.5
+    with pytest.raises(SolverOptionError, match="homotopy"):
+        SolveOptions(homotopy={"delta0": 0.5})

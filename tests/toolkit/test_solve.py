@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from toolkit.complementarity import Homotopy
 from toolkit.errors import ToolkitError
 from toolkit.plan import Plan
 from toolkit.problem import Problem
@@ -67,7 +68,7 @@ def test_an_infeasible_problem_returns_a_plan_that_says_so():
 
 
 def test_a_time_budget_that_is_already_spent_stops_the_homotopy(cartpole):
-    solver = Solver(cartpole.soft_walls(N=20))
+    solver = Solver(cartpole.soft_walls(N=20), SolveOptions(homotopy=Homotopy(delta0=1.0)))
     plan = solver.solve(time_budget_s=0.0)
     assert plan.status == "time_limit" and plan.stats["homotopy_steps"] == 1
 
@@ -103,8 +104,8 @@ def test_an_acceptable_level_that_passes_the_audit_is_solved_and_says_so(di):
 
 
 def test_the_raw_ipopt_statuses_of_every_step_survive_save_and_load(cartpole, tmp_path):
-    # N = 20 (0.66 s) is too short a swing-up: the first step solves, later ones fail
-    plan = Solver(cartpole.soft_walls(N=20)).solve()
+    # N = 20 (0.66 s) is too short a swing-up: the first step (δ = 1) solves, later ones fail
+    plan = Solver(cartpole.soft_walls(N=20), SolveOptions(homotopy=Homotopy(delta0=1.0))).solve()
     raw = plan.stats["ipopt_statuses"]
     assert len(raw) == plan.stats["homotopy_steps"] == len(plan.stats["homotopy_log"]) > 1
     assert raw[0] == "Solve_Succeeded" and raw[-1] == "Infeasible_Problem_Detected"
