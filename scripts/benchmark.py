@@ -1,7 +1,10 @@
 """Benchmark of the toolkit (not a test): per-task solve figures, the hand-written floor, scaling.
 
-Writes ``out/benchmark.json`` with ``tasks``, ``floor``, ``scaling`` and, where the other
-benchmark sections exist (scripts/benchmark_*.py with a ``run() -> dict``), one key per section.
+Writes ``out/benchmark.json`` with ``tasks``, ``floor`` (swing-up, N = 100), ``floor_by_N``
+(N = 100, 400, 1600 over 3.3 s), ``scaling`` and, where the other benchmark sections exist
+(scripts/benchmark_*.py with a ``run() -> dict``), one key per section; ``mpcc`` holds the
+MPCC floor (soft-wall cart-pole, N = 200), the task × reformulation × δ0 table and the Ipopt
+option measurements (scripts/benchmark_mpcc.py).
 
 Usage:
     python scripts/benchmark.py [--repeats 5] [--quick] [--sections rbd pushing ...]
@@ -121,15 +124,17 @@ def floor_solver(N: int = 100, dt: float = 0.033):
     return solver, args
 
 
-def floor_row(repeats: int) -> dict:
-    """Toolkit vs hand-written floor on cart-pole swing-up, N = 100 (solve times)."""
-    solver, args = floor_solver()
+def floor_row(repeats: int, N: int = 100) -> dict:
+    """Toolkit vs hand-written floor on the cart-pole swing-up over 3.3 s (solve times)."""
+    dt = 3.3 / N
+    solver, args = floor_solver(N, dt)
     floor_s, sol = timed(lambda: solver(**args), repeats)
     it_floor = solver.stats()["iter_count"]
-    sc, model = cartpole_swing_up()
+    sc, model = cartpole_swing_up(N, dt)
     tk = Solver(tasks.get("cartpole").build(sc, model).problem)
     tk_s, plan = timed(tk.solve, repeats)
     row = {
+        "N": N,
         "toolkit_s": tk_s,
         "floor_s": floor_s,
         "ratio": tk_s / floor_s,
@@ -139,7 +144,7 @@ def floor_row(repeats: int) -> dict:
         "objective_floor": float(sol["f"]),
     }
     print(
-        f"  floor: toolkit {tk_s:.4f}s ({row['toolkit_iterations']} it) vs hand-written "
+        f"  floor N={N}: toolkit {tk_s:.4f}s ({row['toolkit_iterations']} it) vs hand-written "
         f"{floor_s:.4f}s ({it_floor} it): ratio {row['ratio']:.2f}"
     )
     return row
@@ -226,6 +231,7 @@ def main(argv=None) -> int:
     result = {"machine": machine, "tasks": task_rows(reps)}
     print("floor:")
     result["floor"] = floor_row(max(reps, 3))
+    result["floor_by_N"] = [result["floor"]] + [floor_row(max(reps, 3), n) for n in (400, 1600)]
     print("scaling:")
     sizes = (100, 200, 400) if args.quick else (100, 200, 400, 800, 1600)
     result["scaling"] = scaling_rows(reps, sizes)
