@@ -10,8 +10,8 @@ Usage: python scripts/benchmark_pushing.py [--repeats 3] [--n-random 20] [--seed
 
 from __future__ import annotations
 
-import argparse
 import statistics
+import sys
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -30,6 +30,7 @@ from tasks.pushing import (
     replay,
 )
 from tasks.pushing import plan as plan_push
+from tasks.pushing.request import ArgParser, RequestError, check_out
 from toolkit.fileio import write_json
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -174,12 +175,21 @@ def run(repeats: int = 3, n_random: int = 20, seed: int = 0) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    """Run the benchmark; 0 when written, 2 for bad arguments (one ``error:`` line)."""
+    ap = ArgParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=3, help="solves per scenario (median time)")
     ap.add_argument("--n-random", type=int, default=20)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", type=Path, default=ROOT / "out" / "benchmark_pushing.json")
-    args = ap.parse_args(argv)
+    try:
+        args = ap.parse_args(argv)
+        if args.repeats < 1 or args.n_random < 0 or args.seed < 0:
+            raise RequestError("--repeats must be >= 1, --n-random and --seed >= 0",
+                               "--repeats / --n-random / --seed")  # fmt: skip
+        check_out(args.out.parent)
+    except RequestError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     result = run(args.repeats, args.n_random, args.seed)
     write_json(args.out, result)
     print(f"wrote {args.out} in {result['wall_s']:.0f} s")

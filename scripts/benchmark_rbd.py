@@ -6,6 +6,7 @@ import argparse
 import importlib.metadata
 import shutil
 import statistics
+import sys
 import time
 from pathlib import Path
 
@@ -93,14 +94,33 @@ def run(n: int = 1000, repeats: int = 7, seed: int = 0) -> dict:
     return out
 
 
-if __name__ == "__main__":
-    parser = argparse.ArgumentParser(description=__doc__)
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # one line instead of argparse's usage dump
+        print(f"error: {message} (command line; see --help)", file=sys.stderr)
+        raise SystemExit(2)
+
+
+def main(argv=None) -> int:
+    """Run the benchmark; 0 when written, 2 for bad arguments (one ``error:`` line)."""
+    parser = _Parser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=1000, help="number of random configurations")
     parser.add_argument("--repeats", type=int, default=7, help="runs per timing (median)")
-    args = parser.parse_args()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help (0) or a bad argument (2, its line printed)
+        return int(exc.code or 0)
+    if args.n < 1 or args.repeats < 1:
+        print(f"error: --n and --repeats must be >= 1, got {args.n} and {args.repeats} "
+              "(--n / --repeats)", file=sys.stderr)  # fmt: skip
+        return 2
     res = run(args.n, args.repeats)
     out_dir = ROOT / "out" / "benchmark"
     out_dir.mkdir(parents=True, exist_ok=True)
     write_json(out_dir / "rbd.json", res)
     for key, value in res.items():
         print(f"{key:28s} {value:.3f}" if isinstance(value, float) else f"{key:28s} {value}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

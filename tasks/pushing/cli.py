@@ -112,6 +112,7 @@ def make_scenario(args: argparse.Namespace) -> Scenario:
 def _calibration(mode: str) -> Calibration | None:
     """The planner's c and mu: none (the scene's), fitted in MuJoCo now, or from the file."""
     if mode == "fit":
+        print(f"calibrating c and mu in MuJoCo (written to {CALIBRATION_FILE}) ...", flush=True)
         cal = calibrate(PushingScene())  # obstacle-free: the strokes start at the origin
         cal.save(CALIBRATION_FILE)
         return cal

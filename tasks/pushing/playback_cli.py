@@ -70,6 +70,8 @@ def run(args: argparse.Namespace) -> int:
     if plan.status != "solved":
         print(f"note: the plan's status is {plan.status!r}; replaying it anyway", flush=True)
     rollout, rep = (None, None) if args.no_sim else replay(scene, ref)
+    if (out / "playback.html").exists():
+        print(f"note: replacing {out / 'playback.html'} (now without the closed loop)", flush=True)
     html = write_playback(out / "playback.html", scene, ref, rollout, goal=task.goal)
     if rep is not None:
         write_json(out / "replay.json", rep)

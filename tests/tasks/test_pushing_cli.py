@@ -161,6 +161,7 @@ def test_a_two_interval_plan_runs_in_mujoco_and_writes_its_playback_and_progress
     assert main(args) == 0
     cap = capsys.readouterr()
     assert "direct solve, homotopy step  1/" in cap.out  # the attempt is named
+    assert "no obstacles" in cap.out and "nan" not in cap.out
     assert "closed loop: 100%" in cap.err and "s simulated" in cap.err
     assert "re-plans" in cap.err and "fallbacks" in cap.err
     html = (tmp_path / "playback.html").read_text()
@@ -192,3 +193,10 @@ def test_playback_writes_replay_json_and_says_so(tmp_path, capsys):
     rep = json.loads((tmp_path / "replay.json").read_text())
     assert rep["final_position_error_m"] < 0.01
     assert np.isfinite(rep["final_heading_error_rad"])
+
+
+def test_a_missing_calibration_file_is_one_line_before_solving(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main([*STRAIGHT, "--calibration", "file", "--no-sim"]) == 2
+    line = one_error_line(capsys)
+    assert "calibration.json" in line and line.endswith("(--calibration file)")

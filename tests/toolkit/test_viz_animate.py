@@ -98,3 +98,13 @@ def test_trajectories_with_unknown_bodies_or_duplicate_names_are_refused(scene, 
     with pytest.raises(DataError, match="ghost_opacity"):
         write_animation_html(tmp_path / "x.html", scene, twice[:1], ghost_opacity=2.0)
     assert not (tmp_path / "x.html").exists()
+
+
+def test_a_legend_is_drawn_over_the_viewer_with_escaped_labels_and_its_colours():
+    from toolkit.viz.animate import with_legend
+
+    page = "<html><body><div id='viewer'></div></body></html>"
+    out = with_legend(page, [("plan (ghost)", (0.5, 0.25, 1.0)), ("a < b", (0, 0, 0))], "key")
+    assert out.index('id="legend"') < out.index("</body>")
+    assert "background:rgb(128,64,255)" in out and "a &lt; b" in out and ">key<" in out
+    assert out.replace(out[out.index('<div id="legend"') : out.index("</body>")], "") == page
