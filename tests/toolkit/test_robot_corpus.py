@@ -99,6 +99,7 @@ def test_the_corpus_covers_the_mjcf_features_it_claims():
         "fromto": ["fromto="],
         "joint_ref": ["ref="],
         "free_ball": ["<freejoint", 'type="ball"'],
+        "flags": ['gravity="disable"', 'damper="disable"'],
     }.items():
         assert all(w in text[stem] for w in words), stem
 
@@ -107,6 +108,12 @@ def test_pinocchios_own_parser_refuses_the_included_materials_that_mujoco_resolv
     with pytest.raises(Exception, match="material grid|No such node"):
         pin.buildModelFromMJCF(str(DATA / "good" / "includes.xml"))
     assert Robot.from_mjcf(DATA / "good" / "includes.xml").mj_model.ngeom == 3
+
+
+def test_disabled_gravity_and_damping_are_left_out_of_the_robot_model():
+    robot = Robot.from_mjcf(DATA / "good" / "flags.xml")
+    assert np.all(robot.model.gravity.linear == 0) and np.all(robot.model.damping == 0)
+    assert np.allclose(robot.rnea([0.3], [1.0], [0.0]), 0.0)
 
 
 def test_joint_ref_puts_the_body_at_its_modelled_pose_when_qpos_equals_ref():

@@ -44,6 +44,16 @@ def _translation(p: np.ndarray) -> pin.SE3:
     return pin.SE3(np.eye(3), np.array(p, dtype=float))
 
 
+def disabled(m: mujoco.MjModel, flag: str) -> bool:
+    """Whether a MuJoCo disable flag (e.g. "GRAVITY", "DAMPER", "SPRING") is set."""
+    return bool(m.opt.disableflags & getattr(mujoco.mjtDisableBit, f"mjDSBL_{flag}"))
+
+
+def effective_gravity(m: mujoco.MjModel) -> np.ndarray:
+    """Gravity [m/s^2] MuJoCo applies: opt.gravity, or zero with <flag gravity="disable"/>."""
+    return np.zeros(3) if disabled(m, "GRAVITY") else np.array(m.opt.gravity, dtype=float)
+
+
 def body_name(m: mujoco.MjModel, b: int) -> str:
     """Name of a MuJoCo body (``body<b>`` when unnamed)."""
     return m.body(b).name or f"body{b}"
@@ -137,7 +147,7 @@ def build_model(m: mujoco.MjModel) -> tuple[pin.Model, dict[int, tuple[int, pin.
         placement = X * _se3(m.site_pos[s], m.site_quat[s])
         name = m.site(s).name or f"site{s}"
         model.addFrame(pin.Frame(name, jid, fid, placement, pin.FrameType.OP_FRAME))
-    model.gravity = pin.Motion(np.r_[m.opt.gravity, np.zeros(3)])
+    model.gravity = pin.Motion(np.r_[effective_gravity(m), np.zeros(3)])
     return model, where
 
 
@@ -167,7 +177,7 @@ def _set_joint_parameters(model: pin.Model, m: mujoco.MjModel) -> None:
         quat = {_BALL: slice(adr, adr + 4), _FREE: slice(adr + 3, adr + 7)}.get(kind)
         if quat is not None:
             model.lowerPositionLimit[quat], model.upperPositionLimit[quat] = -1.0, 1.0
-    model.damping[:] = m.dof_damping
+    model.damping[:] = 0.0 if disabled(m, "DAMPER") else m.dof_damping
     model.armature[:] = m.dof_armature
     model.effortLimit[:] = effort
 

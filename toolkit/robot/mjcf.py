@@ -8,6 +8,7 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import mujoco
+import numpy as np
 
 from toolkit.errors import ModelError
 from toolkit.robot.source import load_source
@@ -17,6 +18,7 @@ from toolkit.robot.validate import check_element_numbers, check_xml_numbers
 #: ignored explicitly with ``ignore=(...)`` (MuJoCo still simulates them).
 IGNORABLE = (
     "tendon", "equality", "flex", "actuator", "hfield", "stiffness", "frictionloss", "gravcomp",
+    "fluid",
 )  # fmt: skip
 
 
@@ -123,7 +125,20 @@ def unsupported_parts(m: mujoco.MjModel) -> dict[str, list[str]]:
             sorted({int(m.dof_jntid[d]) for d in range(m.nv) if m.dof_frictionloss[d]}),
         ),  # fmt: skip
         "gravcomp": _names(m, O.mjOBJ_BODY, [b for b in range(m.nbody) if m.body_gravcomp[b]]),
+        "fluid": [
+            f"{k}={v}"
+            for k, v in (
+                ("density", m.opt.density),
+                ("viscosity", m.opt.viscosity),
+                ("wind", np.abs(m.opt.wind).max()),
+            )
+            if v
+        ],  # fmt: skip
     }
+    if m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_SPRING:
+        out["stiffness"] = []
+    if m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_FRICTIONLOSS:
+        out["frictionloss"] = []
     return {k: v for k, v in out.items() if v}
 
 
@@ -136,6 +151,7 @@ _WHAT = {
     "stiffness": "joints with springs (stiffness)",
     "frictionloss": "joints with dry friction (frictionloss)",
     "gravcomp": "bodies with gravity compensation (gravcomp)",
+    "fluid": "fluid forces (option)",
 }
 
 

@@ -9,6 +9,7 @@ import numpy as np
 import pinocchio as pin
 
 from toolkit.errors import ModelError
+from toolkit.robot.from_mujoco import disabled, effective_gravity
 from toolkit.robot.joints import flatten_joint
 
 _MJ_KIND = {0: "free", 1: "ball", 2: "slide", 3: "hinge"}
@@ -181,7 +182,7 @@ def compare_with_mujoco(pin_model: pin.Model, mj_model: mujoco.MjModel, seed: in
     """
     corr = match(pin_model, mj_model)
     problems = list(corr.problems)
-    g_pin, g_mj = pin_model.gravity.linear, mj_model.opt.gravity
+    g_pin, g_mj = pin_model.gravity.linear, effective_gravity(mj_model)
     if np.abs(g_pin - g_mj).max() > _TOL:
         problems.append(f"gravity {g_pin} in Pinocchio but {g_mj} in MuJoCo")
     if problems:
@@ -231,6 +232,8 @@ def dynamics_problems(pin_model, mj_model, corr, rng, states: int = 3) -> list[s
     of the largest entry (of MuJoCo's mass matrix, or of its bias forces if larger);
     the worst degree of freedom is named by its MuJoCo joint.
     """
+    if mj_model.nv == 0:
+        return []
     data, mjd = pin_model.createData(), mujoco.MjData(mj_model)
     M_mj = np.zeros((mj_model.nv, mj_model.nv))
     for trial in range(states):
@@ -264,13 +267,14 @@ def dynamics_problems(pin_model, mj_model, corr, rng, states: int = 3) -> list[s
 
 def _joint_parameter_problems(pin_model, mj_model, corr) -> list[str]:
     out = []
+    damping = mj_model.dof_damping * (not disabled(mj_model, "DAMPER"))
     for parts in corr.joint_parts.values():
         for mj_j, spec in parts:
             name = mj_model.joint(mj_j).name
             dof = int(mj_model.jnt_dofadr[mj_j])
             sl_v, sl_d = slice(spec.iv, spec.iv + spec.nv), slice(dof, dof + spec.nv)
             for what, pin_vals, mj_vals in (
-                ("damping", pin_model.damping[sl_v], mj_model.dof_damping[sl_d]),
+                ("damping", pin_model.damping[sl_v], damping[sl_d]),
                 ("armature", pin_model.armature[sl_v], mj_model.dof_armature[sl_d]),
             ):
                 if np.abs(pin_vals - mj_vals).max() > _TOL:
