@@ -117,3 +117,20 @@ def test_mimic_joints_unknown_locks_and_missing_meshes_are_refused_by_name(tmp_p
         urdf_to_mujoco(urdf, [SHARE], lock_joints=["thumb"])
     with pytest.raises(ModelError, match="mesh 'package://example-robot-data.*not found"):
         urdf_to_mujoco(urdf, [tmp_path], lock_joints=FINGERS)
+
+
+def test_a_tool_and_tip_site_attached_to_the_panda_hand_follow_the_robot_model():
+    """How a pushing task equips the arm: a vertical rod and a tip site on the hand body."""
+    urdf, lock, home = ARMS["panda"]
+    scene = urdf_to_mujoco(urdf, [SHARE], lock_joints=lock)
+    hand = scene.spec.body("panda_hand")
+    hand.add_geom(name="rod", type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[0.01, 0.1, 0],
+                  pos=[0, 0, 0.2], mass=0.1, contype=1, conaffinity=0)  # fmt: skip
+    hand.add_site(name="tip", pos=[0, 0, 0.31])
+    robot = scene.robot()
+    m, d = robot.mj_model, mujoco.MjData(robot.mj_model)
+    q = np.array(home) + 0.2
+    d.qpos[:] = q
+    mujoco.mj_kinematics(m, d)
+    assert np.abs(robot.frame_position("tip", q) - d.site_xpos[m.site("tip").id]).max() < 1e-12
+    assert robot.model.inertias[7].mass > 0.1  # the rod's mass rides on joint 7
