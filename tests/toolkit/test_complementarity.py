@@ -130,10 +130,8 @@ def test_sides_are_unknown_unless_lower_or_upper():
 def test_the_default_and_the_penalty_reformulation_reach_the_same_cost_on_the_soft_walls(
     cartpole,
 ):
-    default = solve(cartpole.soft_walls(N=100))
-    penalty = solve(cartpole.soft_walls(N=100), SolveOptions(reformulation="penalty"))
-    assert default.success and penalty.success
-    assert default.stats["reformulation"] == "per_pair" and default.stats["homotopy_log"][0][
-        "delta"
-    ] == pytest.approx(0.01)
+    hom = Homotopy(delta0=0.1)  # the floor's start
+    default = solve(cartpole.soft_walls(N=100), SolveOptions(homotopy=hom))
+    penalty = solve(cartpole.soft_walls(N=100), SolveOptions(reformulation="penalty", homotopy=hom))
+    assert default.success and penalty.success and default.stats["reformulation"] == "per_pair"
     assert penalty.stats["objective"] == pytest.approx(default.stats["objective"], rel=1e-4)

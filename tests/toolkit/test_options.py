@@ -4,7 +4,7 @@ import pytest
 
 from toolkit.complementarity import Homotopy
 from toolkit.errors import SolverOptionError
-from toolkit.options import SolveOptions, ipopt_options
+from toolkit.options import RELAXATION_DELTA0, SolveOptions, ipopt_options
 
 
 @pytest.mark.parametrize("ls", ["pardiso", "ma27", "superlu"])
@@ -32,9 +32,8 @@ def test_the_ipopt_set_depends_on_pairs_externals_and_warm_starts_and_user_optio
 
 
 def test_the_default_schedule_depends_on_the_reformulation_and_a_given_one_is_kept():
-    assert SolveOptions().homotopy.delta0 == 0.01
-    assert SolveOptions(reformulation="2b").homotopy.delta0 == 0.01
-    assert SolveOptions(reformulation="penalty").homotopy.delta0 == 1.0
+    assert SolveOptions().homotopy.delta0 == RELAXATION_DELTA0
+    assert SolveOptions(reformulation="penalty").homotopy == Homotopy()
     assert SolveOptions(homotopy=Homotopy(delta0=0.5)).homotopy.delta0 == 0.5
     with pytest.raises(SolverOptionError, match="homotopy"):
         SolveOptions(homotopy={"delta0": 0.5})
