@@ -33,6 +33,8 @@ BAD = {
     "hfield.xml": r"height-field or SDF geoms \['ground'\] \(ignore=\('hfield',\)",
     "spring.xml": r"joints with springs \(stiffness\) \['sprung'\]",
     "nan_inertia.urdf": r"nan_inertia.urdf: <inertia> ixx='nan' is not finite",
+    "zero_mass_chain.urdf": r"zero_mass_chain.urdf: joint 'j1' moves bodies without mass",
+    "negative_mass.urdf": r"negative_mass.urdf: body of joint 'j1': negative mass -2 kg",
     "triangle.urdf": r"triangle.urdf: body of joint 'j1'.*triangle inequality",
 }
 

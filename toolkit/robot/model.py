@@ -193,12 +193,17 @@ class Robot:
                 raise ModelError(f"cannot lock unknown joints {missing} of {path}")
             ids = [model.getJointId(n) for n in lock_joints]
             q0 = pin.neutral(model)
-            if geometry:
-                model, (collision, visual) = pin.buildReducedModel(
-                    model, [collision, visual], ids, q0
-                )
-            else:
-                model = pin.buildReducedModel(model, ids, q0)
+            try:
+                if geometry:
+                    model, (collision, visual) = pin.buildReducedModel(
+                        model, [collision, visual], ids, q0
+                    )
+                else:
+                    model = pin.buildReducedModel(model, ids, q0)
+            except (RuntimeError, ValueError) as exc:
+                raise ModelError(
+                    f"Pinocchio cannot lock {list(lock_joints)} of {path}: {exc}"
+                ) from exc
         robot = cls(model, collision, visual, None, jit=jit)
         robot.source = f"URDF {path}"
         return robot

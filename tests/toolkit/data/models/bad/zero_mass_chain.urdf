@@ -1,0 +1,4 @@
+<robot name="zero_mass_chain"><link name="base"/>
+  <link name="ghost"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="ghost"/>
+    <axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>
