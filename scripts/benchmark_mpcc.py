@@ -126,12 +126,41 @@ def table_rows(names: list[str] | None = None) -> dict:
 
 def best_key(rows: dict, rel: float = 1e-3) -> str | None:
     """The solved row of least time among those within ``rel`` of the least solved cost."""
-    ok = {k: r for k, r in rows.items() if isinstance(r, dict) and r["status"] == "solved"}
+    ok = {
+        k: r
+        for k, r in rows.items()
+        if k != "task" and isinstance(r, dict) and r["status"] == "solved"
+    }
     if not ok:
         return None
     jmin = min(r["cost"] for r in ok.values())
     near = {k: r for k, r in ok.items() if r["cost"] <= jmin + rel * max(abs(jmin), 1e-9)}
     return min(near, key=lambda k: near[k]["solve_s"])
+
+
+def markdown(table: dict) -> str:
+    """The table as markdown: a row per task and reformulation, a column per δ0.
+
+    Each cell is ``cost / iterations / time [s]`` (``-`` when the plan is not solved); the
+    task's own options and the best cell (least time within 0.1% of the least cost) are named
+    in the last columns.
+    """
+    head = "| task | reformulation | " + " | ".join(f"δ0 = {d:g}" for d in DELTA0)
+    lines = [head + " | task's own | best |", "|" + "---|" * (len(DELTA0) + 4)]
+    for name, rows in table.items():
+        for i, ref in enumerate(REFORMULATIONS):
+            cells = []
+            for d0 in DELTA0:
+                r = rows[f"{ref}@{d0:g}"]
+                ok = r["status"] == "solved"
+                cells.append(
+                    f"{r['cost']:.5g} / {r['iterations']} / {r['solve_s']:.2f}" if ok else "-"
+                )
+            own = rows["task"]["options"] if i == 0 else ""
+            best = (rows["best"] or "none") if i == 0 else ""
+            lines.append(f"| {name if i == 0 else ''} | {ref} | " + " | ".join(cells)
+                         + f" | {own} | {best} |")  # fmt: skip
+    return "\n".join(lines)
 
 
 # ----------------------------------------------------------------------------- the floor
@@ -259,6 +288,7 @@ def run(names: list[str] | None = None, repeats: int = 3) -> dict:
     floor = floor_row(200, repeats)
     print(" table (task x reformulation@delta0):")
     table = table_rows(names)
+    print(markdown(table))
     print(" ipopt options:")
     ipopt = ipopt_rows(names)
     return {"floor": floor, "table": table, "ipopt": ipopt}
