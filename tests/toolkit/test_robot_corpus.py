@@ -32,6 +32,7 @@ BAD = {
     "site_actuator.xml": r"transmission other than a joint.*\['push'\]",
     "hfield.xml": r"height-field or SDF geoms \['ground'\] \(ignore=\('hfield',\)",
     "spring.xml": r"joints with springs \(stiffness\) \['sprung'\]",
+    "mocap.xml": r"mocap bodies.*\['target'\] \(ignore=\('mocap',\)",
     "nan_inertia.urdf": r"nan_inertia.urdf: <inertia> ixx='nan' is not finite",
     "zero_mass_chain.urdf": r"zero_mass_chain.urdf: joint 'j1' moves bodies without mass",
     "negative_mass.urdf": r"negative_mass.urdf: body of joint 'j1': negative mass -2 kg",

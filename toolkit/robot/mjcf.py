@@ -18,7 +18,7 @@ from toolkit.robot.validate import check_element_numbers, check_xml_numbers
 #: ignored explicitly with ``ignore=(...)`` (MuJoCo still simulates them).
 IGNORABLE = (
     "tendon", "equality", "flex", "actuator", "hfield", "stiffness", "frictionloss", "gravcomp",
-    "fluid",
+    "fluid", "mocap",
 )  # fmt: skip
 
 
@@ -125,6 +125,7 @@ def unsupported_parts(m: mujoco.MjModel) -> dict[str, list[str]]:
             sorted({int(m.dof_jntid[d]) for d in range(m.nv) if m.dof_frictionloss[d]}),
         ),  # fmt: skip
         "gravcomp": _names(m, O.mjOBJ_BODY, [b for b in range(m.nbody) if m.body_gravcomp[b]]),
+        "mocap": _names(m, O.mjOBJ_BODY, [b for b in range(m.nbody) if m.body_mocapid[b] >= 0]),
         "fluid": [
             f"{k}={v}"
             for k, v in (
@@ -152,6 +153,7 @@ _WHAT = {
     "frictionloss": "joints with dry friction (frictionloss)",
     "gravcomp": "bodies with gravity compensation (gravcomp)",
     "fluid": "fluid forces (option)",
+    "mocap": "mocap bodies (moved by mocap_pos at run time; held at their model pose)",
 }
 
 

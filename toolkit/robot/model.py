@@ -104,7 +104,7 @@ class Robot:
             geometry: also build the collision (meshes as convex hulls) and visual models.
             ignore: kinds of elements to leave out of the robot model with a warning instead of
                 refusing the file (toolkit.robot.mjcf.IGNORABLE: "tendon", "equality", "flex",
-                "actuator", "hfield", "stiffness", "frictionloss", "gravcomp").
+                "actuator", "hfield", "stiffness", "frictionloss", "gravcomp", "fluid", "mocap").
             jit: see Robot.
 
         Raises:
