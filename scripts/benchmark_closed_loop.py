@@ -14,10 +14,11 @@ import time
 import numpy as np
 
 from tasks import pushing as ps
+from tasks.pushing.summary import HEADING_TOL_DEG as HEAD_TOL_DEG
+from tasks.pushing.summary import POSITION_TOL as POS_TOL
 
 SCENARIOS = ("straight", "slipping", "corridor", "min_time", "mode_sequence")
 RANDOM_GOALS = 20
-POS_TOL, HEAD_TOL_DEG = 0.02, 5.0
 
 
 def row(task) -> dict:

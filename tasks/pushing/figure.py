@@ -123,23 +123,47 @@ def draw_top_view(ax, task: Scenario, params, runs: dict, table_half, audit=None
     )
 
 
-def _series(plan: Plan, task: Scenario, runs: dict) -> dict:
+def _phased(plan: Plan, ref: PushReference, get, nodes: bool) -> tuple:
+    """(times on the reference's clock, values) of one trajectory, phase by phase.
+
+    Later phases of a mode sequence are shifted past the face changes of the reference and
+    separated by a NaN row (no line across a face change). Interval values (nodes False)
+    get their first value at the phase's start too: a value acts on the interval before it.
+    """
+    ts, vs = [], []
+    for ph in plan.phases:
+        t = plan.t(ph) if nodes else plan.t_intervals(ph)
+        v = np.asarray(get(ph), float).reshape(len(t), -1)
+        if not nodes:
+            t, v = np.r_[plan.t(ph)[0], t], np.vstack([v[:1], v])
+        shift = ref.phase_t0.get(ph, plan.t(ph)[0]) - plan.t(ph)[0]
+        if ts:
+            ts.append([np.nan])
+            vs.append(np.full((1, v.shape[1]), np.nan))
+        ts.append(t + shift)
+        vs.append(v)
+    return np.concatenate(ts), np.vstack(vs)
+
+
+def _series(plan: Plan, task: Scenario, runs: dict, ref: PushReference) -> dict:
     """The time-series panels: pose (heading in degrees), contact point, forces, slips."""
     series = {}
     for i, lab in enumerate(("x [m]", "y [m]", "heading [deg]")):
         scale = np.degrees(1.0) if i == 2 else 1.0
         series[lab] = {_LABELS[n]: (t, pose[:, i] * scale) for n, (t, pose, _) in runs.items()}
-    t, x = plan.t(), plan.x("x")
+    faces = list(dict.fromkeys(task.faces))
     series["contact point s [m]"] = {
-        f: (t, x[:, 3 + i]) for i, f in enumerate(dict.fromkeys(task.faces))
+        f: _phased(plan, ref, lambda ph, i=i: plan.x("x", ph)[:, 3 + i], True)
+        for i, f in enumerate(faces)
     }
-    ti = np.r_[t[0], plan.t_intervals()]
-
-    def held(v: np.ndarray) -> tuple:  # a value acts on the interval before its sample
-        return ti, np.r_[v[0, 0], v[:, 0]]
-
-    series["force [N]"] = {"f_n": held(plan.u("fn")), "f_t": held(plan.u("ft"))}
-    series["slip rate [m/s]"] = {"ds+": held(plan.y("dsp")), "ds-": held(plan.y("dsm"))}
+    series["force [N]"] = {
+        "f_n": _phased(plan, ref, lambda ph: plan.u("fn", ph)[:, 0], False),
+        "f_t": _phased(plan, ref, lambda ph: plan.u("ft", ph)[:, 0], False),
+    }
+    series["slip rate [m/s]"] = {
+        "ds+": _phased(plan, ref, lambda ph: plan.y("dsp", ph)[:, 0], False),
+        "ds-": _phased(plan, ref, lambda ph: plan.y("dsm", ph)[:, 0], False),
+    }
     return series
 
 
@@ -181,7 +205,7 @@ def pushing_figure(
     from toolkit.viz.plots import draw_panel, draw_replans, plot_residuals
 
     runs = _runs(ref, rollout, closed)
-    series = _series(plan, task, runs)
+    series = _series(plan, task, runs, ref)
     log = plan.stats.get("homotopy_log") or []
     log = [e for e in log if np.isfinite(e.get("residual", np.nan))]
     extra = (["re-plans"] if replans else []) + (["homotopy"] if len(log) > 1 else [])

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -23,6 +23,8 @@ class PushReference:
         pusher_xy: Planned pusher centre, (K, 2) [m].
         normal: Planned inward face normal in the world (zero when not pushing), (K, 2).
         contact: Whether the plan pushes at each time, (K,).
+        phase_t0: Reference time [s] of each phase's first node (later phases start after
+            the pusher's face change), by phase name; empty when not known.
     """
 
     t: np.ndarray
@@ -30,6 +32,7 @@ class PushReference:
     pusher_xy: np.ndarray
     normal: np.ndarray
     contact: np.ndarray
+    phase_t0: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.t = np.asarray(self.t, float)
@@ -79,10 +82,10 @@ class _Segments:
         self.normals.append(normal)
         self.contacts.append(contact)
 
-    def reference(self) -> PushReference:
+    def reference(self, phase_t0: dict) -> PushReference:
         return PushReference(
             np.concatenate(self.ts), np.vstack(self.poses), np.vstack(self.pushers),
-            np.vstack(self.normals), np.concatenate(self.contacts),
+            np.vstack(self.normals), np.concatenate(self.contacts), phase_t0,
         )  # fmt: skip
 
 
@@ -114,7 +117,7 @@ def pusher_reference(
     r = params.pusher_radius
     thresh = 0.01 * params.f_max
     seg = _Segments()
-    t0, prev = 0.0, None
+    t0, prev, starts = 0.0, None, {}
     for ph, fname in zip(task.phase_names, task.faces, strict=True):
         fc = face(fname, params)
         x = plan.x("x", ph)
@@ -124,6 +127,7 @@ def pusher_reference(
         local = fc.center + s[:, None] * fc.t - r * fc.n
         if prev is not None:
             t0 = _relocate(prev, (x[0], local[0], fc), t0, relocation_speed, standoff, seg)
+        starts[ph] = float(t0)
         cth, sth = np.cos(x[:, 2]), np.sin(x[:, 2])
         world = x[:, :2] + np.column_stack(
             [cth * local[:, 0] - sth * local[:, 1], sth * local[:, 0] + cth * local[:, 1]]
@@ -134,7 +138,7 @@ def pusher_reference(
         seg.add(t0 + t[start:], x[start:, :3], world[start:], nw[start:], con[start:])
         t0 += t[-1]
         prev = (x[-1], local[-1], fc)
-    return seg.reference()
+    return seg.reference(starts)
 
 
 def _relocate(prev, nxt, t0: float, speed: float, standoff: float, seg: _Segments) -> float:
