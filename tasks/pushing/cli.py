@@ -7,6 +7,8 @@ closed loop (re-planning from the simulated slider pose at 10 Hz); `--open-loop`
 Writes DIR/{plan.npz, report.json, playback.html, plots.png}: DIR = out/pushing/<scenario>
 for a built-in scenario, out/pushing/<scenario>-<what changed> for a variant (e.g.
 corridor-goal_0.4_0.5_0), or --out.
+A plan whose slider enters an obstacle between grid nodes (the Coal audit, 10x finer than the
+grid) is re-solved with a larger margin, at most twice (--no-repair keeps it as it is).
 Exit codes: 0 solved, audit passed (clearance between nodes, residuals, bounds) and the
 closed loop (if run) on target; 1 a valid request not achieved (the last line says why);
 2 bad input (one `error: ...` line on stderr; --debug shows the traceback).
@@ -47,6 +49,10 @@ from toolkit.errors import InfeasibleError, ToolkitError
 from toolkit.fileio import write_json
 
 CALIBRATION_FILE = Path("out/pushing/calibration.json")
+MAX_REPAIRS = 2
+"""Re-solves with a larger margin of a plan whose slider enters an obstacle between nodes."""
+REPAIR_SLACK = 0.002
+"""Margin [m] added to the depth the audit found when re-solving."""
 DEFAULTS = {"reformulation": "penalty", "calibration": "scene"}
 """Options that are not scenario fields, at their defaults (a change names a variant)."""
 
@@ -89,6 +95,11 @@ def parse(argv=None) -> argparse.Namespace:
         help="MuJoCo run in closed loop only (re-planning at 10 Hz)",
     )
     ap.add_argument("--no-html", action="store_true", help="do not write playback.html")
+    ap.add_argument(
+        "--no-repair",
+        action="store_true",
+        help="keep a plan unsafe between nodes (default: re-solve with a margin)",
+    )
     ap.add_argument("--debug", action="store_true", help="show tracebacks of errors")
     return ap.parse_args(argv)
 
@@ -207,6 +218,78 @@ def _not_attempted(out: Path, task: Scenario, name: str, args, why: str) -> int:
     return 1
 
 
+def _validate(plan, task: Scenario, scene, args: argparse.Namespace) -> Validation:
+    """Audit the plan and run it in MuJoCo as the flags ask (the closed loop with a bar)."""
+    sim = not args.no_sim
+    bar = ClosedLoopBar()
+    try:
+        val = run_validation(
+            plan,
+            task,
+            scene,
+            open_loop=sim and not args.closed_loop,
+            closed_loop=sim and not args.open_loop,
+            log=lambda line: print(line, flush=True),
+            progress=bar,
+        )
+    finally:
+        bar.close()
+    audit = val.report.get("audit")
+    if audit is not None and not audit["passed"]:
+        plan.status = audit["status"]
+    return val
+
+
+def solve_validated(task: Scenario, scene, args: argparse.Namespace):
+    """Solve and validate; a plan unsafe between nodes is re-solved with a larger margin.
+
+    Up to :data:`MAX_REPAIRS` times (none with --no-repair) the planned margin grows by the
+    depth the audit found plus :data:`REPAIR_SLACK`.
+
+    Returns:
+        (the scenario finally solved, plan, Ipopt's status, validation, repairs made).
+    """
+    opts = solve_options(progress=homotopy_printer(), reformulation=args.reformulation)
+    repairs, last = [], None
+    while True:
+        plan = plan_push(task, scene, opts)
+        if last is not None and not plan.success:  # keep the unsafe plan, say what happened
+            repairs[-1]["outcome"] = plan.status
+            print(f"repair not solved ({plan.status}); keeping the previous plan", flush=True)
+            return (*last, repairs)
+        solver_status = plan.status
+        val = _validate(plan, task, scene, args)
+        last = (task, plan, solver_status, val)
+        if repairs:
+            repairs[-1]["outcome"] = plan.status
+        audit = val.report.get("audit")
+        if audit is None or audit["passed"]:
+            return (*last, repairs)
+        print(f"audit failed: {audit['reason']}", flush=True)
+        margin = task.margin - audit["min_clearance_m"] + REPAIR_SLACK
+        if audit["status"] != "unsafe_between_nodes" or args.no_repair:
+            return (*last, repairs)
+        if len(repairs) == MAX_REPAIRS or not _fits(task, margin, scene):
+            return (*last, repairs)
+        repairs.append({"margin_m": margin, "found": audit["reason"]})
+        print(
+            f"re-solving with a {margin * 1e3:.1f} mm margin (repair {len(repairs)} of "
+            f"{MAX_REPAIRS}; --no-repair keeps the first plan)",
+            flush=True,
+        )
+        task = replace(task, margin=margin)
+
+
+def _fits(task: Scenario, margin: float, scene) -> bool:
+    """Whether the start and goal keep ``margin`` [m] from the obstacles (else say so)."""
+    try:
+        check_feasible(replace(task, margin=margin), scene.params)
+    except InfeasibleError as exc:
+        print(f"no repair: a {margin * 1e3:.1f} mm margin does not fit ({exc})", flush=True)
+        return False
+    return True
+
+
 def run(args: argparse.Namespace) -> int:
     """Check, plan, audit, run in MuJoCo, write the outputs; return the exit code."""
     t_start = time.perf_counter()
@@ -225,35 +308,19 @@ def run(args: argparse.Namespace) -> int:
         + (how if task.duration is None else f"{task.duration:g} s"),
         flush=True,
     )
-    opts = solve_options(progress=homotopy_printer(), reformulation=args.reformulation)
-    plan = plan_push(task, scene, opts)
-    solver_status = plan.status
-    sim = not args.no_sim
-    bar = ClosedLoopBar()
-    try:
-        val = run_validation(
-            plan,
-            task,
-            scene,
-            open_loop=sim and not args.closed_loop,
-            closed_loop=sim and not args.open_loop,
-            log=lambda line: print(line, flush=True),
-            progress=bar,
-        )
-    finally:
-        bar.close()
-    audit = val.report.get("audit")
-    if audit is not None and not audit["passed"]:
-        plan.status = audit["status"]
-        print(f"audit failed: {audit['reason']}; MuJoCo not run", flush=True)
+    task, plan, solver_status, val, repairs = solve_validated(task, scene, args)
     plan.stats["solver_status"] = solver_status
     plan.meta.update(plan_meta(task, scene.params), variant=name)
     code, reason = verdict(plan, val.report, solver_status)
+    if repairs and repairs[-1].get("outcome") == "solved" and val.report["audit"]["passed"]:
+        reason += f" after {len(repairs)} re-solve(s) with a {task.margin * 1e3:.1f} mm margin"
     extra = {
         "variant": name,
         "solver_status": solver_status,
         "verdict": {"exit_code": code, "reason": reason},
         "request": request,
+        "margin_m": task.margin,
+        "repairs": repairs,
         "command": command_line(args.argv, "plan_pushing"),
         "versions": versions(),
     }

@@ -15,7 +15,7 @@ REPORT_FIELDS = [
     "sim", "closed_loop",
     # added by issue 14: what was asked and what produced it
     "goal", "start", "obstacles", "faces", "N", "durations_s", "audit", "variant",
-    "solver_status", "verdict", "request", "command", "versions",
+    "solver_status", "verdict", "request", "margin_m", "repairs", "command", "versions",
 ]  # fmt: skip
 
 STRAIGHT = ["--scenario", "straight", "--goal", "0.1", "0", "0", "--N", "20"]
@@ -123,6 +123,32 @@ def test_a_plan_whose_slider_crosses_an_obstacle_between_nodes_is_not_solved_and
     assert last.startswith("result: not achieved (unsafe_between_nodes: the slider enters")
     assert "between grid nodes" in last and "larger --N" in last
     assert (tmp_path / "plots.png").is_file()
+    # the repair (a larger margin) was tried and did not solve: the unsafe plan is kept
+    assert [r["outcome"] for r in rep["repairs"]] == ["infeasible"]
+
+
+def test_a_plan_unsafe_between_nodes_is_re_solved_with_a_margin_until_its_audit_passes(
+    tmp_path, capsys
+):
+    args = ["--scenario", "min_time", "--N", "20", "--no-sim", "--no-html"]
+    assert main([*args, "--no-repair", "--out", str(tmp_path / "kept")]) == 1
+    first = json.loads((tmp_path / "kept/report.json").read_text())
+    assert first["status"] == "unsafe_between_nodes" and first["repairs"] == []
+    capsys.readouterr()
+    assert main([*args, "--out", str(tmp_path / "fixed")]) == 0
+    out = capsys.readouterr().out
+    rep = json.loads((tmp_path / "fixed/report.json").read_text())
+    depth = -first["min_clearance_m"]
+    assert rep["status"] == "solved" and rep["audit"]["passed"] and rep["min_clearance_m"] >= 0
+    assert rep["margin_m"] == pytest.approx(0.005 + depth + 0.002)
+    assert [r["outcome"] for r in rep["repairs"]] == ["solved"]
+    assert f"re-solving with a {rep['margin_m'] * 1e3:.1f} mm margin (repair 1 of 2" in out
+    assert (
+        out.strip()
+        .splitlines()[-1]
+        .endswith(f"after 1 re-solve(s) with a {rep['margin_m'] * 1e3:.1f} mm margin)")
+    )
+    assert "; duration " in out  # the minimum time found is printed
 
 
 def test_a_goal_out_of_reach_is_not_solved_and_says_why(tmp_path, capsys):
