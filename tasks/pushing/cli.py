@@ -53,7 +53,7 @@ MAX_REPAIRS = 2
 """Re-solves with a larger margin of a plan whose slider enters an obstacle between nodes."""
 REPAIR_SLACK = 0.002
 """Margin [m] added to the depth the audit found when re-solving."""
-DEFAULTS = {"reformulation": "penalty", "calibration": "scene"}
+DEFAULTS = {"reformulation": "penalty", "calibration": "scene", "no_repair": False}
 """Options that are not scenario fields, at their defaults (a change names a variant)."""
 
 

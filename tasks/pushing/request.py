@@ -100,7 +100,7 @@ def variant_name(args: argparse.Namespace, defaults: dict) -> str:
     for key, default in defaults.items():
         val = getattr(args, key)
         if val != default:
-            parts.append(f"{key}_{val}")
+            parts.append(key if isinstance(val, bool) else f"{key}_{val}")
     return "-".join([args.scenario, *parts])
 
 
@@ -166,4 +166,5 @@ def request_record(task: Scenario, args: argparse.Namespace) -> dict:
         "N": task.N,
         "reformulation": args.reformulation,
         "calibration": args.calibration,
+        "repair": not getattr(args, "no_repair", False),
     }
