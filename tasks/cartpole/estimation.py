@@ -255,23 +255,29 @@ def summarize(spec: RunSpec, true: WallCartPoleParams, res: EstimationResult, ex
     }
 
 
+def failed_run(spec: RunSpec, error: str) -> dict:
+    """The summary of a run that did not finish (an error, or its worker died): unsolved."""
+    nan = {n: float("nan") for n in ESTIMATED}
+    return {
+        "seed": spec.seed, "sigma": spec.sigma, "source": spec.source,
+        "status": f"error: {error}", "solved": False, "true": nan, "estimate": nan,
+        "rel_error": nan, "nrmse": float("nan"), "nrmse_noise_floor": float("nan"),
+        "iterations": 0, "solve_time_s": 0.0,
+    }  # fmt: skip
+
+
 def run_safe(spec: RunSpec) -> dict:
     """:func:`run`, with a failure (bad data, solver error) recorded as an unsolved run."""
     try:
         return run(spec)
     except ToolkitError as exc:
-        nan = {n: float("nan") for n in ESTIMATED}
-        return {
-            "seed": spec.seed, "sigma": spec.sigma, "source": spec.source,
-            "status": f"error: {exc}", "solved": False, "true": nan, "estimate": nan,
-            "rel_error": nan, "nrmse": float("nan"), "nrmse_noise_floor": float("nan"),
-            "iterations": 0, "solve_time_s": 0.0,
-        }  # fmt: skip
+        return failed_run(spec, str(exc))
 
 
 def monte_carlo(
     sigmas, runs: int, seed: int = 0, source: str = "model", backend: str = "process",
-    workers: int | None = None, progress: bool = True, **spec_kw,
+    workers: int | None = None, progress: bool = True, ray_address: str | None = None,
+    **spec_kw,
 ) -> list[dict]:  # fmt: skip
     """Runs per noise level with seeds derived from ``(seed, source, level)``.
 
@@ -283,9 +289,11 @@ def monte_carlo(
         runs: Runs per level.
         seed: Master seed.
         source: "model" or "mujoco".
-        backend: "process", "serial" or "ray" (see ``toolkit.batch.run_parallel``).
-        workers: Processes for the "process" backend.
+        backend: "process", "serial" or "ray" (``toolkit.batch.run_parallel``: a run whose
+            worker dies is recorded as an unsolved run with the reason, the others go on).
+        workers: Parallel workers (processes, or CPUs of a local Ray instance).
         progress: Show a progress bar.
+        ray_address: A running Ray cluster (None: a local instance on 127.0.0.1).
         **spec_kw: Further :class:`RunSpec` fields (n_experiments, n_samples, substeps, ...).
 
     Returns:
@@ -298,4 +306,5 @@ def monte_carlo(
         for i, sig in enumerate(sigmas)
         for s in run_seeds([seed, SOURCES.index(source), i], runs)
     ]
-    return run_parallel(run_safe, specs, backend, workers, progress, desc=f"{source} data")
+    return run_parallel(run_safe, specs, backend, workers, progress, desc=f"{source} data",
+                        on_failure=failed_run, ray_address=ray_address)  # fmt: skip

@@ -33,6 +33,7 @@ def parse(argv: list[str] | None = None) -> argparse.Namespace:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--backend", choices=BACKENDS, default="process")
     ap.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    ap.add_argument("--ray-address", default=None, help="with --backend ray: a running cluster")
     ap.add_argument("--experiments", type=int, default=2, help="experiments per run")
     ap.add_argument("--samples", type=int, default=151, help="samples per experiment")
     ap.add_argument("--dt", type=float, default=0.02, help="sampling step [s]")
@@ -56,6 +57,8 @@ def check(args: argparse.Namespace) -> None:
         raise DataError("need --experiments >= 1, --samples >= 3 and --mujoco-substeps >= 1")
     if not args.dt > 0 or any(not s >= 0 for s in args.sigmas):
         raise DataError("--dt must be > 0 and every --sigmas value >= 0")
+    if args.ray_address and args.backend != "ray":
+        raise DataError("--ray-address needs --backend ray")
 
 
 def levels(records: list[dict], sigmas) -> list[dict]:
@@ -70,7 +73,8 @@ def levels(records: list[dict], sigmas) -> list[dict]:
 def run(args: argparse.Namespace) -> dict:
     """Both Monte Carlo campaigns; the ``results.json`` content."""
     common = dict(n_experiments=args.experiments, n_samples=args.samples, dt=args.dt)
-    run_kw = dict(backend=args.backend, workers=args.workers, seed=args.seed)
+    run_kw = dict(backend=args.backend, workers=args.workers, seed=args.seed,
+                  ray_address=args.ray_address)  # fmt: skip
     t0 = time.perf_counter()
     model = monte_carlo(args.sigmas, args.runs, source="model", **run_kw, **common)
     t_model = time.perf_counter() - t0

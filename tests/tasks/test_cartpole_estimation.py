@@ -1,5 +1,6 @@
 """Estimation of cart mass, pole mass and wall stiffness of the soft-wall cart-pole from data."""
 
+import importlib.util
 import json
 
 import casadi as ca
@@ -12,9 +13,11 @@ from tasks.cartpole.estimation import (
     RunSpec,
     estimation_model,
     experiment,
+    failed_run,
     generate,
     monte_carlo,
     run,
+    run_safe,
 )
 from tasks.cartpole.walls_data import ExcitationDesign, excite_model, known_params
 from tasks.cartpole.walls_scene import (
@@ -178,3 +181,39 @@ def test_the_runner_writes_the_results_fields_and_refuses_bad_settings(tmp_path,
     assert "model  σ=0.001   solved 1/1" in out and "mujoco σ=0.001   solved 1/1" in out
     assert main(["--runs", "0", "--out", str(tmp_path)]) == 2
     assert capsys.readouterr().err.strip() == "error: --runs must be >= 1 and --mujoco-runs >= 0"
+
+
+@pytest.mark.skipif(importlib.util.find_spec("ray") is None, reason="no Ray")
+def test_the_monte_carlo_on_ray_gives_the_runs_of_the_serial_backend():
+    from toolkit.batch.ray_backend import start
+
+    ray = start(workers=2)
+    try:
+        kw = dict(n_experiments=1, n_samples=41, progress=False)
+        a = monte_carlo([1e-3], runs=2, seed=7, backend="serial", **kw)
+        b = monte_carlo([1e-3], runs=2, seed=7, backend="ray", **kw)
+    finally:
+        ray.shutdown()
+    keep = ("seed", "true", "status", "solved")
+    assert [{k: r[k] for k in keep} for r in a] == [{k: r[k] for k in keep} for r in b]
+    for ra, rb in zip(a, b, strict=True):
+        for name in ("mc", "mp", "k"):
+            assert rb["estimate"][name] == pytest.approx(ra["estimate"][name], rel=1e-8)
+        assert rb["rel_error"]["mp"] < 0.1
+
+
+def test_a_run_that_cannot_finish_is_an_unsolved_run_with_its_reason():
+    spec = RunSpec(seed=1, sigma=1e-3)
+    rec = failed_run(spec, "worker died: killed by SIGSEGV")
+    assert rec["status"] == "error: worker died: killed by SIGSEGV" and not rec["solved"]
+    assert (rec["seed"], rec["sigma"], rec["source"]) == (1, 1e-3, "model")
+    bad = run_safe(RunSpec(seed=1, sigma=1e-3, source="nowhere"))
+    assert bad["status"].startswith("error: unknown data source 'nowhere'")
+    assert set(bad) == set(run(RunSpec(seed=1, sigma=0.0, n_experiments=1, n_samples=41)))
+
+
+def test_the_runner_refuses_a_ray_address_without_the_ray_backend(tmp_path, capsys):
+    from tasks.cartpole.estimation_cli import main
+
+    assert main(["--ray-address", "127.0.0.1:6379", "--out", str(tmp_path)]) == 2
+    assert capsys.readouterr().err.strip() == "error: --ray-address needs --backend ray"

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import socket
 import sys
 from collections.abc import Callable, Iterator
 
@@ -51,7 +52,13 @@ def start(workers: int | None = None, address: str | None = None):
     if ray.is_initialized():
         return ray
     if address:
-        ray.init(address=address, log_to_driver=False)
+        _check_reachable(address)
+        try:
+            ray.init(address=address, log_to_driver=False)
+        except Exception as exc:  # noqa: BLE001 - Ray raises ConnectionError, RuntimeError, ...
+            raise SolverOptionError(
+                f"cannot connect to the Ray cluster at {address}: {exc}"
+            ) from exc
         return ray
     paths = [p for p in sys.path if p] + os.environ.get("PYTHONPATH", "").split(os.pathsep)
     saved = {k: os.environ.get(k) for k in (*WORKER_ENV, "PYTHONPATH")}
@@ -74,6 +81,24 @@ def start(workers: int | None = None, address: str | None = None):
     return ray
 
 
+def _check_reachable(address: str, timeout_s: float = 5.0) -> None:
+    """Refuse a cluster address that no server answers (``ray.init`` would retry for minutes).
+
+    Raises:
+        SolverOptionError: The address is malformed or nothing listens there.
+    """
+    if address == "auto":
+        return
+    hostport = address.split("://", 1)[-1]
+    host, _, port = hostport.rpartition(":")
+    if not host or not port.isdigit():
+        raise SolverOptionError(f"Ray address {address!r} is not HOST:PORT or ray://HOST:PORT")
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout_s).close()
+    except OSError as exc:
+        raise SolverOptionError(f"no Ray cluster answers at {address}: {exc}") from exc
+
+
 def _error(exc: BaseException) -> str:
     """One line for a Ray failure (a dead worker or node, a lost object)."""
     name = type(exc).__name__
@@ -85,8 +110,14 @@ def _error(exc: BaseException) -> str:
 
 
 def run_ray(fn: Callable, items: list, workers: int | None, address: str | None) -> Iterator[Done]:
-    """Ray tasks (one CPU each, no retries), at most twice the CPUs in flight, as they finish."""
-    ray = start(workers, address)
+    """Ray tasks (one CPU each, no retries), at most twice the CPUs in flight, as they finish.
+
+    Ray is started (or connected to) right away, so a bad address raises here.
+    """
+    return _stream(start(workers, address), fn, items, workers)
+
+
+def _stream(ray, fn: Callable, items: list, workers: int | None) -> Iterator[Done]:
     task = ray.remote(num_cpus=1, max_retries=0)(call)
     cpus = int(ray.cluster_resources().get("CPU", 1))
     window = 2 * max(1, min(workers or cpus, cpus))

@@ -141,8 +141,8 @@ def run_batch(
     todo = _todo(ds, items, retry_failed, repair)
     t0 = time.perf_counter()
     ran = 0
-    bar = _bar(len(todo), progress, desc)
     stream = execute(fn, todo, backend, workers, ray_address)
+    bar = _bar(len(todo), progress, desc)
     try:
         for done in stream:
             rec = _record(todo[done.key], done, ds)
@@ -211,9 +211,10 @@ def run_parallel(
 
     items = list(items)
     out: list = [None] * len(items)
+    stream = execute(fn, items, backend, workers, ray_address)
     bar = _bar(len(items), progress, desc)
     try:
-        for done in execute(fn, items, backend, workers, ray_address):
+        for done in stream:
             if done.ok:
                 out[done.key] = done.value
             elif on_failure is None:
