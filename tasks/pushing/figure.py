@@ -236,8 +236,8 @@ def pushing_figure(
             rest.pop(0), [e.get("residual", np.nan) for e in log], [e["delta"] for e in log], 1e-6
         )
     if title:
-        fig.suptitle(title)
-    fig.tight_layout()
+        fig.suptitle(title, fontweight="bold")
+    fig.tight_layout(rect=(0.0, 0.0, 1.0, 0.975))
     return fig
 
 
