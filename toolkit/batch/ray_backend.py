@@ -110,8 +110,9 @@ def _error(exc: BaseException) -> str:
 
 
 def run_ray(fn: Callable, items: list, workers: int | None, address: str | None) -> Iterator[Done]:
-    """Ray tasks (one CPU each, no retries), at most twice the CPUs in flight, as they finish.
+    """Ray tasks (one CPU each, no retries), yielded as they finish.
 
+    ``workers`` tasks are in flight at once (None: twice the cluster's CPUs).
     Ray is started (or connected to) right away, so a bad address raises here.
     """
     return _stream(start(workers, address), fn, items, workers)
@@ -120,7 +121,7 @@ def run_ray(fn: Callable, items: list, workers: int | None, address: str | None)
 def _stream(ray, fn: Callable, items: list, workers: int | None) -> Iterator[Done]:
     task = ray.remote(num_cpus=1, max_retries=0)(call)
     cpus = int(ray.cluster_resources().get("CPU", 1))
-    window = 2 * max(1, min(workers or cpus, cpus))
+    window = int(workers) if workers else 2 * cpus  # W given: at most W items at once
     fn_ref = ray.put(fn)
     keys: dict = {}
     nxt = 0
