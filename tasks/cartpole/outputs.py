@@ -7,7 +7,6 @@ from pathlib import Path
 import numpy as np
 
 from tasks.cartpole.walls_data import ESTIMATED
-from toolkit.fileio import atomic_write
 
 
 def estimation_boxplots(path: Path, model: list[dict], mujoco: list[dict], sigmas) -> None:
@@ -19,15 +18,17 @@ def estimation_boxplots(path: Path, model: list[dict], mujoco: list[dict], sigma
         mujoco: run summaries on MuJoCo data (may be empty).
         sigmas: the noise levels, in plotting order.
     """
-    import matplotlib
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from toolkit.viz.plots import save_figure
 
     panels = [("nRMSE", lambda r: r["nrmse"])] + [
         (f"relative error {p}", lambda r, p=p: r["rel_error"][p]) for p in ESTIMATED
     ]
-    fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 3.8))
+    fig = Figure(figsize=(4.2 * len(panels), 3.8))
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(1, len(panels), squeeze=False)[0]
     for ax, (title, get) in zip(axes, panels, strict=True):
         for recs, off, color, label in ((model, -0.18, "C0", "model data"),
                                         (mujoco, 0.18, "C1", "MuJoCo data")):  # fmt: skip
@@ -52,5 +53,4 @@ def estimation_boxplots(path: Path, model: list[dict], mujoco: list[dict], sigma
         ax.grid(alpha=0.3, which="both")
     axes[0].legend(fontsize=8)
     fig.tight_layout()
-    atomic_write(path, lambda fh: fig.savefig(fh, dpi=120, format="png"))
-    plt.close(fig)
+    save_figure(fig, path)  # no pyplot: the global backend and figure list stay untouched
