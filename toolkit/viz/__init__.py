@@ -6,10 +6,18 @@ from toolkit.viz.animate import (
     Marker,
     build_animation,
     ghost_color,
+    with_legend,
     write_animation_html,
 )
 from toolkit.viz.common import VizError
-from toolkit.viz.plots import plot_residuals, plot_time_series, save_figure, time_series_figure
+from toolkit.viz.plots import (
+    draw_panel,
+    draw_replans,
+    plot_residuals,
+    plot_time_series,
+    save_figure,
+    time_series_figure,
+)
 from toolkit.viz.scene import SceneModel, draw_scene, load_scene
 from toolkit.viz.session import (
     meshcat_session,
@@ -25,6 +33,8 @@ __all__ = [
     "SceneModel",
     "VizError",
     "build_animation",
+    "draw_panel",
+    "draw_replans",
     "draw_scene",
     "ghost_color",
     "load_scene",
@@ -36,5 +46,6 @@ __all__ = [
     "save_figure",
     "static_html",
     "time_series_figure",
+    "with_legend",
     "write_animation_html",
 ]
