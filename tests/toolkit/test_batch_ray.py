@@ -81,3 +81,46 @@ def test_run_parallel_on_ray_returns_results_in_item_order(ray_local):
     items = make_items(5, 2)
     got = run_parallel(draw, items, backend="ray", progress=False)
     assert [g.record for g in got] == [draw(it).record for it in items]
+
+
+CLUSTER = """
+import json, os, sys
+os.environ["RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"] = "0"
+os.environ["RAY_AUTH_MODE"] = "disabled"
+from ray.cluster_utils import Cluster
+from toolkit.batch import make_items, run_batch
+from test_batch_ray import draw
+
+if __name__ == "__main__":
+    cluster = Cluster(initialize_head=True, head_node_args={"num_cpus": 1})
+    cluster.add_node(num_cpus=1)
+    try:
+        res = run_batch(draw, make_items(4, 8), sys.argv[1], backend="ray",
+                        ray_address=cluster.address, progress=False)
+        import ray
+        nodes = sorted(n["NodeManagerAddress"] for n in ray.nodes() if n["Alive"])
+        print(json.dumps({"done": res["done"], "nodes": nodes}))
+    finally:
+        import ray
+        ray.shutdown()
+        cluster.shutdown()
+"""
+
+
+@pytest.mark.slow
+def test_a_running_two_node_cluster_is_used_by_its_address(tmp_path):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = tmp_path / "cluster.py"
+    script.write_text(CLUSTER)
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(Path(__file__).parent), *sys.path]))
+    out = subprocess.run([sys.executable, str(script), str(tmp_path / "ds")], env=env,
+                         capture_output=True, text=True, timeout=300, check=True)  # fmt: skip
+    got = json.loads(out.stdout.strip().splitlines()[-1])
+    assert got == {"done": 4, "nodes": ["127.0.0.1", "127.0.0.1"]}
+    lines = [json.loads(s) for s in open(tmp_path / "ds" / "index.jsonl")]
+    for r in lines:
+        x = np.random.default_rng(r["seed"]).normal(size=20)
+        assert r["result"]["mean"] == float(x.mean())
