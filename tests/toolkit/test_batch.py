@@ -11,10 +11,14 @@ from toolkit.batch import (
     Item,
     Outcome,
     execute,
+    format_summary,
     make_items,
+    percentiles,
     run_batch,
     run_parallel,
     run_seeds,
+    summarize,
+    summary,
 )
 from toolkit.errors import SolverError, SolverOptionError
 
@@ -135,3 +139,40 @@ def test_a_function_that_returns_no_outcome_fails_its_item_with_the_reason(tmp_p
 def noisy_mean_item(item: Item) -> float:
     """Returns a number, not an Outcome."""
     return noisy_mean(item.seed)
+
+
+def test_the_batch_summary_counts_items_and_takes_percentiles_of_the_finished():
+    recs = [
+        {"status": "done", "success": True, "error": None, "solve_time_s": 1.0, "time_s": 2.0},
+        {"status": "done", "success": False, "error": None, "solve_time_s": 3.0, "time_s": 4.0},
+        {"status": "failed", "success": False, "error": "worker died: exit code 3",
+         "solve_time_s": None, "time_s": None},
+        {"status": "failed", "success": False, "error": "ValueError: x (at f.py:3)",
+         "solve_time_s": None, "time_s": 0.5},
+    ]  # fmt: skip
+    s = summary(recs, total=5)
+    assert (s["items"], s["finished"], s["done"], s["failed"], s["missing"]) == (5, 4, 2, 2, 1)
+    assert s["succeeded"] == 1 and s["success_rate"] == 0.2
+    assert s["solve_time_s"]["p50"] == 2.0 and s["solve_time_s"]["max"] == 3.0
+    assert s["solve_time_s"]["p90"] == pytest.approx(2.8)  # 1 + 0.9 * (3 - 1)
+    assert s["item_time_s"]["p50"] == 2.0 and s["time_per_item_s"] == pytest.approx(6.5 / 3)
+    assert {e["error"] for e in s["errors"]} == {"worker died: exit code 3", "ValueError: x"}
+    text = format_summary(s)
+    assert "5 items: 1 succeeded (20.0%), 2 done, 2 failed, 1 missing" in text
+    assert percentiles([]) == {"p50": None, "p90": None, "p99": None, "max": None}
+
+
+def test_estimation_statistics_are_the_percentiles_of_the_runs():
+    runs = [
+        {"solved": True, "nrmse": 1.0, "nrmse_noise_floor": 0.5, "rel_error": {"m": 0.1}},
+        {"solved": True, "nrmse": 2.0, "nrmse_noise_floor": 1.0, "rel_error": {"m": 0.3}},
+        {"solved": False, "nrmse": 4.0, "nrmse_noise_floor": 1.0, "rel_error": {"m": 0.2}},
+        {"solved": True, "nrmse": 3.0, "nrmse_noise_floor": 0.0, "rel_error": {"m": 0.4}},
+    ]
+    s = summarize(runs, ["m"])
+    assert (s["runs"], s["solved"]) == (4, 3)
+    assert s["nrmse_median"] == 2.5 and s["nrmse_p10"] == pytest.approx(1.3)
+    assert s["nrmse_to_floor_median"] == 2.0  # ratios 2, 2, 4; the zero floor gives NaN
+    assert s["rel_error_median"]["m"] == pytest.approx(0.25) and s["rel_error_max"]["m"] == 0.4
+    empty = summarize([], ["m"])
+    assert empty["runs"] == 0 and empty["nrmse_median"] is None

@@ -53,9 +53,9 @@ class Dataset:
 
     Args:
         root: The folder (created if missing).
-        config: JSON-ready settings of the batch. A new folder records them in
-            ``batch.json``; an existing one must hold the same (else :class:`DatasetError`).
-            None: open whatever the folder holds.
+        config: JSON-ready settings of the batch. A folder without ``batch.json`` records
+            them there; one with it must hold the same (else :class:`DatasetError`).
+            None: open whatever the folder holds, without checking or recording settings.
 
     Raises:
         DatasetError: The settings differ, or ``index.jsonl`` has a corrupt line (named).
@@ -77,10 +77,9 @@ class Dataset:
                 )
             self.config = held
         else:
-            if config is None and (self.root / INDEX).exists():
-                raise DatasetError(f"{meta} is missing")
             self.config = config or {}
-            write_json(meta, self.config)
+            if config is not None:
+                write_json(meta, self.config)
         self._remove_temporaries()
         self.records = self._read_index()
 
