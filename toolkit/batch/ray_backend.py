@@ -17,13 +17,18 @@ LOOPBACK_ENV = {"RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0", "RAY_AUTH_MODE": "disa
 OBJECT_STORE_BYTES = 80_000_000
 
 
-def import_ray():
-    """``import ray`` with the loopback environment set first.
+def import_ray(loopback: bool = True):
+    """``import ray``, with the loopback environment set first for a local instance.
+
+    Args:
+        loopback: Set ``LOOPBACK_ENV`` (a local instance). False for a driver that joins a
+            cluster (by address): the cluster's own network and auth settings apply.
 
     Raises:
         SolverOptionError: Ray is not installed.
     """
-    for key, value in LOOPBACK_ENV.items():
+    env = LOOPBACK_ENV if loopback else {}
+    for key, value in env.items():
         os.environ.setdefault(key, value)
     try:
         import ray
@@ -48,7 +53,7 @@ def start(workers: int | None = None, address: str | None = None):
     Returns:
         The ``ray`` module, initialised.
     """
-    ray = import_ray()
+    ray = import_ray(loopback=not address)
     if ray.is_initialized():
         return ray
     if address:
