@@ -167,6 +167,33 @@ def _series(plan: Plan, task: Scenario, runs: dict, ref: PushReference) -> dict:
     return series
 
 
+def _replan_panel(ax, replans, budget_s: float | None) -> None:
+    """Re-plan wall times against the budget and Ipopt's step limit, fallbacks by cause."""
+    from toolkit.viz.plots import draw_replans
+
+    late = [r.fallback and r.reason in ("over budget", "solve time_limit") for r in replans]
+    failed = [r.fallback and not lt for r, lt in zip(replans, late, strict=True)]
+    draw_replans(
+        ax,
+        [r.t for r in replans],
+        [1e3 * r.solve_time_s for r in replans],
+        "re-plan time [ms]",
+        None if budget_s is None else 1e3 * budget_s,
+        {"fallback: out of time": late, "fallback: solve failed": failed},
+    )
+    if budget_s is not None:  # Ipopt's own wall-time limit of one homotopy step
+        from toolkit.control.mpc import STEP_SHARE
+
+        ax.axhline(
+            1e3 * STEP_SHARE * budget_s,
+            color="tab:red",
+            lw=0.8,
+            ls=":",
+            label=f"Ipopt step limit {1e3 * STEP_SHARE * budget_s:.0f}",
+        )
+        ax.legend(fontsize="small", loc="upper left", ncol=2)
+
+
 def pushing_figure(
     plan: Plan,
     task: Scenario,
@@ -202,7 +229,7 @@ def pushing_figure(
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-    from toolkit.viz.plots import draw_panel, draw_replans, plot_residuals
+    from toolkit.viz.plots import draw_panel, plot_residuals
 
     runs = _runs(ref, rollout, closed)
     series = _series(plan, task, runs, ref)
@@ -222,14 +249,7 @@ def pushing_figure(
     rest = cells[len(series) :]
     if replans:
         ax = rest.pop(0)
-        draw_replans(
-            ax,
-            [r.t for r in replans],
-            [1e3 * r.solve_time_s for r in replans],
-            "re-plan time [ms]",
-            None if budget_s is None else 1e3 * budget_s,
-            [r.fallback for r in replans],
-        )
+        _replan_panel(ax, replans, budget_s)
         ax.set_xlabel("t [s]")
     if len(log) > 1:
         plot_residuals(

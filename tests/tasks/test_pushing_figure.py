@@ -65,3 +65,17 @@ def test_one_homotopy_step_draws_no_homotopy_panel_and_a_failed_audit_is_marked(
     assert all(ax.get_xlabel() != "homotopy step" for ax in fig.axes)
     marked = [q for q in fig.axes[0].patches if q.get_label().startswith("audit: in obstacle")]
     assert len(marked) == 1
+
+
+def test_the_replan_panel_shows_the_budget_the_step_limit_and_fallbacks_by_cause(two_intervals):
+    from toolkit.control.mpc import STEP_SHARE, ReplanRecord
+
+    task, scene, p, ref, rollout = two_intervals
+    recs = [ReplanRecord(0.1, "solved", 0.03, 9, False), ReplanRecord(0.2, "time_limit", 0.1, 30,
+            True, "solve time_limit"), ReplanRecord(0.3, "infeasible", 0.05, 12, True,
+            "solve infeasible")]  # fmt: skip
+    fig = pushing_figure(p, task, scene.params, ref, rollout, None, recs, budget_s=0.14)
+    ax = [a for a in fig.axes if a.get_ylabel() == "re-plan time [ms]"][0]
+    labels = ax.get_legend_handles_labels()[1]
+    assert "budget 140" in labels and f"Ipopt step limit {1e3 * STEP_SHARE * 0.14:.0f}" in labels
+    assert "fallback: out of time (1)" in labels and "fallback: solve failed (1)" in labels

@@ -87,3 +87,17 @@ def test_a_flat_curve_gets_a_readable_axis_without_offset_notation():
         lo, hi = ax.get_ylim()
         assert hi - lo >= 1e-3
         assert ax.yaxis.get_major_formatter().get_useOffset() is False
+
+
+def test_several_kinds_of_flagged_replans_are_marked_and_counted_apart():
+    rp, vals = np.array([0.1, 0.2, 0.3, 0.4]), np.array([20.0, 150.0, 30.0, 90.0])
+    kinds = {"out of time": [False, True, False, False], "failed": [False, False, False, True],
+             "none": [False] * 4}  # fmt: skip
+    fig = time_series_figure({}, replan_times=rp, replan_values=vals, replan_fallbacks=kinds)
+    panel = fig.axes[0]
+    marks = {ln.get_marker(): ln.get_xdata().tolist() for ln in panel.lines if ln.get_marker()
+             in ("x", "v", "s")}  # fmt: skip
+    assert marks == {"x": [0.2], "v": [0.4]}
+    labels = panel.get_legend_handles_labels()[1]
+    assert "out of time (1)" in labels and "failed (1)" in labels
+    assert not any(lab.startswith("none") for lab in labels)

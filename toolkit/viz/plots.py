@@ -23,6 +23,7 @@ Panel = Curve | Mapping[str, Curve]
 
 _RESIDUAL_FLOOR = 1e-16
 _LINESTYLES = ("-", "--", ":", "-.")
+_FLAG_STYLES = (("x", "tab:red"), ("v", "black"), ("s", "tab:purple"))
 
 
 def _curve(name: str, value: Curve, t: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
@@ -96,7 +97,7 @@ def time_series_figure(
     replan_values: ArrayLike | None = None,
     replan_label: str = "solve time [s]",
     replan_budget: float | None = None,
-    replan_fallbacks: ArrayLike | None = None,
+    replan_fallbacks: ArrayLike | Mapping[str, ArrayLike] | None = None,
     replan_lines: bool = True,
     labels: Mapping[str, Sequence[str]] | None = None,
     colors: Mapping[str, object] | None = None,
@@ -119,7 +120,8 @@ def time_series_figure(
         replan_values: A value per re-plan (e.g. its solve time) for the re-plan panel.
         replan_label: Y label of the re-plan panel.
         replan_budget: A time budget per re-plan drawn as a horizontal line [s].
-        replan_fallbacks: One flag per re-plan; flagged ones (e.g. fallbacks) are marked.
+        replan_fallbacks: One flag per re-plan, or label → flags; flagged ones (e.g.
+            fallbacks) are marked.
         replan_lines: Draw the re-plan instants as dotted lines on every time panel.
         labels: Panel name → one label per column.
         colors: Curve label → matplotlib colour, the same in every panel (e.g. plan, sim).
@@ -232,7 +234,7 @@ def draw_replans(
     values: ArrayLike | None = None,
     label: str = "solve time [s]",
     budget: float | None = None,
-    flagged: ArrayLike | None = None,
+    flagged: ArrayLike | Mapping[str, ArrayLike] | None = None,
     flag_label: str = "fallback",
 ) -> None:
     """The re-plan panel: a stem per re-plan value (or the instants), the budget, flagged ones.
@@ -243,8 +245,9 @@ def draw_replans(
         values: A value per re-plan (e.g. its solve time), or None to draw the instants.
         label: Y label.
         budget: A horizontal budget line (same unit as the values), or None.
-        flagged: One flag per re-plan; flagged re-plans get a red cross.
-        flag_label: Legend label of the flagged re-plans.
+        flagged: One flag per re-plan (flagged re-plans get a red cross), or label → flags
+            to mark several kinds (crosses, triangles, squares); the legend counts each.
+        flag_label: Legend label of the flagged re-plans (one kind).
     """
     rp = np.asarray(rp, dtype=float).ravel()
     if values is not None:
@@ -260,12 +263,18 @@ def draw_replans(
         ax.set_ylabel("re-plans")
     if budget is not None:
         ax.axhline(budget, color="tab:red", lw=1.0, ls="--", label=f"budget {budget:g}")
-    if flagged is not None:
-        f = np.asarray(flagged, dtype=bool).ravel()
+    groups = {}
+    if isinstance(flagged, Mapping):
+        groups = dict(flagged)
+    elif flagged is not None:
+        groups = {flag_label: flagged}
+    for (label, mask), (mk, col) in zip(groups.items(), _FLAG_STYLES * len(groups),
+                                       strict=False):  # fmt: skip
+        f = np.asarray(mask, dtype=bool).ravel()
         if f.shape != rp.shape:
             raise DataError(f"{f.size} re-plan flags for {rp.size} re-plan times")
-        ax.plot(rp[f], v[f], "x", color="tab:red", ms=8, mew=2,
-                label=f"{flag_label} ({int(f.sum())})")  # fmt: skip
+        if f.any():
+            ax.plot(rp[f], v[f], mk, color=col, ms=8, mew=2, label=f"{label} ({int(f.sum())})")
     if values is not None:
         top = max(float(np.max(v, initial=0.0)), budget or 0.0)
         ax.set_ylim(0.0, 1.35 * top if top > 0 else 1.0)
