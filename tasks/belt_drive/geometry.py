@@ -23,12 +23,18 @@ def rounded_cylinder_gap(p, center_xy, a: float, c: float, base_z: float, n: int
     return a * ((r2 ** (n // 2) + z**n + 1e-12) ** (1.0 / n) - 1.0)
 
 
-def belt_pulley_gap(p, model: BeltModel, pulley: Pulley):
-    """Gap [m] of a belt keypoint to a pulley's core, rounded up to the flange's top (planner)."""
+def belt_pulley_gap(p, model: BeltModel, pulley: Pulley, center=None):
+    """Gap [m] of a belt keypoint to a pulley's core, rounded up to the flange's top (planner).
+
+    Args:
+        p: Keypoint position (3,) [m] (SX or numbers).
+        model: The belt model (vertex radius, table).
+        pulley: The pulley.
+        center: The axis position in the table plane [m] (default the pulley's; may be SX).
+    """
     rv = model.vertex_radius
-    return rounded_cylinder_gap(
-        p, pulley.center, pulley.radius + rv, pulley.flange_top + rv, model.table_z
-    )
+    c = pulley.center if center is None else center
+    return rounded_cylinder_gap(p, c, pulley.radius + rv, pulley.flange_top + rv, model.table_z)
 
 
 def flange_gap(p, model: BeltModel, pulley: Pulley):

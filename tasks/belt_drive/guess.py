@@ -7,7 +7,14 @@ import numpy as np
 from tasks.belt_drive.geometry import belt_pulley_gap
 from tasks.belt_drive.keypoints import KeypointBelt
 from tasks.belt_drive.model import BeltModel
-from tasks.belt_drive.path_guess import eased_path, hand_waypoints, keypoint_guess
+from tasks.belt_drive.path_guess import (
+    Frame,
+    eased_path,
+    hand_waypoints,
+    keypoint_guess,
+    seat_extension,
+    seated_keypoints,
+)
 from tasks.belt_drive.routing import spread_routing_path, trace_vertices
 from tasks.belt_drive.tuning import A_MAX, GAP_SCALE, V_KEY
 from toolkit.errors import ProblemError
@@ -29,7 +36,8 @@ def _scripted_hands(prob: Problem, model: BeltModel, belt: KeypointBelt):
     if grasp != belt.grasp_vertices:
         raise ProblemError(f"scripted grasp {grasp} != task grasp {belt.grasp_vertices}")
     t_over = ts[int(np.argmax(ps[:, 0, 0]))]
-    (p1, p2), (T1, T2) = prob.phases, (ph.duration for ph in prob.phases)
+    p1, p2 = prob.phases[:2]
+    T1, T2 = _duration(p1), _duration(p2)
     plan_t = np.concatenate([np.linspace(0, T1, p1.N + 1), T1 + np.linspace(0, T2, p2.N + 1)[1:]])
     st = np.where(
         plan_t <= T1,
@@ -41,19 +49,32 @@ def _scripted_hands(prob: Problem, model: BeltModel, belt: KeypointBelt):
     return plan_t, hands
 
 
-def _contacts(name: str, kp: np.ndarray, model: BeltModel, belt: KeypointBelt) -> dict:
+def _contacts(
+    name: str,
+    kp: np.ndarray,
+    model: BeltModel,
+    belt: KeypointBelt,
+    keys: list[int],
+    slide: np.ndarray | None = None,
+) -> dict:
     """Gaps and forces of one phase at the interval ends' keypoints kp (N, K, 3) [m].
 
-    Springs get their slack (no tension), keypoints on the table carry their weight there,
-    pulley forces are zero.
+    Springs get their slack (no tension), keypoints ``keys`` on the table carry their weight
+    there, pulley forces are zero; ``slide`` (N,) [m] moves pulley 2 along the line of centres.
     """
-    free = belt.free
+    eu = Frame(model).eu
+    slide = np.zeros(len(kp)) if slide is None else slide
+    centers = [[p.center for p in model.pulleys] for _ in kp]
+    for n, c in enumerate(centers):
+        c[1] = c[1] + slide[n] * eu
+    free = keys
     d = np.linalg.norm(np.roll(kp, -1, axis=1) - kp, axis=2)
     gz = kp[:, free, 2] - model.table_z - model.vertex_radius
-    m = belt.free_mass / belt.free_mass.max()
+    m = belt.mass[free] / belt.free_mass.max()
     gn = np.array(
-        [[[float(belt_pulley_gap(p[j], model, pul)) for pul in model.pulleys] for j in free]
-         for p in kp]
+        [[[float(belt_pulley_gap(p[j], model, pul, center=c[q]))
+           for q, pul in enumerate(model.pulleys)] for j in free]
+         for p, c in zip(kp, centers, strict=True)]
     ).reshape(len(kp), -1)  # fmt: skip
     return {
         f"g_el_{name}": GAP_SCALE * np.maximum(belt.segment_length[None] - d, 0.0),
@@ -82,7 +103,30 @@ def scripted_guess(prob: Problem, model: BeltModel, belt: KeypointBelt) -> dict:
     """
     plan_t, hands = _scripted_hands(prob, model, belt)
     trace = trace_vertices(model, plan_t, hands, belt.grasp_vertices, belt.vertices)
-    return _assemble(prob, model, belt, hands, trace)
+    trace[:, 0], trace[:, belt.hand_b] = hands[:, 0], hands[:, 1]
+    return _assemble(prob, model, belt, *_with_seat(prob, model, belt, trace))
+
+
+def _duration(ph) -> float:
+    """A phase's duration [s], or the guess of a free one."""
+    return ph.duration if ph.duration is not None else ph.duration_guess
+
+
+def _with_seat(prob: Problem, model: BeltModel, belt: KeypointBelt, keys: np.ndarray):
+    """Keypoints (T, K, 3) [m] and slide (T,) [m] with phase "seat" (if any) appended.
+
+    The released belt blends (cosine-eased) into the seated belt of :func:`seated_keypoints`
+    while the slide goes out to :func:`seat_extension`.
+    """
+    slide = np.zeros(len(keys))
+    if len(prob.phases) < 3:
+        return keys, slide
+    n = prob.phases[2].N
+    ext = seat_extension(model)
+    seated = seated_keypoints(model, belt, ext)
+    e = 0.5 * (1 - np.cos(np.pi * np.linspace(0, 1, n + 1)[1:]))[:, None, None]
+    seat = (1 - e) * keys[-1][None] + e * seated[None]
+    return np.concatenate([keys, seat]), np.concatenate([slide, ext * e[:, 0, 0]])
 
 
 def _node_times(prob: Problem) -> np.ndarray:
@@ -110,26 +154,50 @@ def geometric_guess(prob: Problem, model: BeltModel, belt: KeypointBelt) -> dict
     wps, k = hand_waypoints(model, belt)
     seg = np.max(np.linalg.norm(np.diff(wps, axis=0), axis=2), axis=1)
     s_over = float(seg[:k].sum() / seg.sum())
-    (p1, p2) = prob.phases
-    T1 = p1.duration if p1.duration is not None else p1.duration_guess
-    T2 = p2.duration if p2.duration is not None else p2.duration_guess
-    t = _node_times(prob)
+    T1, T2 = _duration(prob.phases[0]), _duration(prob.phases[1])
+    t = _node_times(prob)[: prob.phases[0].N + prob.phases[1].N + 1]
     s = np.where(t <= T1, t / T1 * s_over, s_over + (t - T1) / T2 * (1 - s_over))
     hands = eased_path(wps, s)
     keys = keypoint_guess(model, belt, s, hands, s_over)
-    return _assemble(prob, model, belt, hands, keys)
+    return _assemble(prob, model, belt, *_with_seat(prob, model, belt, keys))
 
 
-def _assemble(prob: Problem, model: BeltModel, belt: KeypointBelt, hands, trace) -> dict:
-    """The guess dict from hand positions (T, 2, 3) and keypoints (T, K, 3) at the nodes."""
+def _seat_forces(g: dict, kp: np.ndarray, model: BeltModel, belt: KeypointBelt, slide) -> None:
+    """Tension and pulley forces of phase "seat" in the guess ``g`` (in place).
+
+    The belt's tension grows with the slide to F / 2 (the tensioner force F shared by two
+    strands); each keypoint within 5 mm of a pulley takes the resultant of its two segments'
+    tension there, the others none.
+    """
+    W = belt.force_unit
+    share = slide / max(float(slide[-1]), 1e-9)
+    T = 0.5 * model.scenario.tensioner_force * share
+    d = np.roll(kp, -1, axis=1) - kp
+    u = d / np.linalg.norm(d, axis=2, keepdims=True)
+    net = np.roll(u, 1, axis=1) * -1.0 + u  # unit pull of both segments on each keypoint
+    keys = sorted(belt.free + [0, belt.hand_b])
+    gn = g["g_n_seat"].reshape(len(kp), len(keys), 2) / GAP_SCALE
+    fn = np.zeros_like(gn)
+    for i, j in enumerate(keys):
+        mag = np.linalg.norm(net[:, j, :2], axis=1) * T / W
+        for q in range(2):
+            fn[:, i, q] = np.where(gn[:, i, q] < 5e-3, mag, 0.0)
+    g["f_n_seat"] = fn.reshape(len(kp), -1)
+    g["f_el_seat"] = np.repeat((T / W)[:, None], belt.n, axis=1)
+
+
+def _assemble(
+    prob: Problem, model: BeltModel, belt: KeypointBelt, keys: np.ndarray, slide: np.ndarray
+) -> dict:
+    """The guess dict from keypoints (T, K, 3) [m] (hands included) and slide (T,) [m]."""
     free = belt.free
+    hands = keys[:, [0, belt.hand_b]]
     guess: dict = {"phases": {}}
     k0 = 0
     for ph in prob.phases:
         idx = np.arange(k0, k0 + ph.N + 1)
-        T = ph.duration if ph.duration is not None else ph.duration_guess
-        h = T / ph.N
-        tr = trace[idx]
+        h = _duration(ph) / ph.N
+        tr = keys[idx]
         hv = np.gradient(hands[idx], h, axis=0)
         g = {
             "p": tr[:, free].reshape(len(idx), -1),
@@ -140,9 +208,14 @@ def _assemble(prob: Problem, model: BeltModel, belt: KeypointBelt, hands, trace)
             "v": (np.diff(tr[:, free], axis=0) / h).reshape(ph.N, -1).clip(-V_KEY, V_KEY),
             "acc_a": (np.diff(hv[:, 0], axis=0) / h).clip(-A_MAX, A_MAX),
             "acc_b": (np.diff(hv[:, 1], axis=0) / h).clip(-A_MAX, A_MAX),
+            "slide": slide[idx, None],
+            "v_slide": np.diff(slide[idx])[:, None] / h,
         }
-        kp = np.array(tr[1:])
-        kp[:, 0], kp[:, belt.hand_b] = hands[idx[1:], 0], hands[idx[1:], 1]
-        guess["phases"][ph.name] = g | _contacts(ph.name, kp, model, belt)
+        contact_keys = free if ph.name != "seat" else sorted(free + [0, belt.hand_b])
+        guess["phases"][ph.name] = g | _contacts(
+            ph.name, tr[1:], model, belt, contact_keys, slide[idx[1:]]
+        )
+        if ph.name == "seat":
+            _seat_forces(guess["phases"][ph.name], tr[1:], model, belt, slide[idx[1:]])
         k0 += ph.N
     return guess

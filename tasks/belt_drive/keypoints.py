@@ -150,8 +150,16 @@ def keypoint_belt(
 
 
 def hand_path(plan: Plan) -> tuple[np.ndarray, np.ndarray]:
-    """Node times [s] and hand positions (T, 2, 3) [m] of a plan."""
-    return plan.t(), np.stack([plan.x("hand_a"), plan.x("hand_b")], axis=1)
+    """Node times [s] and hand positions (T, 2, 3) [m] of a plan, up to the release.
+
+    The release is the end of phase "wrap"; a phase "seat" after it (the hands let go, the
+    tensioner seats the belt) is not part of the hands' path.
+    """
+    n = len(plan.t())
+    if "seat" in plan.phases:
+        n -= plan.grid["seat"]
+    hands = np.stack([plan.x("hand_a"), plan.x("hand_b")], axis=1)
+    return plan.t()[:n], hands[:n]
 
 
 def keypoint_path(belt: KeypointBelt, plan: Plan) -> np.ndarray:

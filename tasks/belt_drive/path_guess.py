@@ -18,6 +18,8 @@ BEYOND = 0.05
 LOW = 0.012
 #: Forward step of the hands while lifting the loop off the table [m].
 LEAD_IN = 0.02
+#: Forward/backward follow-the-leader sweeps per node of the long side.
+DRAG_SWEEPS = 4
 #: Clearance of the long side's strands to pulley 2's flange while it is carried over [m].
 SIDE_CLEAR = 0.012
 
@@ -198,12 +200,13 @@ def keypoint_guess(
     for t in range(len(s)):
         cur[0], cur[hb] = hands[t, 0], hands[t, 1]
         # long side: from hand a forwards and from hand b backwards, meeting in the middle
-        fwd = cur[:hb].copy()
-        _drag(fwd, seg[: hb - 1], model)
-        cur[:hb] = fwd
-        back = cur[hb:0:-1].copy()
-        _drag(back, seg[1:hb][::-1], model)
-        cur[hb:0:-1] = back
+        for _ in range(DRAG_SWEEPS):  # until neither end's pull stretches the other's chain
+            fwd = cur[:hb].copy()
+            _drag(fwd, seg[: hb - 1], model)
+            cur[:hb] = fwd
+            back = cur[hb:0:-1].copy()
+            _drag(back, seg[1:hb][::-1], model)
+            cur[hb:0:-1] = back
         if s[t] <= t_over:
             f = 0.5 * (1 - math.cos(math.pi * s[t] / t_over))
             mid = (1 - f) * model.rest_vertices[belt.vertices[-1]] + f * mid_over
@@ -218,3 +221,45 @@ def keypoint_guess(
                 cur[-1] = cur[h] + d * (half / np.linalg.norm(d))
         out[t] = cur
     return out
+
+
+def seat_extension(model: BeltModel) -> float:
+    """Tensioner extension [m] at which the identified belt is taut round both pulleys."""
+    travel = model.scenario.tensioner_travel
+    D, L = Frame(model).D, model.keypoints.belt_length
+    lo, hi = 0.0, travel
+    if model.taut_length(D + hi) <= L:
+        return hi
+    if model.taut_length(D) >= L:
+        return 0.0
+    for _ in range(50):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if model.taut_length(D + mid) < L else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def seated_keypoints(model: BeltModel, belt: KeypointBelt, extension: float) -> np.ndarray:
+    """Keypoints (K, 3) [m] of the seated belt: on the tangent lines and arcs round both pulleys.
+
+    Pulley 2 stands ``extension`` beyond its retracted stop; the strand's middle keypoint lies
+    at pulley 2's far point and the others follow counter-clockwise at their shares of the belt.
+    """
+    fr, (p1, p2) = Frame(model), model.pulleys
+    rv = model.vertex_radius
+    ra, rb, D = p1.radius + rv, p2.radius + rv, fr.D + extension
+    th = 0.5 * math.pi + math.asin((ra - rb) / D)
+    c2 = np.array([D, 0.0])
+
+    def arc(c, r, a0, a1):
+        a = np.linspace(a0, a1, 60)
+        return c + r * np.c_[np.cos(a), np.sin(a)]
+
+    pts = np.vstack([arc(c2, rb, 0.0, th), arc(np.zeros(2), ra, th, 2 * math.pi - th),
+                     arc(c2, rb, 2 * math.pi - th, 2 * math.pi)])  # fmt: skip
+    cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+    seg = belt.segment_length
+    along = np.concatenate([[seg[-1]], seg[-1] + np.cumsum(seg[:-1])])  # keypoint j from middle
+    along = along / seg.sum() * cum[-1]
+    along[-1] = 0.0
+    uv = np.stack([np.interp(along, cum, pts[:, i]) for i in range(2)], 1)
+    return fr.world(uv[:, 0], uv[:, 1], np.full(len(uv), model.table_z + rv))

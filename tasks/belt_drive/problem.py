@@ -7,18 +7,18 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from tasks.belt_drive.checks import check_model, check_reach, phase_durations
 from tasks.belt_drive.geometry import belt_pulley_gap, flange_gap, rounded_cylinder_gap
 from tasks.belt_drive.guess import geometric_guess, scripted_guess
 from tasks.belt_drive.keypoints import KEYPOINT_STEP, KeypointBelt, keypoint_belt
 from tasks.belt_drive.model import BeltModel
-from tasks.belt_drive.path_guess import Frame, phase_lengths
+from tasks.belt_drive.path_guess import Frame
 from tasks.belt_drive.scenarios import Scenario
 from tasks.belt_drive.tuning import (
     A_MAX,
     CHORD_POINTS,
     DT,
     DURATION_RANGE,
-    DURATIONS,
     F_CONTACT_MAX,
     F_MAX,
     GAP_SCALE,
@@ -30,14 +30,13 @@ from tasks.belt_drive.tuning import (
     RELEASE_Z,
     STRAND_MARGIN,
     TOL,
-    V_GUESS,
     V_KEY,
     V_MAX,
     W_KEY_SPEED,
     W_TENSION,
 )
 from toolkit.complementarity import Homotopy
-from toolkit.errors import InfeasibleError, ProblemError
+from toolkit.errors import ProblemError
 from toolkit.plan import Plan
 from toolkit.problem import Problem
 from toolkit.solve import SolveOptions
@@ -55,41 +54,12 @@ def solve_options(max_iter: int = 400) -> SolveOptions:
     )
 
 
-def phase_durations(model: BeltModel, belt: KeypointBelt) -> tuple[float, float]:
-    """Durations [s] of phases "over" and "wrap": the geometric hand path at V_GUESS on average.
-
-    Never shorter than the DURATIONS the nominal layout was tuned with.
-    """
-    lengths = phase_lengths(model, belt)
-    return tuple(max(d, ell / V_GUESS) for d, ell in zip(DURATIONS, lengths, strict=True))
-
-
-def check_model(scenario: Scenario, model: BeltModel) -> None:
-    """Raise ProblemError unless ``model`` was loaded for ``scenario``."""
-    if not isinstance(model, BeltModel) or model.scenario != scenario:
-        raise ProblemError(
-            f"belt_drive: the model was not loaded for scenario {getattr(scenario, 'name', '?')!r}"
-            " (use load_model(scenario))"
-        )
-
-
-def check_reach(model: BeltModel) -> None:
-    """Raise InfeasibleError if the belt is too short to go round both pulleys at all.
-
-    Raises:
-        InfeasibleError: The open-belt length at the retracted centre distance exceeds the
-            identified belt length stretched by F_MAX.
-    """
-    params, dist = model.keypoints, model.center_distance
-    need = model.taut_length(dist)
-    have = params.belt_length * (1.0 + F_MAX / params.axial_stiffness)
-    if need > have:
-        raise InfeasibleError(
-            f"layout {model.scenario.name!r}: a belt round both pulleys at centre distance "
-            f"{dist:.3f} m needs {need:.3f} m, the belt is "
-            f"{params.belt_length:.3f} m ({have:.3f} m at {F_MAX} N): pulleys too far apart"
-        )
-
+#: Name of the last phase: the hands released, the tensioner seats the belt.
+SEAT = "seat"
+#: Duration of phase "seat" [s].
+SEAT_DURATION = 1.0
+#: Tensioner slide speed bound in the plan [m/s].
+V_SLIDE = 0.5
 
 #: How the initial guess can be made.
 GUESSES = {"geometry": geometric_guess, "mujoco_trace": scripted_guess}
@@ -108,7 +78,11 @@ class _Vars:
     v: ca.SX
     acc_a: ca.SX
     acc_b: ca.SX
+    slide: ca.SX
+    v_slide: ca.SX
     mid_x_min: ca.SX
+    tension: ca.SX
+    release: ca.SX
 
     def pos(self, j: int):
         if j == 0:
@@ -133,6 +107,12 @@ def _declare(prob: Problem, model: BeltModel, belt: KeypointBelt) -> _Vars:
         v=prob.control("v", 3 * nf, lb=-V_KEY, ub=V_KEY),
         acc_a=prob.control("acc_a", 3, lb=-A_MAX, ub=A_MAX),
         acc_b=prob.control("acc_b", 3, lb=-A_MAX, ub=A_MAX),
+        slide=prob.state("slide", 1, initial=np.zeros(1)),
+        v_slide=prob.control("v_slide", 1, lb=-V_SLIDE, ub=V_SLIDE),
+        # per-node tensioner force [N] of phase "seat" (a ramp)
+        tension=prob.signal("tension", 1),
+        # 1 at the release (the last node of "wrap"), else 0
+        release=prob.signal("release", 1),
         # per-node lower bound on the strand middle's x (binding only at the end of "over")
         mid_x_min=prob.signal("mid_x_min", 1),
     )
@@ -159,30 +139,52 @@ def _springs(ph, name: str, var: _Vars) -> tuple[list, ca.SX]:
     return forces, f_el
 
 
-def _balance(ph, name: str, model: BeltModel, var: _Vars, forces: list) -> None:
-    """Table and pulley contacts (complementarity) and each free keypoint's force balance."""
+def _balance(
+    ph, name: str, model: BeltModel, var: _Vars, forces: list, keys: list[int], slide=None
+):
+    """Table and pulley contacts (complementarity) and the force balance of keypoints ``keys``.
+
+    Args:
+        ph: The phase.
+        name: Its name (suffix of the contact variables).
+        model: The belt model.
+        var: The problem's variables.
+        forces: Net spring force on each keypoint [keypoint weights].
+        keys: Keypoints that balance (the free ones; all once the hands let go).
+        slide: Tensioner extension [m] (SX) moving pulley 2 along the line of centres, or None.
+
+    Returns:
+        Per key, the contact force on it from each pulley (2 x (3,) SX) [keypoint weights].
+    """
     belt = var.belt
-    W, nf = belt.force_unit, len(belt.free)
-    f_z = ph.algebraic(f"f_z_{name}", nf, lb=0.0, ub=F_CONTACT_MAX / W)
-    g_z = ph.algebraic(f"g_z_{name}", nf, lb=0.0)
-    f_n = ph.algebraic(f"f_n_{name}", 2 * nf, lb=0.0, ub=F_CONTACT_MAX / W)
-    g_n = ph.algebraic(f"g_n_{name}", 2 * nf, lb=0.0)
-    gz, gn, bal = [], [], []
-    for i, j in enumerate(belt.free):
+    W, nk = belt.force_unit, len(keys)
+    f_z = ph.algebraic(f"f_z_{name}", nk, lb=0.0, ub=F_CONTACT_MAX / W)
+    g_z = ph.algebraic(f"g_z_{name}", nk, lb=0.0)
+    f_n = ph.algebraic(f"f_n_{name}", 2 * nk, lb=0.0, ub=F_CONTACT_MAX / W)
+    g_n = ph.algebraic(f"g_n_{name}", 2 * nk, lb=0.0)
+    centers = [model.pulleys[0].center, model.pulleys[1].center]
+    if slide is not None:
+        centers[1] = centers[1] + slide * Frame(model).eu
+    gz, gn, bal, on = [], [], [], []
+    for i, j in enumerate(keys):
         p = var.pos(j)
         fn = ca.vertcat(0, 0, f_z[i])
         gz.append(p[2] - model.table_z - model.vertex_radius)
+        per = []
         for q, pulley in enumerate(model.pulleys):
-            g = belt_pulley_gap(p, model, pulley)
+            g = belt_pulley_gap(p, model, pulley, center=centers[q])
             grad = ca.gradient(g, p)
-            fn += f_n[2 * i + q] * grad / ca.sqrt(ca.sumsqr(grad) + 1e-12)
+            per.append(f_n[2 * i + q] * grad / ca.sqrt(ca.sumsqr(grad) + 1e-12))
+            fn += per[-1]
             gn.append(g)
+        on.append(per)
         bal.append(forces[j] + fn - ca.vertcat(0, 0, belt.mass[j] * model.gravity / W))
     ph.equation(g_z - GAP_SCALE * ca.vertcat(*gz))
     ph.equation(g_n - GAP_SCALE * ca.vertcat(*gn))
     ph.equation(ca.vertcat(*bal))
     ph.complementarity((f"f_z_{name}", "lower"), (f"g_z_{name}", "lower"))
     ph.complementarity((f"f_n_{name}", "lower"), (f"g_n_{name}", "lower"))
+    return on
 
 
 def _hands(ph, model: BeltModel, var: _Vars) -> None:
@@ -231,27 +233,51 @@ def _phase(
     ph = prob.phase(name, N=N, duration=dur, duration_guess=float(T) if free else None)
     # forces in units of a keypoint weight W, gaps in cm: both sides of a pair are O(1)
     forces, f_el = _springs(ph, name, var)
-    _balance(ph, name, model, var, forces)
+    belt = var.belt
+    if name == SEAT:  # released: the hands' keypoints balance too; pulley 2 on the tensioner
+        keys = sorted(belt.free + [0, belt.hand_b])
+        on = _balance(ph, name, model, var, forces, keys, slide=var.slide)
+        eu = Frame(model).eu
+        # the belt pushes pulley 2 back against the tensioner's force (along the slide)
+        push = sum(ca.dot(f[1][:2], eu) for f in on) * belt.force_unit
+        # at the end (signal ``tension`` > 0 only there) it equals the tensioner's force
+        ph.constraint(push - var.tension - F_MAX * (var.tension <= 0), -np.inf, 0.0)
+        ph.constraint(push - var.tension + F_MAX * (var.tension <= 0), 0.0, np.inf)
+        ph.constraint(var.slide, 0.0, model.scenario.tensioner_travel)
+        z = ca.vertcat(var.hand_a[2], var.hand_b[2]) - model.table_z
+        ph.constraint(z, model.vertex_radius, HAND_Z_MAX)
+    else:
+        _balance(ph, name, model, var, forces, belt.free)
+        _hands(ph, model, var)
+        _strand(ph, name, model, var)
+        _release(ph, model, var)
+        ph.constraint(var.slide, 0.0, 0.0)
     ph.ode("p", var.v)
     ph.ode("hand_a", var.vel_a)
     ph.ode("hand_b", var.vel_b)
     ph.ode("vel_a", var.acc_a)
     ph.ode("vel_b", var.acc_b)
-    _hands(ph, model, var)
-    _strand(ph, name, model, var)
-    W, nf = var.belt.force_unit, len(var.belt.free)
+    ph.ode("slide", var.v_slide)
+    W, nf = belt.force_unit, len(belt.free)
     ph.running_cost(
         ca.sumsqr(ca.vertcat(var.acc_a, var.acc_b))
         + W_KEY_SPEED * ca.sumsqr(var.v) / nf
         + W_TENSION * W**2 * ca.sumsqr(f_el)
+        + ca.sumsqr(var.v_slide)
     )
 
 
-def _goal(prob: Problem, model: BeltModel, var: _Vars) -> None:
-    """Subtask 2's goal: hands at rest on either side of pulley 2, low, not beyond its axis."""
+def _release(ph, model: BeltModel, var: _Vars) -> None:
+    """Subtask 2's goal at the release (signal ``release`` = 1 at the last node of "wrap").
+
+    The hands at rest on either side of pulley 2, low, not beyond its axis; the strand's middle
+    beyond the axis, low. Written ``expr <= bound + BIG (1 - release)`` so the constraints hold
+    only at the release and their Jacobian rows never vanish.
+    """
     pulley2, z0 = model.pulleys[1], model.table_z
     fr, c2 = Frame(model), pulley2.center
-    ha, hb, rv = var.hand_a, var.hand_b, model.vertex_radius
+    ha, hb, pm = var.hand_a, var.hand_b, var.pos(var.belt.middle)
+    off = 1.0 - var.release
 
     def u(p):  # along the line of centres from pulley 2's axis
         return ca.dot(p[:2] - c2, fr.eu)
@@ -259,27 +285,42 @@ def _goal(prob: Problem, model: BeltModel, var: _Vars) -> None:
     def w(p):  # across it
         return ca.dot(p[:2] - c2, fr.ew)
 
+    vel = ca.vertcat(var.vel_a, var.vel_b)
+    ph.constraint(ca.vertcat(vel - V_MAX * off, vel + V_MAX * off), [-np.inf] * 6 + [0] * 6,
+                  [0] * 6 + [np.inf] * 6)  # fmt: skip
+    upper = ca.vertcat(ha[2] - z0, hb[2] - z0, u(ha), u(hb), pm[2] - z0, -u(pm))
+    bound = [RELEASE_Z, RELEASE_Z, PULL_BACK, PULL_BACK, pulley2.core_top, -pulley2.radius]
+    ph.constraint(upper - ca.DM(bound) - HAND_Z_MAX * off, -np.inf, 0.0)
+    ph.constraint(ca.vertcat(w(ha), -w(hb)) + HAND_Z_MAX * off, RELEASE_SPREAD, np.inf)
+
+
+def _goal(prob: Problem, var: _Vars) -> None:
+    """The belt ends at rest: the hands (or the keypoints they let go of) stop."""
     prob.final_state(var.vel_a, np.zeros(3))
     prob.final_state(var.vel_b, np.zeros(3))
-    prob.terminal(ca.vertcat(ha[2], hb[2]) - z0, [rv, rv], [RELEASE_Z, RELEASE_Z])
-    prob.terminal(ca.vertcat(u(ha), u(hb)), [-np.inf, -np.inf], [PULL_BACK] * 2)
-    prob.terminal(ca.vertcat(w(ha), -w(hb)), [RELEASE_SPREAD] * 2, [np.inf, np.inf])
-    pm = var.pos(var.belt.middle)
-    prob.terminal(ca.vertcat(u(pm), pm[2] - z0), [pulley2.radius, -np.inf],
-                  [np.inf, pulley2.core_top])  # fmt: skip
 
 
 def _signals(prob: Problem, model: BeltModel) -> dict:
-    """``mid_x_min``: the strand middle ends phase "over" beyond pulley 2's flange."""
+    """The per-node signals of the phases.
+
+    ``mid_x_min``: the strand middle ends phase "over" beyond pulley 2's flange; ``release``:
+    1 at the last node of "wrap"; ``tension``: the tensioner force [N] at the end of "seat".
+    """
     pulley2 = model.pulleys[1]
-    sig = {}
+    sig, ten, rel = {}, {}, {}
     for ph in prob.phases:
         lo = np.full(ph.N + 1, -1.0)
         if ph.name == "over":
             lo[-1] = Frame(model).D + pulley2.flange_radius + model.vertex_radius
             lo[-1] += STRAND_MARGIN
         sig[ph.name] = lo[:, None]
-    return {"mid_x_min": sig}
+        rel[ph.name] = np.zeros((ph.N + 1, 1))
+        if ph.name == "wrap":
+            rel[ph.name][-1] = 1.0
+        ten[ph.name] = np.zeros((ph.N + 1, 1))
+        if ph.name == SEAT:
+            ten[ph.name][-1] = model.scenario.tensioner_force
+    return {"mid_x_min": sig, "tension": ten, "release": rel}
 
 
 def build(
@@ -290,6 +331,7 @@ def build(
     dt: float = DT,
     durations: tuple[float, float] | None = None,
     free_durations: bool = True,
+    seat: bool = False,
     check: bool = True,
     max_iter: int = 400,
     guess: str = "geometry",
@@ -319,6 +361,8 @@ def build(
             (default :func:`phase_durations`).
         free_durations: The durations are decision variables within DURATION_RANGE times
             ``durations``.
+        seat: Add phase "seat": the hands let go (their keypoints balance like the others) and
+            the tensioner's force ramps up, pulley 2 sliding out, until the belt is seated.
         check: Run :func:`check_reach` first.
         max_iter: Ipopt iterations per homotopy step.
         guess: ``"geometry"`` (from the layout alone, :func:`geometric_guess`) or
@@ -341,13 +385,19 @@ def build(
         durations = phase_durations(model, belt)
     for name, T in zip(("over", "wrap"), durations, strict=True):
         _phase(prob, name, T, free_durations, dt, model, var)
-    _goal(prob, model, var)
+    if seat:
+        _phase(prob, SEAT, SEAT_DURATION, False, dt, model, var)
+    _goal(prob, var)
     initial = GUESSES[guess](prob, model, belt)
     return TaskProblem(prob, initial, _signals(prob, model), solve_options(max_iter))
 
 
 def plan(
-    scenario: Scenario, model: BeltModel, max_iter: int = 400, guess: str = "geometry"
+    scenario: Scenario,
+    model: BeltModel,
+    max_iter: int = 400,
+    guess: str = "geometry",
+    seat: bool = False,
 ) -> Plan:
     """Build and solve the routing (homotopy from the initial guess); metadata for replay.
 
@@ -356,6 +406,7 @@ def plan(
         model: ``load_model(scenario)``.
         max_iter: Ipopt iterations per homotopy step.
         guess: How the initial guess is made (``"geometry"`` or ``"mujoco_trace"``).
+        seat: Add phase "seat" (see :func:`build`; experimental: slow and not yet reliable).
 
     Returns:
         The plan, ``meta`` holding the layout, keypoint model, keypoint and grasp vertices.
@@ -363,7 +414,7 @@ def plan(
     Raises:
         InfeasibleError: The layout is out of the belt's reach (before any solve).
     """
-    task = build(scenario, model, max_iter=max_iter, guess=guess)
+    task = build(scenario, model, max_iter=max_iter, guess=guess, seat=seat)
     belt = keypoint_belt(model)
     result = task.solve()
     result.meta.update(

@@ -1,0 +1,89 @@
+"""Belt-drive benchmark: seeded random two-pulley layouts planned from the geometric guess.
+
+Each layout (pulley 2 at 0.15-0.30 m from pulley 1, within +-30 deg of the x axis, radii
+0.02-0.05 m, the default belt) is planned and its hand path replayed in MuJoCo; a success is
+a solved plan (complementarity residual <= 1e-6) whose replay routes the belt (both pulleys,
+wrap >= 120 deg each, ratio within 10 % of r1 / r2). Several minutes per layout on 2 cores.
+
+Usage:
+    python scripts/benchmark_belt.py [--layouts 10] [--seed 0]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+
+import numpy as np
+
+import tasks.belt_drive as belt_drive
+from tasks.belt_drive.scenarios import layout
+from toolkit.errors import ToolkitError
+
+#: Layouts of the default run (``scripts/benchmark.py`` runs :func:`run` with it).
+LAYOUTS = 2
+#: The issue's range: distance [m], direction [deg], radii [m].
+DISTANCE, ANGLE, RADIUS = (0.15, 0.30), (-30.0, 30.0), (0.02, 0.05)
+
+
+def random_layouts(n: int, seed: int = 0) -> list:
+    """``n`` seeded layouts in the issue's range, each with its default belt."""
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < n:
+        d, a = rng.uniform(*DISTANCE), math.radians(rng.uniform(*ANGLE))
+        r1, r2 = rng.uniform(*RADIUS, size=2)
+        try:
+            out.append(layout(d * math.cos(a), d * math.sin(a), r1, r2))
+        except ToolkitError:  # pulleys overlapping at the short end of the range
+            continue
+    return out
+
+
+def one(scen) -> dict:
+    """Plan and replay one layout; its row."""
+    model = belt_drive.load_model(scen)
+    row = {"layout": scen.name, "x2": scen.x2, "y2": scen.y2, "r1": scen.r1, "r2": scen.r2,
+           "belt_length_m": scen.belt_length}  # fmt: skip
+    try:
+        plan = belt_drive.plan(scen, model)
+    except ToolkitError as err:
+        return row | {"status": "error", "message": str(err), "success": False}
+    st = plan.stats
+    row |= {
+        "status": plan.status,
+        "solve_time_s": st.get("solve_time_s"),
+        "iterations": st.get("iterations"),
+        "max_complementarity_residual": st.get("max_complementarity_residual"),
+    }
+    ok = plan.success and st["max_complementarity_residual"] <= 1e-6
+    if not ok:
+        return row | {"success": False}
+    sim = belt_drive.validate(plan, scen, model)
+    row |= {k: sim[k] for k in ("on_both_pulleys", "wrap_angle_deg", "transmission_ratio",
+                                "expected_ratio", "success")}  # fmt: skip
+    return row
+
+
+def run(n: int = LAYOUTS, seed: int = 0) -> dict:
+    """Plan and replay ``n`` seeded random layouts; success count and solve times."""
+    rows = [one(s) for s in random_layouts(n, seed)]
+    times = [r["solve_time_s"] for r in rows if r.get("solve_time_s") is not None]
+    return {
+        "layouts": n,
+        "seed": seed,
+        "guess": "geometry",
+        "successes": sum(bool(r["success"]) for r in rows),
+        "target": "9 of 10 routed, solve < 2 s each",
+        "median_solve_time_s": float(np.median(times)) if times else None,
+        "rows": rows,
+    }
+
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--layouts", type=int, default=10)
+    ap.add_argument("--seed", type=int, default=0)
+    a = ap.parse_args()
+    print(json.dumps(run(a.layouts, a.seed), indent=2))

@@ -1,0 +1,115 @@
+"""Belt-drive layouts from numbers: the default belt, refusals, the scene, the geometric guess."""
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+import tasks.belt_drive as belt_drive
+import tasks.belt_drive.cli as cli
+from tasks.belt_drive.geometry import belt_pulley_gap
+from tasks.belt_drive.keypoints import grasp_offset, keypoint_belt
+from tasks.belt_drive.path_guess import Frame
+from tasks.belt_drive.scenarios import belt_span, default_belt_length, layout
+from tasks.belt_drive.scene import compile_scene
+from toolkit.errors import ProblemError
+
+OFF_AXIS = (0.17, 0.06, 0.05, 0.025)
+UNEVEN = (0.20, 0.0, 0.04, 0.03)
+
+
+def test_default_belt_is_taut_round_both_pulleys_with_the_tensioner_at_mid_travel():
+    scen = layout(*OFF_AXIS)
+    d = math.hypot(scen.x2, scen.y2) + 0.5 * scen.tensioner_travel
+    ra, rb = scen.r1 + scen.vertex_radius, scen.r2 + scen.vertex_radius
+    # the open belt: two tangent lines and the two arcs, summed by hand
+    beta = math.asin((ra - rb) / d)
+    arcs = ra * (math.pi + 2 * beta) + rb * (math.pi - 2 * beta)
+    assert scen.belt_length == pytest.approx(2 * d * math.cos(beta) + arcs, rel=1e-9)
+    assert default_belt_length(*OFF_AXIS) == pytest.approx(scen.belt_length)
+    assert scen.n_vertices % 10 == 0 and scen.spacing >= 0.011 - 1e-12
+    assert scen.belt_mass / scen.belt_length == pytest.approx(0.1 / 0.88)
+
+
+def test_generated_scene_puts_pulley_two_where_asked_with_the_slide_along_the_line_of_centres():
+    scen = layout(*OFF_AXIS)
+    model = compile_scene(scen)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    np.testing.assert_allclose(data.xpos[model.body("pulley2").id][:2], [scen.x2, scen.y2])
+    axis = model.jnt_axis[model.joint("tensioner_slide").id]
+    np.testing.assert_allclose(axis[:2], np.array(OFF_AXIS[:2]) / np.hypot(*OFF_AXIS[:2]))
+    assert model.geom("pulley1_core").size[0] == pytest.approx(scen.r1)
+    assert model.geom("pulley2_core").size[0] == pytest.approx(scen.r2)
+    v = data.flexvert_xpos
+    assert np.linalg.norm(np.roll(v, -1, axis=0) - v, axis=1).sum() == pytest.approx(
+        scen.belt_length, rel=1e-3
+    )
+
+
+def test_a_belt_too_long_or_too_short_is_refused_with_the_length_it_would_need():
+    lo, hi = belt_span(layout(*UNEVEN))
+    mid = default_belt_length(*UNEVEN)
+    with pytest.raises(ProblemError, match=rf"too long.*{lo:.3f}-{hi:.3f} m.*{mid:.3f} m"):
+        layout(*UNEVEN, belt_length=hi + 0.05)
+    with pytest.raises(ProblemError, match=rf"too short.*{lo:.3f}-{hi:.3f} m"):
+        layout(*UNEVEN, belt_length=lo - 0.05)
+    with pytest.raises(ProblemError, match="overlap"):
+        layout(0.06, 0.0, 0.04, 0.03)
+
+
+def test_runner_refuses_a_too_long_belt_before_any_solve_with_one_error_line(tmp_path, capsys):
+    argv = ["--x2", "0.2", "--r1", "0.04", "--r2", "0.03", "--belt-length", "2.0"]
+    assert cli.main(argv + ["--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    mid = default_belt_length(0.2, 0.0, 0.04, 0.03)
+    assert err.startswith("error: ") and err.count("\n") == 1 and f"{mid:.3f} m" in err
+    assert not (tmp_path / "x").exists()
+    assert cli.main(["--layout", "near", "--x2", "0.2"]) == 2
+    assert "not both" in capsys.readouterr().err
+
+
+def test_variant_layout_writes_to_its_own_folder_not_over_the_default():
+    args = cli.parse(["--x2", "0.2", "--r1", "0.04", "--r2", "0.03"])
+    scen = cli.scenario_from(args)
+    assert scen.name == "x200_y0_r40_30_L812mm" and scen.name != "nominal"
+    assert cli.scenario_from(cli.parse([])).name == "nominal"
+
+
+@pytest.mark.parametrize("numbers", [OFF_AXIS, UNEVEN])
+def test_geometric_guess_keeps_the_belt_unstretched_out_of_the_pulleys_and_ends_at_the_release(
+    numbers,
+):
+    scen = layout(*numbers)
+    model = belt_drive.load_model(scen)
+    belt = keypoint_belt(model)
+    task = belt_drive.build(scen, model)
+    ph = task.guess["phases"]
+    keys, hands = [], []
+    for name in ("over", "wrap"):
+        g = ph[name]
+        P = np.zeros((len(g["p"]), belt.n, 3))
+        P[:, belt.free] = g["p"].reshape(len(g["p"]), -1, 3)
+        P[:, 0], P[:, belt.hand_b] = g["hand_a"], g["hand_b"]
+        keys.append(P)
+        hands.append(np.stack([g["hand_a"], g["hand_b"]], 1))
+    P, H = np.concatenate(keys), np.concatenate(hands)
+    # starts on the belt at rest: the hands on their grasped vertices
+    np.testing.assert_allclose(H[0], model.rest_vertices[list(belt.grasp_vertices)], atol=1e-9)
+    # no segment longer than its rest length (+1 cm of the hanging strand's shortcut)
+    stretch = np.linalg.norm(np.roll(P, -1, axis=1) - P, axis=2) - belt.segment_length
+    assert stretch.max() < 0.01
+    # free keypoints never inside a pulley's rounded core
+    gaps = [float(belt_pulley_gap(p, model, pul)) for p in P[:, belt.free].reshape(-1, 3)
+            for pul in model.pulleys]  # fmt: skip
+    assert min(gaps) > -1e-3
+    # ends at the release: hands low on either side of pulley 2, beside its axis
+    fr = Frame(model)
+    rel = fr.local(H[-1]) - np.r_[fr.D, 0.0, 0.0]
+    assert np.all(rel[:, 2] < 0.02) and rel[0, 1] > 0.02 and rel[1, 1] < -0.02
+    assert np.all(np.abs(rel[:, 0]) < 0.01)
+    # the strand's middle ends beyond pulley 2's axis; it got there over the flange
+    mid = fr.local(P[:, -1])
+    assert mid[-1, 0] > fr.D + model.pulleys[1].radius
+    assert grasp_offset(model) == belt.grasp_vertices[0]
