@@ -74,7 +74,7 @@ class SolveOptions:
 #: δ0 of the relaxations (2a, 2b) when no homotopy is given. ``scripts/benchmark_mpcc.py``
 #: measures 2a from δ0 = 0.01 better on the tasks that take the default (soft-wall cart-poles
 #: lcs and light at N = 100 and 200, soft-wall pendulum): cost -72% (pendulum), -4.2%
-#: (cart-pole lcs N = 200, below the floor's 88.67), +2.3%, +1.6%, +1.5%, in 0.4-1.0x the
+#: (cart-pole lcs N = 200, below the floor's 88.67), +2.3%, +1.6%, +1.5%, in 0.4-1.2x the
 #: time. It stays 1 because those cheaper optima change the task plans their tests describe
 #: (the pendulum's no longer leans on the walls); see the README's homotopy defaults.
 RELAXATION_DELTA0 = 1.0
@@ -111,15 +111,15 @@ def ipopt_options(options: SolveOptions, has_externals: bool, has_pairs: bool, w
     }
     if not has_externals:
         # re-measured against Ipopt's "monotone" (scripts/benchmark_mpcc.py, ipopt): swing-up
-        # N = 100/400/1600 in 72/71/27 iterations instead of 95/93/90, the soft-wall MPCCs in
-        # 1.3-2.7x fewer at equal cost or within 1.6%; with external functions (inexact
-        # Hessians, e.g. Coal callbacks) it can stall.
+        # N = 100/400/1600 in 72/71/27 iterations instead of 95/93/90, the MPCC tasks in
+        # 1.0-3.1x fewer (the local optimum moves either way); with external functions
+        # (inexact Hessians, e.g. Coal callbacks) it can stall.
         ip["mu_strategy"] = "adaptive"
     if has_pairs:
         # a·b <= δ with δ down to 1e-12 needs a tighter feasibility tolerance than
-        # Ipopt's default (1e-4) or "solved" iterates violate the relaxation; re-measured:
-        # with 1e-4 the light soft-wall cart-pole ends at cost 417.9 instead of 262.2
-        # (N = 100) and takes 1.3x the time (N = 200), the other MPCC tasks are equal.
+        # Ipopt's default (1e-4) or "solved" iterates violate the relaxation (and the audit's
+        # feasibility tolerance is this value). Re-measured, Ipopt's 1e-4 only moves the
+        # local optimum (cost -13% to +1.6%, up to 1.8x the time): no win, kept.
         ip["constr_viol_tol"] = 1e-10
     ip.update(options.ipopt)
     if warm:
