@@ -18,6 +18,8 @@ BEYOND = 0.05
 LOW = 0.012
 #: Forward step of the hands while lifting the loop off the table [m].
 LEAD_IN = 0.02
+#: Half distance of the carrying hands as a share of the grasped strand (0.5: taut).
+CARRY_SHARE = 0.5
 #: Forward/backward follow-the-leader sweeps per node of the long side.
 DRAG_SWEEPS = 4
 #: Clearance of the long side's strands to pulley 2's flange while it is carried over [m].
@@ -60,7 +62,7 @@ def carry_spread(model: BeltModel, belt: KeypointBelt) -> float:
     r1 = p1.radius + rv
     s = r1 + (need - r1) * u_end / D
     strand = float(np.sum(belt.segment_length[belt.hand_b :]))
-    return float(min(max(s, 0.5 * strand * 0.8), 0.45 * strand))
+    return float(min(max(s, CARRY_SHARE * strand), CARRY_SHARE * strand))
 
 
 def hand_waypoints(model: BeltModel, belt: KeypointBelt) -> tuple[np.ndarray, np.ndarray]:

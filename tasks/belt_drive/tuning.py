@@ -31,7 +31,7 @@ DURATIONS = (1.2, 0.8)
 #: Average hand speed of the geometric guess [m/s] (its cosine-eased peaks stay near V_MAX).
 V_GUESS = 0.2
 #: A free phase duration lies within these multiples of its guess.
-DURATION_RANGE = (0.6, 2.0)
+DURATION_RANGE = (0.75, 1.5)
 #: Grid step [s].
 DT = 0.04
 #: Chord points (fractions) of the grasped strand kept out of pulley 2's core.

@@ -7,8 +7,9 @@ import pytest
 import tasks.belt_drive as belt_drive
 from tasks.belt_drive.geometry import audit_hands, belt_pulley_gap
 from tasks.belt_drive.keypoints import hand_path, keypoint_belt, keypoint_path
-from tasks.belt_drive.problem import check_reach
+from tasks.belt_drive.problem import check_reach, phase_durations
 from tasks.belt_drive.scenarios import NOMINAL, SCENARIOS
+from tasks.belt_drive.tuning import DURATION_RANGE
 from toolkit.errors import InfeasibleError, ProblemError
 from toolkit.task import TaskProblem
 
@@ -117,6 +118,18 @@ def test_build_gives_a_task_problem_and_refuses_a_model_of_another_scenario(nomi
     assert isinstance(tp, TaskProblem)
     assert tp.solve_options.ipopt["max_iter"] == 7
     assert set(tp.guess["phases"]) == {"over", "wrap"}
+    assert all(ph.free_duration for ph in tp.problem.phases)
+    with pytest.raises(ProblemError, match="unknown guess"):
+        belt_drive.build(NOMINAL, model, guess="nope")
+
+
+def test_nominal_plan_comes_from_the_geometric_guess_with_free_durations_within_bounds(nominal):
+    _, plan = nominal
+    assert plan.meta["guess"] == "geometry"
+    guesses = _guesses()
+    for ph in plan.phases:
+        lo, hi = (r * guesses[ph] for r in DURATION_RANGE)
+        assert lo - 1e-6 <= plan.durations[ph] <= hi + 1e-6
 
 
 def test_too_far_layout_raises_infeasible_before_planning(nominal):
@@ -127,6 +140,20 @@ def test_too_far_layout_raises_infeasible_before_planning(nominal):
     with pytest.raises(InfeasibleError, match="pulleys too far apart"):
         belt_drive.plan(SCENARIOS["too_far"], far)
     check_reach(model)
+
+
+def _guesses() -> dict:
+    model = belt_drive.load_model(NOMINAL)
+    T = phase_durations(model, keypoint_belt(model))
+    return dict(zip(("over", "wrap"), T, strict=True))
+
+
+@pytest.mark.slow
+def test_nominal_plan_from_the_mujoco_trace_still_solves_and_routes_the_belt():
+    model = belt_drive.load_model(NOMINAL)
+    plan = belt_drive.plan(NOMINAL, model, guess="mujoco_trace")
+    assert plan.status == "solved" and plan.meta["guess"] == "mujoco_trace"
+    assert belt_drive.validate(plan, NOMINAL, model)["success"]
 
 
 @pytest.mark.slow
