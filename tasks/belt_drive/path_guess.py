@@ -217,10 +217,11 @@ def keypoint_guess(
             f = 0.5 * (1 - math.cos(math.pi * (s[t] - t_over) / (1 - t_over)))
             mid = (1 - f) * mid_over + f * mid_end
         cur[-1] = mid
-        for h in (0, hb):  # the strand's middle stays within half the strand of each hand
-            d = cur[-1] - cur[h]
-            if np.linalg.norm(d) > half:
-                cur[-1] = cur[h] + d * (half / np.linalg.norm(d))
+        for _ in range(DRAG_SWEEPS * 3):  # the middle within half the strand of both hands
+            for h in (0, hb):
+                d = cur[-1] - cur[h]
+                if np.linalg.norm(d) > half:
+                    cur[-1] = cur[h] + d * (half / np.linalg.norm(d))
         out[t] = cur
     return out
 

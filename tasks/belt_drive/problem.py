@@ -349,6 +349,9 @@ def build(
     keypoint beyond pulley 2, the strand clearing pulley 2 by STRAND_MARGIN on the way;
     phase "wrap" (subtask 2) ends with the hands at rest on either side of pulley 2, low and
     no farther out than its axis, so the strand wraps its far side; the hands then release.
+    Directions are taken along and across the line of centres, so pulley 2 may stand anywhere.
+    The durations are free within DURATION_RANGE of :func:`phase_durations` (the geometric
+    hand path at V_GUESS); the initial guess comes from the layout alone by default.
     The hands keep HAND_MARGIN from both pulleys.
 
     Args:

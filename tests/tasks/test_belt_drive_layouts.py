@@ -10,7 +10,7 @@ import tasks.belt_drive as belt_drive
 import tasks.belt_drive.cli as cli
 from tasks.belt_drive.geometry import belt_pulley_gap
 from tasks.belt_drive.keypoints import grasp_offset, keypoint_belt
-from tasks.belt_drive.path_guess import Frame
+from tasks.belt_drive.path_guess import Frame, seat_extension, seated_keypoints
 from tasks.belt_drive.scenarios import belt_span, default_belt_length, layout
 from tasks.belt_drive.scene import compile_scene
 from toolkit.errors import ProblemError
@@ -113,3 +113,27 @@ def test_geometric_guess_keeps_the_belt_unstretched_out_of_the_pulleys_and_ends_
     mid = fr.local(P[:, -1])
     assert mid[-1, 0] > fr.D + model.pulleys[1].radius
     assert grasp_offset(model) == belt.grasp_vertices[0]
+
+
+def test_seated_guess_lies_on_the_open_belt_with_pulley_two_where_the_belt_is_taut():
+    scen = layout(*OFF_AXIS)
+    model = belt_drive.load_model(scen)
+    belt = keypoint_belt(model)
+    ext = seat_extension(model)
+    assert 0 < ext < scen.tensioner_travel
+    fr = Frame(model)
+    assert model.taut_length(fr.D + ext) == pytest.approx(model.keypoints.belt_length, rel=1e-9)
+    seated = fr.local(seated_keypoints(model, belt, ext))
+    rv = model.vertex_radius
+    ra, rb = model.pulleys[0].radius + rv, model.pulleys[1].radius + rv
+    c2 = np.array([fr.D + ext, 0.0])
+    np.testing.assert_allclose(seated[-1, :2], c2 + [rb, 0.0], atol=1e-9)
+    for q in seated[:, :2]:
+        d1, d2 = np.linalg.norm(q), np.linalg.norm(q - c2)
+        # on an arc, or on a tangent line (between the pulleys, |w| between the radii)
+        on_arc = min(abs(d1 - ra), abs(d2 - rb)) < 1e-3
+        on_line = 0 <= q[0] <= c2[0] and min(rb, ra) - 1e-3 <= abs(q[1]) <= max(ra, rb) + 1e-3
+        assert on_arc or on_line, q
+    task = belt_drive.build(scen, model, seat=True)
+    assert [ph.name for ph in task.problem.phases] == ["over", "wrap", "seat"]
+    assert task.guess["phases"]["seat"]["slide"][-1, 0] == pytest.approx(ext)
