@@ -26,8 +26,10 @@ class Plan:
 
     Attributes:
         problem: name of the problem.
-        status: "solved", or what went wrong ("infeasible", "max_iterations",
-            "complementarity_not_reached", "error: ...", ...).
+        status: "solved" (Ipopt converged and the toolkit's audit passed), or what went wrong:
+            "acceptable" (Ipopt's acceptable level, audit not passed), "constraints_not_met",
+            "complementarity_not_reached", "infeasible", "max_iterations", "time_limit",
+            "error: ...", ... (Ipopt's raw statuses are in ``stats["ipopt_statuses"]``).
         phases: phase names in order.
         grid: number of intervals per phase.
         durations: phase durations [s].

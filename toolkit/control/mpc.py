@@ -163,7 +163,8 @@ class RecedingHorizon:
         )
         usable = plan.success or (
             self.warm_from_unfinished
-            and plan.status in ("time_limit", "max_iterations", "complementarity_not_reached")
+            and plan.status
+            in ("time_limit", "max_iterations", "complementarity_not_reached", "acceptable")
         )
         if usable and plan.w is not None and np.all(np.isfinite(plan.w)):
             self.warm = (plan, float(t), req.key)  # an unfinished iterate still warms the next
