@@ -24,8 +24,10 @@ def test_the_readme_has_a_tour_and_the_two_setup_commands():
 
 @pytest.mark.parametrize("index", range(len(PYTHON)))
 def test_each_python_block_runs_in_a_fresh_interpreter_from_another_directory(index, tmp_path):
+    script = tmp_path / f"readme_block_{index}.py"  # as a user runs it: saved to a file
+    script.write_text(PYTHON[index], encoding="utf-8")
     run = subprocess.run(
-        [sys.executable, "-c", PYTHON[index]],
+        [sys.executable, script.name],
         cwd=tmp_path, capture_output=True, text=True, timeout=300,
     )  # fmt: skip
     assert run.returncode == 0, run.stderr[-3000:]

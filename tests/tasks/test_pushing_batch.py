@@ -1,6 +1,5 @@
 """Random pushes in bulk: tasks drawn per seed, plans and reports in the dataset, backends agree."""
 
-import importlib.util
 import json
 from dataclasses import replace
 
@@ -73,8 +72,6 @@ def test_settings_no_push_can_use_are_refused():
 
 @pytest.fixture(scope="module")
 def ray_local():
-    if importlib.util.find_spec("ray") is None:
-        pytest.skip("no Ray")
     from toolkit.batch.ray_backend import start
 
     ray = start(workers=2)

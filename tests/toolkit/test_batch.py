@@ -3,6 +3,8 @@
 import ctypes
 import json
 import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -66,6 +68,25 @@ def test_items_get_zero_padded_ids_and_the_derived_seeds():
 def test_an_unknown_backend_is_a_clear_error():
     with pytest.raises(SolverOptionError, match="unknown backend 'threads'"):
         run_parallel(abs, [1], backend="threads", progress=False)
+
+
+def test_a_function_workers_cannot_import_is_refused_before_any_item_runs(tmp_path):
+    items = make_items(3, 0)
+    with pytest.raises(SolverOptionError, match="lambda or a nested function"):
+        list(execute(lambda item: item.seed, items, backend="process"))
+    code = (
+        "from toolkit.batch import make_items, run_batch\n"
+        "def f(item):\n    return None\n"
+        f"run_batch(f, make_items(2, 0), {str(tmp_path / 'ds')!r}, backend='process')\n"
+    )
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=60)  # fmt: skip
+    assert run.returncode == 1 and "f is defined in an interactive session" in run.stderr
+    assert "worker died" not in run.stderr + run.stdout
+    # the serial backend runs in this process: any function will do
+    assert [d.value for d in execute(lambda item: item.seed, items, backend="serial")] == [
+        it.seed for it in items
+    ]
 
 
 def test_serial_and_process_datasets_hold_the_same_records_and_files(tmp_path):

@@ -1,7 +1,6 @@
 """toolkit.batch on Ray (one local instance on loopback for the module): same results, failures."""
 
 import ctypes
-import importlib.util
 import json
 import os
 
@@ -11,8 +10,7 @@ import pytest
 from toolkit.batch import Item, Outcome, make_items, run_batch, run_parallel
 from toolkit.batch.ray_backend import start
 
-# find_spec, not importorskip: Ray must be imported by toolkit.batch (loopback settings first)
-pytestmark = pytest.mark.skipif(importlib.util.find_spec("ray") is None, reason="no Ray")
+# Ray is a test dependency (the [test] extra): these tests run, never skip, in CI.
 
 
 @pytest.fixture(scope="module")

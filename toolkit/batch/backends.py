@@ -5,6 +5,7 @@ from __future__ import annotations
 import multiprocessing as mp
 import os
 import signal
+import sys
 import time
 import traceback
 from collections import deque
@@ -62,6 +63,32 @@ def check_backend(backend: str) -> None:
         raise SolverOptionError(f"unknown backend {backend!r}; choose from {BACKENDS}")
 
 
+def check_importable(fn: Callable, backend: str) -> None:
+    """Refuse, before any item runs, a function that worker processes cannot import.
+
+    Process and Ray workers import the function by module and name; one defined in an
+    interactive session or a ``python -c`` string has no module file to import from.
+
+    Raises:
+        SolverOptionError: naming the function and what to do.
+    """
+    if backend == "serial":
+        return
+    module = getattr(fn, "__module__", None)
+    name = getattr(fn, "__qualname__", repr(fn))
+    if module == "__main__" and not getattr(sys.modules.get("__main__"), "__file__", None):
+        raise SolverOptionError(
+            f"{name} is defined in an interactive session or a -c string, which {backend} "
+            "workers cannot import: define it in a module or script file, or use "
+            "backend='serial'"
+        )
+    if "<locals>" in name or name == "<lambda>":
+        raise SolverOptionError(
+            f"{name} is a lambda or a nested function, which {backend} workers cannot import: "
+            "define it at module level, or use backend='serial'"
+        )
+
+
 def execute(
     fn: Callable,
     items: Sequence,
@@ -84,9 +111,11 @@ def execute(
             the one already initialised).
 
     Raises:
-        SolverOptionError: An unknown backend, or "ray" without Ray installed.
+        SolverOptionError: An unknown backend, "ray" without Ray installed, or a function
+            that process or Ray workers cannot import (a lambda, nested or ``-c`` function).
     """
     check_backend(backend)
+    check_importable(fn, backend)
     items = list(items)
     if not items:
         return iter(())
