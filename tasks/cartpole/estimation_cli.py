@@ -20,6 +20,7 @@ from tasks.cartpole.walls_data import ESTIMATED
 from toolkit.batch import BACKENDS, summarize
 from toolkit.errors import DataError, ToolkitError
 from toolkit.fileio import write_json
+from toolkit.provenance import command_line, versions
 
 SIGMAS = (1e-4, 1e-3, 1e-2, 5e-2)
 
@@ -121,6 +122,8 @@ def main(argv: list[str] | None = None) -> int:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
         result = run(args)
+        result["command"] = command_line(argv, "estimate_params.py")
+        result["versions"] = versions()
         write_json(out / "results.json", result)
         if not args.no_plot:
             from tasks.cartpole.outputs import estimation_boxplots

@@ -15,6 +15,7 @@ from tasks.reach.scenarios import FORMULATIONS, SCENARIOS
 from tasks.reach.solve import plan
 from tasks.reach.validate import evaluate
 from toolkit.errors import ToolkitError
+from toolkit.provenance import command_line, versions
 
 DESCRIPTION = (
     "Plan the 3-link arm reach around two boxes, replay it in MuJoCo, write report/plan/HTML/plots."
@@ -126,6 +127,8 @@ def main(argv: list[str] | None = None) -> int:
         args = parse(argv)
         check_out(args.out)  # fail before solving, not after
         res = plan_and_check(args.formulation, args.scenario, _progress)
+        res["report"]["command"] = command_line(argv, "plan_reach.py")
+        res["report"]["versions"] = versions()
         write_outputs(args.out, res["scenario"], res["model"], res["plan"], res["report"],
                       res["rollout"])  # fmt: skip
     except (ToolkitError, OSError) as exc:

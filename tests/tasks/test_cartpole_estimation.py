@@ -173,7 +173,9 @@ def test_the_runner_writes_the_results_fields_and_refuses_bad_settings(tmp_path,
             "--backend", "serial", "--no-plot", "--out", str(tmp_path)]  # fmt: skip
     assert main(argv) == 0
     res = json.loads((tmp_path / "results.json").read_text())
-    assert set(res) == {"settings", "by_sigma", "mujoco", "wall_time_s", "runs"}
+    assert set(res) == {"settings", "by_sigma", "mujoco", "wall_time_s", "runs", "command",
+                        "versions"}  # fmt: skip
+    assert res["command"].startswith("estimate_params.py --runs 1 --mujoco-runs 1")
     assert res["settings"]["estimated"] == ["mc", "mp", "k"]
     assert [r["solved"] for r in res["runs"]["model"] + res["runs"]["mujoco"]] == [True, True]
     assert res["by_sigma"][0]["rel_error_median"]["mp"] < 0.05

@@ -18,8 +18,10 @@ def test_the_runner_writes_report_plan_html_and_plots(tmp_path, capsys):
     keys = ("task", "scenario", "formulation", "status", "solve_time_s", "build_time_s",
             "iterations", "homotopy_steps", "max_dynamics_defect",
             "max_complementarity_residual", "min_clearance_m", "objective", "start_xy",
-            "goal_xy", "planned_margin_m", "audit", "sim")  # fmt: skip
+            "goal_xy", "planned_margin_m", "audit", "sim", "command", "versions")  # fmt: skip
     assert list(r) == list(keys)
+    assert r["command"] == f"plan_reach.py --out {tmp_path}"
+    assert all(r["versions"][lib][0].isdigit() for lib in ("casadi", "mujoco", "pinocchio"))
     assert r["status"] == "solved" and r["min_clearance_m"] >= 0
     for key in ("final_position_error_m", "rms_position_error_m", "max_penetration_m"):
         assert key in r["sim"]
