@@ -6,6 +6,15 @@ shrinking horizon (the remaining plan time, ``N`` intervals, warm-started from t
 solution shifted in time and resumed at its final δ), and commands the pusher along the new
 plan's contact point. Between re-plans it follows the latest plan. When a solve fails or runs
 over its time budget it keeps following the previous plan (a "fallback").
+
+As a real cell meets it (``ClosedLoopOptions``): the controller sees the slider pose only
+through a camera model (Gaussian noise, latency; :mod:`tasks.pushing.estimation`) and plans
+from a Kalman filter's estimate; MuJoCo's slider may have other friction and mass than the
+planner assumes; and every control tick gets its command at once: a re-plan that overruns
+its wall budget misses its deadline, and its plan is used from the tick it would have been
+ready (``late_policy="next_period"``) or dropped (see :class:`toolkit.control.mpc.
+RecedingHorizon`). The controller reads of MuJoCo only the pusher's position (the robot's
+joints) and the simulated time.
 """
 
 from __future__ import annotations
@@ -15,15 +24,17 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from tasks.pushing.estimation import ESTIMATORS, FilterTuning, SliderEstimator
 from tasks.pushing.geometry import face
 from tasks.pushing.model import PushingScene, SliderParams
 from tasks.pushing.problem import build_problem
 from tasks.pushing.reference import pusher_reference
 from tasks.pushing.replay import OpenLoopController, replay_report
 from tasks.pushing.scenarios import Scenario
-from tasks.pushing.sim import PusherCommand, PushingSim, Rollout, SimState
+from tasks.pushing.sim import PusherCommand, PushingSim, Rollout, SimState, mismatched_scene
 from toolkit.complementarity import Homotopy
-from toolkit.control.mpc import HorizonRequest, RecedingHorizon
+from toolkit.control.mpc import LATE_POLICIES, HorizonRequest, RecedingHorizon
+from toolkit.errors import ProblemError
 from toolkit.plan import Plan
 from toolkit.solve import SolveOptions
 
@@ -59,6 +70,19 @@ class ClosedLoopOptions:
         goal_weight: weights of the squared final (x, y, θ) errors [1/m², 1/m², 1/rad²] that
             replace the goal constraint in re-plans (a re-plan from a perturbed state must stay
             feasible); None keeps the hard goal.
+        pose_noise: standard deviations of the measured slider position (each axis) and
+            heading [m, rad].
+        latency: age of a measurement when it reaches the controller [s].
+        frame_period: time between camera frames [s] (None: one per control tick).
+        seed: seed of the measurement noise.
+        estimator: "auto" (Kalman filter when there is noise or latency, else the exact
+            pose), "ekf" or "none" (the latest measurement as it is).
+        filter_tuning: process noise of the filter (None: :class:`FilterTuning`).
+        friction_scale: MuJoCo's slider-table and pusher-slider friction over the planner's.
+        mass_scale: MuJoCo's slider mass (and inertia) over the planner's.
+        late_policy: a re-plan over budget: "next_period" (followed from the tick it would
+            have been ready, unless the next re-plan comes first) or "drop".
+        clock: wall clock measuring the re-plans against the budget (tests force misses).
     """
 
     N: int = 30
@@ -70,6 +94,26 @@ class ClosedLoopOptions:
     settle_s: float = 0.3
     solve_options: SolveOptions = field(default_factory=mpc_solve_options)
     goal_weight: tuple[float, float, float] | None = (1e5, 1e5, 1e4)
+    pose_noise: tuple[float, float] = (0.0, 0.0)
+    latency: float = 0.0
+    frame_period: float | None = None
+    seed: int | None = 0
+    estimator: str = "auto"
+    filter_tuning: FilterTuning | None = None
+    friction_scale: float = 1.0
+    mass_scale: float = 1.0
+    late_policy: str = "next_period"
+    clock: Callable[[], float] | None = None
+
+    def __post_init__(self) -> None:
+        if self.estimator not in ESTIMATORS:
+            raise ProblemError(f"estimator must be one of {ESTIMATORS}, got {self.estimator!r}")
+        if self.late_policy not in LATE_POLICIES:
+            raise ProblemError(f"late_policy must be one of {LATE_POLICIES}")
+        for name in ("friction_scale", "mass_scale"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v > 0):
+                raise ProblemError(f"{name} must be a finite number > 0, got {v}")
 
 
 def contact_coordinate(state_pose, pusher_xy, face_name: str, params: SliderParams) -> float:
@@ -115,10 +159,16 @@ class PushMPC:
         self.stages = [self._stage_task(i) for i in range(len(task.faces))]
         self.stage = 0
         self.stage_heading0 = float(task.start[2])
-        self.rh = RecedingHorizon(
-            self._request, self.opt.solve_options, time_budget_s=self.opt.time_budget_s
-        )
+        clock = {} if self.opt.clock is None else {"clock": self.opt.clock}
+        self.rh = RecedingHorizon(self._request, self.opt.solve_options,
+                                  time_budget_s=self.opt.time_budget_s,
+                                  late_policy=self.opt.late_policy, **clock)  # fmt: skip
         self.rh.set_plan(nominal, 0.0, key=0)
+        o = self.opt
+        self.estimator = SliderEstimator(params, task.start, o.pose_noise, o.latency, o.seed,
+                                         o.estimator, o.frame_period, o.filter_tuning)  # fmt: skip
+        self._ready = -np.inf  # simulated time the followed plan became available [s]
+        self.commands = self.late_commands = 0
         self._follow(nominal, task, 0.0)
         self._next_replan = self.opt.replan_period
         self._switch_guess: tuple[dict, float] | None = None
@@ -179,6 +229,7 @@ class PushMPC:
         self.phase_end = t0 + plan.durations[plan.phases[0]]
         self.next_stage_start = t0 + self.reference.t[-1] - later
         self.t_end = t0 + self.reference.t[-1]
+        self._ready = self.rh.plan_ready_t if plan is self.rh.plan else self._ready
 
     def measured_state(self, st: SimState) -> dict:
         """The planner's states from the simulator.
@@ -217,11 +268,27 @@ class PushMPC:
         return {"phases": phases, "durations": durations}, plan.stats.get("final_delta", 1e-8)
 
     def __call__(self, st: SimState) -> PusherCommand:
-        """Pusher command at a control tick (re-planning when due)."""
-        cmd = self._command(st)
+        """Pusher command at a control tick (re-planning when due).
+
+        Of the simulated state only the time and the pusher's position are read; the slider
+        pose goes to the sensor, and the controller works on the estimate (:meth:`seen`).
+        """
+        cmd = self._command(self.seen(st))
+        cmd = replace(cmd, ready_t=self._ready)
+        self.commands += 1
+        self.late_commands += int(cmd.ready_t > st.t + 1e-9)
         if self.on_tick is not None:
             self.on_tick(st.t, self.summary())
         return cmd
+
+    def seen(self, st: SimState) -> SimState:
+        """What the controller knows at a tick: time, pusher position, estimated slider pose.
+
+        The slider's velocity and the contact force are not sensed (NaN, no contact).
+        """
+        pose = self.estimator.step(st.t, st.slider_pose, st.pusher_xy)
+        nan3, nan2 = np.full(3, np.nan), np.full(2, np.nan)
+        return SimState(st.t, pose, nan3, np.asarray(st.pusher_xy, float), nan2, False, nan2)
 
     def _command(self, st: SimState) -> PusherCommand:
         t = st.t
@@ -239,6 +306,8 @@ class PushMPC:
             self.stage_heading0 = float(st.slider_pose[2])
             self._switch_guess = self._next_stage_guess()
             self._next_replan = t  # re-plan right away on the new face
+        if self.rh.adopt_late(t) and self.rh.plan_key == self.stage:
+            self._follow(self.rh.plan, self.stages[self.stage], self.rh.plan_t0)
         end = self.t_end if last else self.phase_end
         if t >= self._next_replan - 1e-9 and end - t > self.opt.min_horizon:
             self._next_replan = t + self.opt.replan_period
@@ -248,8 +317,9 @@ class PushMPC:
         return self.ol(replace(st, t=t - self.ref_t0))
 
     def summary(self) -> dict:
-        """replans, replan_time_median_s, replan_time_max_s, fallbacks, failed_solves."""
-        return self.rh.summary()
+        """The re-plan counts of :meth:`RecedingHorizon.summary`, commands, late_commands."""
+        return {**self.rh.summary(), "commands": self.commands,
+                "late_commands": self.late_commands}  # fmt: skip
 
 
 def run_closed_loop(
@@ -264,7 +334,8 @@ def run_closed_loop(
 
     Args:
         task: the pushing task.
-        scene: the MuJoCo scene (it may differ from the planner's model, e.g. perturbed).
+        scene: the MuJoCo scene (it may differ from the planner's model, e.g. perturbed);
+            ``options.friction_scale`` and ``mass_scale`` other than 1 change its copy.
         nominal: the nominal plan of the task.
         options: controller settings.
         params: the planner's slider parameters (default: the scene's).
@@ -273,11 +344,15 @@ def run_closed_loop(
 
     Returns:
         The rollout, the report (the fields of the open-loop ``sim`` report against the nominal
-        plan's goal, plus replans, replan_time_median_s, replan_time_max_s, fallbacks) and the
-        controller.
+        plan's goal, plus replans, replan_time_median_s, replan_time_max_s, fallbacks,
+        deadline_misses, late_plans_used, late_plans_dropped, commands, late_commands
+        (counted by the rollout), the conditions pose_noise, latency_s, friction_scale,
+        mass_scale, seed, late_policy, and the estimate's errors of
+        :meth:`SliderEstimator.report`) and the controller.
     """
     params = params or scene.params
     opt = options or ClosedLoopOptions()
+    scene = mismatched_scene(scene, opt.friction_scale, opt.mass_scale)
     ref = pusher_reference(nominal, task, params)
     length = ref.duration + opt.settle_s
     tick = None if progress is None else (lambda t, summ: progress(t, length, summ))
@@ -287,6 +362,17 @@ def run_closed_loop(
     rollout = sim.rollout(ctrl, length, control_period=opt.control_period)
     report = replay_report(ref, rollout)
     report.update(ctrl.summary())
+    report["late_commands"] = rollout.late_commands
     report["control_rate_hz"] = 1.0 / opt.replan_period
     report["horizon_intervals"] = opt.N
+    report.update(
+        pose_noise=[float(v) for v in opt.pose_noise],
+        latency_s=float(opt.latency),
+        friction_scale=float(opt.friction_scale),
+        mass_scale=float(opt.mass_scale),
+        seed=opt.seed,
+        late_policy=opt.late_policy,
+        time_budget_s=opt.time_budget_s,
+    )
+    report.update(ctrl.estimator.report())
     return rollout, report, ctrl

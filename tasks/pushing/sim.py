@@ -14,13 +14,16 @@ from tasks.pushing.model import (
     PUSHER_GEOM,
     PUSHER_JOINTS,
     PUSHER_PAIR,
+    SLIDER_BODY,
     SLIDER_GEOM,
     SLIDER_JOINTS,
     PushingScene,
+    read_slider_params,
 )
-from toolkit.errors import SimulationError
+from toolkit.errors import ModelError, SimulationError
 from toolkit.sim import rollout as sim_rollout
 from toolkit.sim.contacts import contact_force, contact_index, min_distance, world_force
+from toolkit.sim.scene import compile_spec
 
 FRICTIONLESS = 1e-5
 """Friction put on the vertical tangent of the pusher contact (MuJoCo's smallest is 1e-5)."""
@@ -56,10 +59,14 @@ class PusherCommand:
     Attributes:
         position: Target pusher centre in the world at the tick [m].
         velocity: Target pusher velocity in the world [m/s]; the target position moves with it.
+        ready_t: Simulated time [s] from which the information behind the command (e.g. the
+            plan it follows) was available; a command whose ready_t is after its tick is a
+            late command (:attr:`Rollout.late_commands`).
     """
 
     position: np.ndarray
     velocity: np.ndarray
+    ready_t: float = -np.inf
 
 
 Controller = Callable[[SimState], PusherCommand]
@@ -80,6 +87,8 @@ class Rollout:
         obstacle_distance: Smallest signed distance slider-obstacles (negative inside),
             shape (K,) [m]; +inf without obstacles.
         vertical_friction_ratio: |vertical friction| / normal force at the pusher, (K,).
+        commands: Controller calls (one per control tick).
+        late_commands: Commands whose ``ready_t`` was after their tick.
     """
 
     t: np.ndarray
@@ -90,6 +99,38 @@ class Rollout:
     normal_force: np.ndarray
     obstacle_distance: np.ndarray
     vertical_friction_ratio: np.ndarray
+    commands: int = 0
+    late_commands: int = 0
+
+
+def mismatched_scene(
+    scene: PushingScene, friction_scale: float = 1.0, mass_scale: float = 1.0
+) -> PushingScene:
+    """A copy of the scene whose slider has other friction and mass than the planner assumes.
+
+    Both the slider-table friction and the pusher-slider pair friction are scaled by
+    ``friction_scale``; the mass of every geom of the slider's subtree (box and support legs)
+    by ``mass_scale`` (MuJoCo then scales the inertia with it). Scales of 1 return ``scene``
+    itself. The copy is rebuilt from ``scene.path`` and its obstacles (other
+    :class:`PushingScene` edits, e.g. a support grid, are not carried over).
+
+    Raises:
+        ModelError: On a scale that is not a finite number > 0.
+    """
+    for name, v in (("friction_scale", friction_scale), ("mass_scale", mass_scale)):
+        if not (np.isfinite(v) and v > 0):
+            raise ModelError(f"{name} must be a finite number > 0, got {v}")
+    if friction_scale == 1.0 and mass_scale == 1.0:
+        return scene
+    p = scene.params
+    out = PushingScene(scene.path, scene.obstacles, mu_pusher=p.mu_pusher * friction_scale,
+                       mu_ground=p.mu_ground * friction_scale)  # fmt: skip
+    if mass_scale != 1.0:
+        for g in out.spec.body(SLIDER_BODY).find_all("geom"):
+            g.mass = float(g.mass) * mass_scale
+        out.model = compile_spec(out.spec, "pusher-slider scene (mass scaled)")
+        out.params = read_slider_params(out.model)
+    return out
 
 
 def _ids(m: mujoco.MjModel, kind, names) -> list[int]:
@@ -258,6 +299,7 @@ class PushingSim:
         Raises:
             SimulationError: On bad periods, a non-finite command or a diverging simulation.
         """
+        count = {"commands": 0, "late_commands": 0}
 
         def control() -> tuple[np.ndarray, np.ndarray]:
             cmd = controller(self.state())
@@ -265,6 +307,8 @@ class PushingSim:
             vel = np.asarray(cmd.velocity, dtype=float)
             if pos.shape != (2,) or vel.shape != (2,) or not np.all(np.isfinite([pos, vel])):
                 raise SimulationError(f"controller returned a bad command at t = {self.data.time}")
+            count["commands"] += 1
+            count["late_commands"] += int(getattr(cmd, "ready_t", -np.inf) > self.data.time + 1e-9)
             return pos, vel
 
         def apply(cmd, elapsed: float) -> None:
@@ -287,6 +331,7 @@ class PushingSim:
             normal_force=np.array(cols[5]),
             obstacle_distance=np.array(cols[6]),
             vertical_friction_ratio=np.array(cols[7]),
+            **count,
         )
 
     def _record(self, target: np.ndarray) -> tuple:

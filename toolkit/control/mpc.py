@@ -15,6 +15,8 @@ from toolkit.solve import SolveOptions, Solver
 
 STEP_SHARE = 0.7
 """Share of a re-plan's time budget one homotopy step (one Ipopt call) may use."""
+LATE_POLICIES = ("drop", "next_period")
+"""What :class:`RecedingHorizon` does with a solve that misses its deadline."""
 
 
 @dataclass
@@ -50,8 +52,12 @@ class ReplanRecord:
         status: the solve's status ("solved", "time_limit", ...).
         solve_time_s: wall time of the solve [s].
         iterations: Ipopt iterations (all homotopy steps).
-        fallback: True when the previous plan was kept (failed or over budget).
+        fallback: True when the previous plan was kept at the deadline (failed or late).
         reason: why a fallback happened ("" otherwise).
+        deadline_miss: the solve did not finish within the budget (it ran over it, or was
+            stopped by its wall-time limit).
+        overrun_s: wall time past the budget [s] (0 when on time).
+        ready_t: simulated time from which the result is followed [s] (None: not used).
     """
 
     t: float
@@ -60,6 +66,9 @@ class ReplanRecord:
     iterations: int
     fallback: bool
     reason: str = ""
+    deadline_miss: bool = False
+    overrun_s: float = 0.0
+    ready_t: float | None = None
 
 
 class RecedingHorizon:
@@ -72,6 +81,18 @@ class RecedingHorizon:
     fails or takes longer than ``time_budget_s``, the previous plan is kept and its next
     controls are applied; the event is recorded in :attr:`records`.
 
+    Hard deadlines, on the caller's simulated timeline: a re-plan at time t is due at t (its
+    wall-time budget is the computation allowed before that deadline), so the command at t
+    never waits for a solve. A solve that runs ``o`` seconds over its budget missed its
+    deadline (``deadline_miss``); with ``late_policy="next_period"`` its plan becomes
+    available at t + o and :meth:`adopt_late` installs it at the caller's first control tick
+    at or after that (it is dropped if the next re-plan comes first); with ``"drop"`` it is
+    never used. Either way the command at t comes from the plan already held, and
+    :attr:`plan_ready_t` (when the followed plan became available) never exceeds the time of
+    a command taken from it: a caller can count late commands against it. The budget is
+    measured with ``clock`` (wall time); the simulated timeline depends on the machine only
+    through which re-plans miss and by how much.
+
     Args:
         builder: ``builder(t, state) -> HorizonRequest``; ``state`` maps state-block names to
             measured values.
@@ -83,6 +104,10 @@ class RecedingHorizon:
         control_names: control blocks returned by :meth:`control` (default: all).
         warm_from_unfinished: warm start the next re-plan from the last iterate even when it
             did not converge (time limit, iteration limit); otherwise from the last success.
+        late_policy: what becomes of a solve that misses its deadline: "drop" (never used) or
+            "next_period" (used from the first control tick after it would have finished).
+        clock: wall clock [s] that measures each solve against the budget (tests may pass a
+            fake one to force misses).
     """
 
     def __init__(
@@ -92,9 +117,16 @@ class RecedingHorizon:
         time_budget_s: float | None = None,
         control_names: list[str] | None = None,
         warm_from_unfinished: bool = False,
+        late_policy: str = "drop",
+        clock: Callable[[], float] = time.perf_counter,
     ):
         if time_budget_s is not None and not time_budget_s > 0:
             raise ProblemError(f"time_budget_s must be positive, got {time_budget_s}")
+        if late_policy not in LATE_POLICIES:
+            raise ProblemError(f"late_policy must be one of {LATE_POLICIES}, got {late_policy!r}")
+        self.late_policy, self.clock = late_policy, clock
+        self.plan_ready_t = -np.inf
+        self.pending: tuple[Plan, float, Hashable, ReplanRecord] | None = None
         self.builder = builder
         self.options = options or SolveOptions()
         self.time_budget_s = time_budget_s
@@ -122,6 +154,7 @@ class RecedingHorizon:
     def set_plan(self, plan: Plan, t0: float = 0.0, key: Hashable | None = None) -> None:
         """Install a plan (e.g. the nominal one) to follow and to warm start from."""
         self.plan, self.plan_t0, self.plan_key = plan, float(t0), key
+        self.plan_ready_t = float(t0)
         self.warm = (plan, float(t0), key)
 
     def prime(self, t: float, state: dict) -> Plan:
@@ -148,7 +181,7 @@ class RecedingHorizon:
             delta_start = src.stats.get("final_delta")
             if src.signature == solver.signature and src.lam_x is not None:
                 duals = (src.lam_x, src.lam_g)
-        t0 = time.perf_counter()
+        t0 = self.clock()
         limit = None
         if self.time_budget_s is not None and budget:
             limit = (1.0 - STEP_SHARE) * self.time_budget_s
@@ -168,23 +201,48 @@ class RecedingHorizon:
         )
         if usable and plan.w is not None and np.all(np.isfinite(plan.w)):
             self.warm = (plan, float(t), req.key)  # an unfinished iterate still warms the next
-        return plan, time.perf_counter() - t0
+        return plan, self.clock() - t0
 
     def replan(self, t: float, state: dict) -> ReplanRecord:
-        """Solve from the measured state at time t [s]; keep the old plan on failure."""
+        """Solve from the measured state at time t [s], its deadline; keep the old plan else.
+
+        A failed solve or a missed deadline keeps the plan held (see the class notes for what
+        becomes of a late result).
+        """
+        if self.pending is not None:  # a late result not yet adopted: superseded
+            self.pending[3].ready_t = None
+            self.pending = None
         plan, wall = self._solve(t, state)
         key = self.warm[2] if self.warm is not None else None
-        over = self.time_budget_s is not None and wall > self.time_budget_s
-        ok = plan.success and not over
+        budget = self.time_budget_s
+        overrun = max(0.0, wall - budget) if budget is not None else 0.0
+        miss = budget is not None and (overrun > 0 or plan.status == "time_limit")
+        ok = plan.success and overrun == 0
         reason = "" if ok else ("over budget" if plan.success else f"solve {plan.status}")
         fallback = not ok and self.plan is not None
+        rec = ReplanRecord(float(t), plan.status, wall, int(plan.stats.get("iterations", 0)),
+                           fallback, reason, miss, overrun)  # fmt: skip
         if ok or self.plan is None:
             self.plan, self.plan_t0, self.plan_key = plan, float(t), key
-        rec = ReplanRecord(
-            float(t), plan.status, wall, int(plan.stats.get("iterations", 0)), fallback, reason
-        )
+            self.plan_ready_t = rec.ready_t = float(t)
+        elif plan.success and self.late_policy == "next_period":
+            self.pending = (plan, float(t), key, rec)
+            rec.ready_t = float(t) + overrun
         self.records.append(rec)
         return rec
+
+    def adopt_late(self, t: float) -> bool:
+        """At a control tick at time t [s]: install a late plan that is available by now.
+
+        Returns True when one was installed (it is then followed from t on, on its own clock).
+        """
+        if self.pending is None or self.pending[3].ready_t > t + 1e-9:
+            return False
+        plan, t0, key, rec = self.pending
+        self.pending = None
+        self.plan, self.plan_t0, self.plan_key = plan, t0, key
+        self.plan_ready_t = rec.ready_t = float(t)
+        return True
 
     def _shifted_guess(self, solver: Solver, req: HorizonRequest, t: float):
         """Last iterate moved to the new start time, on the new problem's grid."""
@@ -235,14 +293,23 @@ class RecedingHorizon:
 
     # ------------------------------------------------------------------ report
     def summary(self) -> dict:
-        """replans, replan_time_median_s, replan_time_max_s, fallbacks, statuses."""
+        """Counts and times of the re-plans.
+
+        Returns:
+            replans, replan_time_median_s, replan_time_max_s, fallbacks, failed_solves,
+            deadline_misses, late_plans_used (followed from a later tick), late_plans_dropped.
+        """
         times = [r.solve_time_s for r in self.records]
+        late = [r for r in self.records if r.overrun_s > 0 and r.status == "solved"]
         return {
             "replans": len(self.records),
             "replan_time_median_s": float(np.median(times)) if times else 0.0,
             "replan_time_max_s": float(np.max(times)) if times else 0.0,
             "fallbacks": sum(r.fallback for r in self.records),
             "failed_solves": sum(r.status != "solved" for r in self.records),
+            "deadline_misses": sum(r.deadline_miss for r in self.records),
+            "late_plans_used": sum(r.ready_t is not None for r in late),
+            "late_plans_dropped": sum(r.ready_t is None for r in late),
         }
 
 
