@@ -71,24 +71,29 @@ class SolveOptions:
                 raise SolverOptionError(f"malformed Ipopt option name {key!r}")
 
 
-#: δ0 of the relaxations (2a, 2b) when no homotopy is given. ``scripts/benchmark_mpcc.py``
-#: measures 2a from δ0 = 0.01 better on the tasks that take the default (soft-wall cart-poles
-#: lcs and light at N = 100 and 200, soft-wall pendulum): cost -72% (pendulum), -4.2%
-#: (cart-pole lcs N = 200, below the floor's 88.67), +2.3%, +1.6%, +1.5%, in 0.4-1.2x the
-#: time. It stays 1 because those cheaper optima change the task plans their tests describe
-#: (the pendulum's no longer leans on the walls); see the README's homotopy defaults.
-RELAXATION_DELTA0 = 1.0
+#: δ0 and factor of the relaxations (2a, 2b) when no homotopy is given: δ = 1e-2, 1e-4, 1e-6,
+#: 1e-8 (four warm-started solves). Chosen by ``scripts/benchmark_mpcc.py`` on the MPCCs that
+#: take the default (2a; cart-pole soft walls lcs and light at N = 100 and 200, pendulum soft
+#: walls) against the previous δ0 = 1, ×0.1: 26-73% fewer Ipopt iterations on every one; cost
+#: -4.2% (lcs N = 200: 87.90, below the hand-written floor's 88.67), -72% (pendulum: the plan
+#: no longer leans on the walls), +2.3% (lcs N = 100), +1.6% and +1.5% (light N = 100, 200).
+#: From δ0 = 0.01 the factor 0.01 reaches the same optimum as 0.1 on all five in 25-45% fewer
+#: iterations. The tasks that tuned their own schedule (belt drive, reach polytope,
+#: estimation) start at 1e-2 as well.
+RELAXATION_DELTA0 = 1e-2
+RELAXATION_FACTOR = 1e-2
 
 
 def default_homotopy(reformulation: str) -> Homotopy:
     """The δ schedule a reformulation is solved with unless one is given.
 
-    The relaxations start at :data:`RELAXATION_DELTA0`, the penalty form at δ0 = 1 (weight
-    1/δ = 1; from 0.01 the pushing scenarios take 10-16x longer or fail).
+    The relaxations start at :data:`RELAXATION_DELTA0` and multiply δ by
+    :data:`RELAXATION_FACTOR` per step down to 1e-8; the penalty form starts at δ0 = 1, ×0.1
+    (weight 1/δ = 1; from 0.01 the pushing scenarios take 10-16x longer or fail).
     """
     if normalize_reformulation(reformulation) == "penalty":
         return Homotopy()
-    return Homotopy(delta0=RELAXATION_DELTA0)
+    return Homotopy(delta0=RELAXATION_DELTA0, factor=RELAXATION_FACTOR)
 
 
 def ipopt_options(options: SolveOptions, has_externals: bool, has_pairs: bool, warm: bool) -> dict:

@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 
 from tasks import pendulum
+from toolkit.complementarity import Homotopy
 from toolkit.control.feedback import LinearFeedback
 from toolkit.errors import SimulationError
 from toolkit.sim.tracking import track
-from toolkit.solve import Solver
+from toolkit.solve import SolveOptions, Solver
 from toolkit.task import check_task
 
 #: REFERENCE.md: m [kg], l [m], damping [N m s/rad], |u| [N m], wall d [m], k [N/m]
@@ -110,9 +111,10 @@ def test_the_minimum_time_swing_up_is_shorter_than_the_fixed_one_and_inside_its_
 
 # Measured (TVLQR on the planned torques, 1 ms control, MuJoCo): swing-up ends 7e-5 off
 # upright; minimum time 0.07 rad/s (its torque is saturated, the feedback has no authority);
-# soft walls 1e-9. The soft-wall plan brushes a wall twice (15 um, 1.5 N); MuJoCo,
-# lagging the first-order plan by up to 0.05 rad, passes clear of it.
-TRACKING = {"swing_up": (1e-3, 0.3), "min_time": (0.1, 0.05), "soft_walls": (1e-6, 0.07)}
+# soft walls 1e-9, MuJoCo lagging the first-order plan by up to 0.016 rad. The soft-wall plan
+# balances without touching the walls (its tip starts 0.7 mm from the right one), and so
+# does MuJoCo.
+TRACKING = {"swing_up": (1e-3, 0.3), "min_time": (0.1, 0.05), "soft_walls": (1e-6, 0.03)}
 
 
 @pytest.mark.parametrize("key", sorted(pendulum.SCENARIOS))
@@ -125,8 +127,8 @@ def test_mujoco_tracking_the_plan_ends_upright(plans, key):
     assert rep["max_angle_error"] < track
     assert rep["max_torque"] <= 10.0
     if sc.walls:
-        assert rep["planned_contact_intervals"] == 2 and rep["max_planned_force"] > 1.0
-        assert rep["mujoco_contact_intervals"] == 0 and not rep["contact_agrees"]
+        assert rep["planned_contact_intervals"] == 0 and rep["max_planned_force"] < 1e-4
+        assert rep["mujoco_contact_intervals"] == 0 and rep["contact_agrees"]
 
 
 def test_tracking_refuses_a_control_step_that_is_no_multiple_of_the_physics_step(plans):
@@ -136,18 +138,42 @@ def test_tracking_refuses_a_control_step_that_is_no_multiple_of_the_physics_step
         track(md.mj, fb, plan.duration, control_dt=1.5e-3)
 
 
-def test_planned_wall_forces_are_a_spring_acting_only_past_the_wall(plans):
-    sc, md, plan = plans["soft_walls"]
-    data = mujoco.MjData(md.mj)
-    tip = []
+@pytest.fixture(scope="module")
+def leaning(plans):
+    """The soft-wall plan of the homotopy from δ0 = 1 (×0.1): a costlier local optimum that
+    brushes the walls twice."""
+    sc, md, _ = plans["soft_walls"]
+    opts = SolveOptions(homotopy=Homotopy(delta0=1.0, factor=0.1))
+    return Solver(pendulum.build(sc, md).problem, opts).solve()
+
+
+def _gaps(md, plan):
+    data, tip = mujoco.MjData(md.mj), []
     for th in plan.x("theta")[1:, 0]:
         data.qpos[0] = th
         mujoco.mj_kinematics(md.mj, data)
         tip.append(data.site("tip").xpos[0])
     tip = np.array(tip)
-    gap = np.column_stack([0.1 - tip, 0.1 + tip])
-    lam = plan.y("lam")
+    return np.column_stack([md.wall_d - tip, md.wall_d + tip])
+
+
+def test_the_default_plan_balances_clear_of_the_walls_at_less_cost_than_leaning_on_them(
+    plans, leaning
+):
+    sc, md, plan = plans["soft_walls"]
+    gap = _gaps(md, plan)
+    assert md.wall_d - md.l * np.sin(sc.theta0) < 1e-3  # the tip starts by the right wall
+    assert gap.min() >= -1e-8  # and never goes past either
+    assert plan.y("lam").max() < 1e-4
+    np.testing.assert_allclose(plan.y("s"), gap + plan.y("lam") / md.wall_k, atol=1e-9)
+    assert leaning.success and leaning.y("lam").max() > 1.0
+    assert plan.stats["objective"] < 0.5 * leaning.stats["objective"]
+
+
+def test_planned_wall_forces_are_a_spring_acting_only_past_the_wall(plans, leaning):
+    _, md, _ = plans["soft_walls"]
+    gap, lam = _gaps(md, leaning), leaning.y("lam")
     touching = lam > 1e-4
     assert touching.any() and np.all(gap[touching] < 0)
     assert np.all(lam[gap > 1e-6] < 1e-4)
-    np.testing.assert_allclose(lam[touching], -1e5 * gap[touching], rtol=1e-3, atol=1e-5)
+    np.testing.assert_allclose(lam[touching], -md.wall_k * gap[touching], rtol=1e-3, atol=1e-5)

@@ -130,8 +130,14 @@ def test_sides_are_unknown_unless_lower_or_upper():
 def test_the_default_and_the_penalty_reformulation_reach_the_same_cost_on_the_soft_walls(
     cartpole,
 ):
-    hom = Homotopy(delta0=0.1)  # the floor's start
-    default = solve(cartpole.soft_walls(N=100), SolveOptions(homotopy=hom))
-    penalty = solve(cartpole.soft_walls(N=100), SolveOptions(reformulation="penalty", homotopy=hom))
+    # each with the schedule it gets by default: 2a from 1e-2 by x0.01, the penalty from 1 by x0.1
+    default = solve(cartpole.soft_walls(N=100))
+    penalty = solve(cartpole.soft_walls(N=100), SolveOptions(reformulation="penalty"))
     assert default.success and penalty.success and default.stats["reformulation"] == "per_pair"
+    assert [e["delta"] for e in default.stats["homotopy_log"]] == pytest.approx(
+        [1e-2, 1e-4, 1e-6, 1e-8]
+    )
     assert penalty.stats["objective"] == pytest.approx(default.stats["objective"], rel=1e-4)
+    for plan in (default, penalty):
+        assert plan.stats["max_complementarity_residual"] <= 1e-6
+        assert plan.stats["max_dynamics_defect"] <= 1e-6

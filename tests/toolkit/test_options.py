@@ -4,7 +4,7 @@ import pytest
 
 from toolkit.complementarity import Homotopy
 from toolkit.errors import SolverOptionError
-from toolkit.options import RELAXATION_DELTA0, SolveOptions, ipopt_options
+from toolkit.options import RELAXATION_DELTA0, RELAXATION_FACTOR, SolveOptions, ipopt_options
 
 
 @pytest.mark.parametrize("ls", ["pardiso", "ma27", "superlu"])
@@ -32,7 +32,10 @@ def test_the_ipopt_set_depends_on_pairs_externals_and_warm_starts_and_user_optio
 
 
 def test_the_default_schedule_depends_on_the_reformulation_and_a_given_one_is_kept():
-    assert SolveOptions().homotopy.delta0 == RELAXATION_DELTA0
+    hom = SolveOptions().homotopy
+    assert (hom.delta0, hom.factor, hom.delta_min) == (RELAXATION_DELTA0, RELAXATION_FACTOR, 1e-8)
+    assert hom.deltas() == pytest.approx([1e-2, 1e-4, 1e-6, 1e-8])
+    assert SolveOptions(reformulation="per_step").homotopy == hom
     assert SolveOptions(reformulation="penalty").homotopy == Homotopy()
     assert SolveOptions(homotopy=Homotopy(delta0=0.5)).homotopy.delta0 == 0.5
     with pytest.raises(SolverOptionError, match="homotopy"):
