@@ -23,7 +23,10 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
+
 from tasks.pushing.calibration import Calibration, calibrate
+from tasks.pushing.closed_loop import ClosedLoopOptions
 from tasks.pushing.geometry import FACES, squares
 from tasks.pushing.model import TABLE_GEOM, PushingScene, load_model
 from tasks.pushing.outputs import plan_meta, report, write_playback
@@ -37,6 +40,7 @@ from tasks.pushing.request import (
     check_on_table,
     check_out,
     check_scenario,
+    conditions,
     reach_reason,
     request_record,
     variant_name,
@@ -100,8 +104,41 @@ def parse(argv=None) -> argparse.Namespace:
         action="store_true",
         help="keep a plan unsafe between nodes (default: re-solve with a margin)",
     )
+    cl = ap.add_argument_group("closed-loop conditions (a real cell)")
+    cl.add_argument(
+        "--pose-noise",
+        nargs=2,
+        type=float,
+        metavar=("SIGMA_M", "SIGMA_RAD"),
+        help="Gaussian noise of the measured slider position (each axis) and "
+        "heading; the controller plans from a Kalman filter's estimate",
+    )
+    cl.add_argument(
+        "--latency",
+        type=float,
+        metavar="SECONDS",
+        help="age of a slider pose measurement when it reaches the controller",
+    )
+    cl.add_argument(
+        "--friction-scale",
+        type=float,
+        metavar="F",
+        help="MuJoCo's slider friction (table and pusher) over the planner's",
+    )
+    cl.add_argument(
+        "--mass-scale", type=float, metavar="F", help="MuJoCo's slider mass over the planner's"
+    )
+    cl.add_argument("--seed", type=int, metavar="S", help="seed of the measurement noise (0)")
     ap.add_argument("--debug", action="store_true", help="show tracebacks of errors")
     return ap.parse_args(argv)
+
+
+def closed_loop_options(args: argparse.Namespace) -> ClosedLoopOptions:
+    """The closed loop's settings: the defaults with the command line's conditions."""
+    c = conditions(args)
+    return ClosedLoopOptions(pose_noise=c["pose_noise"], latency=c["latency"],
+                             friction_scale=c["friction_scale"], mass_scale=c["mass_scale"],
+                             seed=c["seed"])  # fmt: skip
 
 
 def make_scenario(args: argparse.Namespace) -> Scenario:
@@ -229,6 +266,7 @@ def _validate(plan, task: Scenario, scene, args: argparse.Namespace) -> Validati
             scene,
             open_loop=sim and not args.closed_loop,
             closed_loop=sim and not args.open_loop,
+            options=closed_loop_options(args),
             log=lambda line: print(line, flush=True),
             progress=bar,
         )
@@ -333,9 +371,26 @@ def run(args: argparse.Namespace) -> int:
     if val.reference is not None:
         files += write_outputs(out, plan, task, scene, val, not args.no_html, name)
     print_summary(name, task, plan, rep, solver_status)
+    print_conditions(rep.get("closed_loop"))
     print(f"wrote {out}/{{{', '.join(files)}}} in {time.perf_counter() - t_start:.1f} s")
     print(f"result: {'achieved' if code == 0 else 'not achieved'} ({reason})")
     return code
+
+
+def print_conditions(cl: dict | None) -> None:
+    """Print the closed loop's conditions, estimate errors and deadline counts (if run)."""
+    if not cl:
+        return
+    noise = cl["pose_noise"]
+    print(
+        f"closed-loop conditions: pose noise {noise[0] * 1e3:g} mm / {np.degrees(noise[1]):g}"
+        f" deg, latency {cl['latency_s']:g} s, friction x{cl['friction_scale']:g}, mass "
+        f"x{cl['mass_scale']:g}; estimate ({cl['estimator']}) rms "
+        f"{cl['estimate_rms_error_m'] * 1e3:.2f} mm (measurements "
+        f"{cl['measurement_rms_error_m'] * 1e3:.2f} mm); {cl['deadline_misses']} deadline "
+        f"misses of {cl['replans']} re-plans ({cl['late_plans_used']} used late), "
+        f"{cl['late_commands']} late commands of {cl['commands']}"
+    )
 
 
 def main(argv=None) -> int:

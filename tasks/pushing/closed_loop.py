@@ -159,10 +159,11 @@ class PushMPC:
         self.stages = [self._stage_task(i) for i in range(len(task.faces))]
         self.stage = 0
         self.stage_heading0 = float(task.start[2])
-        clock = {} if self.opt.clock is None else {"clock": self.opt.clock}
+        window = self.opt.replan_period if self.opt.late_policy == "next_period" else 0.0
         self.rh = RecedingHorizon(self._request, self.opt.solve_options,
                                   time_budget_s=self.opt.time_budget_s,
-                                  late_policy=self.opt.late_policy, **clock)  # fmt: skip
+                                  late_policy=self.opt.late_policy, clock=self.opt.clock,
+                                  late_window_s=window)  # fmt: skip
         self.rh.set_plan(nominal, 0.0, key=0)
         o = self.opt
         self.estimator = SliderEstimator(params, task.start, o.pose_noise, o.latency, o.seed,

@@ -58,6 +58,49 @@ def check_args(args: argparse.Namespace) -> None:
     if args.no_sim and (args.open_loop or args.closed_loop):
         which = "--open-loop" if args.open_loop else "--closed-loop"
         raise RequestError(f"--no-sim runs no MuJoCo, {which} asks for one", which)
+    check_conditions(args)
+
+
+CONDITIONS = {"pose_noise": (0.0, 0.0), "latency": 0.0, "friction_scale": 1.0,
+              "mass_scale": 1.0, "seed": 0}  # fmt: skip
+"""Closed-loop conditions of the command line at their defaults (a clean simulation)."""
+
+
+def check_conditions(args: argparse.Namespace) -> None:
+    """Refuse noise, latency or scales that are not finite, negative or zero where needed.
+
+    Raises:
+        RequestError: Naming the flag.
+    """
+    noise = getattr(args, "pose_noise", None)
+    if noise is not None:
+        _finite("--pose-noise", ("SIGMA_M", "SIGMA_RAD"), noise)
+        if min(noise) < 0:
+            raise RequestError(f"noise {noise[0]:g} m, {noise[1]:g} rad: give sigmas >= 0",
+                               "--pose-noise")  # fmt: skip
+    lat = getattr(args, "latency", None)
+    if lat is not None:
+        _finite("--latency", ("SECONDS",), [lat])
+        if lat < 0:
+            raise RequestError(f"latency {lat:g} s: give a delay >= 0", "--latency")
+    for flag, key in (("--friction-scale", "friction_scale"), ("--mass-scale", "mass_scale")):
+        v = getattr(args, key, None)
+        if v is not None:
+            _finite(flag, ("F",), [v])
+            if v <= 0:
+                raise RequestError(f"scale {v:g}: give a factor > 0", flag)
+    if getattr(args, "seed", None) is not None and args.seed < 0:
+        raise RequestError(f"seed {args.seed}: give an integer >= 0", "--seed")
+
+
+def conditions(args: argparse.Namespace) -> dict:
+    """The closed-loop conditions asked for, defaults filled in (keys of CONDITIONS)."""
+    out = {}
+    for key, default in CONDITIONS.items():
+        v = getattr(args, key, None)
+        out[key] = default if v is None else (tuple(float(x) for x in v) if key == "pose_noise"
+                                              else v)  # fmt: skip
+    return out
 
 
 def check_scenario(task: Scenario, base: Scenario) -> None:
@@ -101,6 +144,15 @@ def variant_name(args: argparse.Namespace, defaults: dict) -> str:
         val = getattr(args, key)
         if val != default:
             parts.append(key if isinstance(val, bool) else f"{key}_{val}")
+    cond = conditions(args)
+    short = {"latency": "latency", "friction_scale": "friction", "mass_scale": "mass"}
+    if cond["pose_noise"] != CONDITIONS["pose_noise"]:
+        parts.append("noise_" + "_".join(_num(v) for v in cond["pose_noise"]))
+    for key, word in short.items():
+        if cond[key] != CONDITIONS[key]:
+            parts.append(f"{word}_{_num(cond[key])}")
+    if cond["seed"] != CONDITIONS["seed"]:
+        parts.append(f"seed_{cond['seed']}")
     return "-".join([args.scenario, *parts])
 
 
@@ -167,4 +219,5 @@ def request_record(task: Scenario, args: argparse.Namespace) -> dict:
         "reformulation": args.reformulation,
         "calibration": args.calibration,
         "repair": not getattr(args, "no_repair", False),
+        **{k: list(v) if k == "pose_noise" else v for k, v in conditions(args).items()},
     }

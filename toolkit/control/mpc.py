@@ -106,8 +106,11 @@ class RecedingHorizon:
             did not converge (time limit, iteration limit); otherwise from the last success.
         late_policy: what becomes of a solve that misses its deadline: "drop" (never used) or
             "next_period" (used from the first control tick after it would have finished).
-        clock: wall clock [s] that measures each solve against the budget (tests may pass a
-            fake one to force misses).
+        clock: wall clock [s] that measures each solve against the budget (None:
+            ``time.perf_counter``; tests may pass a fake one to force misses).
+        late_window_s: how long past its deadline a late result is still of use [s] (e.g.
+            the re-plan period, with ``late_policy="next_period"``): Ipopt's per-step wall
+            limit grows by it, so a slow solve can finish late instead of being cut off.
     """
 
     def __init__(
@@ -118,13 +121,16 @@ class RecedingHorizon:
         control_names: list[str] | None = None,
         warm_from_unfinished: bool = False,
         late_policy: str = "drop",
-        clock: Callable[[], float] = time.perf_counter,
+        clock: Callable[[], float] | None = None,
+        late_window_s: float = 0.0,
     ):
         if time_budget_s is not None and not time_budget_s > 0:
             raise ProblemError(f"time_budget_s must be positive, got {time_budget_s}")
         if late_policy not in LATE_POLICIES:
             raise ProblemError(f"late_policy must be one of {LATE_POLICIES}, got {late_policy!r}")
-        self.late_policy, self.clock = late_policy, clock
+        if not late_window_s >= 0:
+            raise ProblemError(f"late_window_s must be >= 0, got {late_window_s}")
+        self.late_policy, self.clock, self.late_window_s = late_policy, clock, late_window_s
         self.plan_ready_t = -np.inf
         self.pending: tuple[Plan, float, Hashable, ReplanRecord] | None = None
         self.builder = builder
@@ -141,12 +147,16 @@ class RecedingHorizon:
         self.warm_from_unfinished = warm_from_unfinished
 
     # ------------------------------------------------------------------ solving
+    def _now(self) -> float:
+        return self.clock() if self.clock is not None else time.perf_counter()
+
     def _solver(self, req: HorizonRequest) -> Solver:
         if req.key not in self.solvers:
             opts = self.options
             if self.time_budget_s is not None:
                 ip = dict(opts.ipopt)
-                ip.setdefault("max_wall_time", STEP_SHARE * float(self.time_budget_s))
+                wall = STEP_SHARE * float(self.time_budget_s) + float(self.late_window_s)
+                ip.setdefault("max_wall_time", wall)
                 opts = replace(opts, ipopt=ip)
             self.solvers[req.key] = Solver(req.problem(), opts)
         return self.solvers[req.key]
@@ -181,7 +191,7 @@ class RecedingHorizon:
             delta_start = src.stats.get("final_delta")
             if src.signature == solver.signature and src.lam_x is not None:
                 duals = (src.lam_x, src.lam_g)
-        t0 = self.clock()
+        t0 = self._now()
         limit = None
         if self.time_budget_s is not None and budget:
             limit = (1.0 - STEP_SHARE) * self.time_budget_s
@@ -201,7 +211,7 @@ class RecedingHorizon:
         )
         if usable and plan.w is not None and np.all(np.isfinite(plan.w)):
             self.warm = (plan, float(t), req.key)  # an unfinished iterate still warms the next
-        return plan, self.clock() - t0
+        return plan, self._now() - t0
 
     def replan(self, t: float, state: dict) -> ReplanRecord:
         """Solve from the measured state at time t [s], its deadline; keep the old plan else.

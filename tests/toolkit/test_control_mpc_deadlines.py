@@ -1,0 +1,83 @@
+"""Hard deadlines of RecedingHorizon: a late solve never delays a command; it is used from the
+tick it would have been ready, or dropped, and the counts say so."""
+
+import numpy as np
+import pytest
+
+from toolkit.control.mpc import HorizonRequest, RecedingHorizon
+from toolkit.errors import ProblemError
+from toolkit.solve import Solver
+
+T_END, BUDGET = 3.3, 5.0
+STATE = {"q": np.zeros(2), "v": np.zeros(2)}
+
+
+class FakeClock:
+    """Each solve appears to take ``wall`` seconds (two readings per solve)."""
+
+    def __init__(self, wall: float):
+        self.wall, self.start, self.started = wall, 0.0, False
+
+    def __call__(self) -> float:
+        self.started = not self.started
+        if self.started:
+            self.start += 100.0
+            return self.start
+        return self.start + self.wall
+
+
+@pytest.fixture(scope="module")
+def nominal(cartpole):
+    plan = Solver(cartpole.swing_up(N=100, dt=0.033)).solve()
+    assert plan.success
+    return plan
+
+
+def horizon(cartpole, nominal, wall, **kw):
+    def builder(t, state):
+        return HorizonRequest("shrink", lambda: cartpole.swing_up(N=20, dt=T_END / 20), state)
+
+    rh = RecedingHorizon(builder, time_budget_s=BUDGET, clock=FakeClock(wall), **kw)
+    rh.set_plan(nominal, 0.0)
+    return rh
+
+
+def test_a_late_solve_is_followed_from_the_first_tick_after_it_would_have_finished(
+    cartpole, nominal
+):
+    rh = horizon(cartpole, nominal, BUDGET + 0.05, late_policy="next_period")
+    rec = rh.replan(0.0, STATE)
+    assert rec.status == "solved" and rec.deadline_miss and rec.fallback
+    assert rec.overrun_s == pytest.approx(0.05) and rec.ready_t == pytest.approx(0.05)
+    assert rh.plan is nominal  # the command at the deadline comes from the plan held
+    assert not rh.adopt_late(0.04)
+    assert rh.adopt_late(0.06)
+    assert rh.plan is not nominal and rh.plan_t0 == 0.0  # on its own clock
+    assert rh.plan_ready_t == pytest.approx(0.06) and rec.ready_t == pytest.approx(0.06)
+    s = rh.summary()
+    assert (s["deadline_misses"], s["late_plans_used"], s["late_plans_dropped"]) == (1, 1, 0)
+
+
+def test_a_late_solve_is_dropped_when_the_next_re_plan_comes_first_or_by_policy(cartpole, nominal):
+    rh = horizon(cartpole, nominal, BUDGET + 0.5, late_policy="next_period")
+    first = rh.replan(0.0, STATE)
+    rh.replan(0.1, STATE)  # before the first is ready (0.5 s): it is superseded
+    assert first.ready_t is None and not rh.adopt_late(0.55)
+    assert rh.summary()["late_plans_dropped"] == 1
+    dropping = horizon(cartpole, nominal, BUDGET + 0.05, late_policy="drop")
+    dropping.replan(0.0, STATE)
+    assert not dropping.adopt_late(1.0) and dropping.plan is nominal
+
+
+def test_a_solve_within_its_budget_is_followed_at_its_deadline(cartpole, nominal):
+    rh = horizon(cartpole, nominal, BUDGET - 0.01, late_policy="next_period")
+    rec = rh.replan(0.0, STATE)
+    assert not rec.deadline_miss and not rec.fallback and rec.ready_t == 0.0
+    assert rh.plan is not nominal and rh.plan_ready_t == 0.0
+
+
+def test_a_negative_late_window_and_an_unknown_policy_are_refused():
+    with pytest.raises(ProblemError, match="late_policy"):
+        RecedingHorizon(lambda t, s: None, late_policy="wait")
+    with pytest.raises(ProblemError, match="late_window_s"):
+        RecedingHorizon(lambda t, s: None, late_window_s=-1.0)
