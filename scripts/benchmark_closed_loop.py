@@ -2,20 +2,29 @@
 
 For every task: the nominal plan, its open-loop MuJoCo replay and the closed-loop (re-planning)
 rollout; final position/heading errors, penetration, re-plan times and fallbacks. ``run()``
-returns the rows (picked up by scripts/benchmark.py); ``python scripts/benchmark_closed_loop.py``
-prints them.
+returns the rows; ``python scripts/benchmark_closed_loop.py`` prints them.
+
+``python scripts/benchmark_closed_loop.py --conditions`` runs the section of a real cell: the
+corridor and 20 random goals in closed loop under clean sensing, pose noise (2 mm, 1°), noise
++ 0.1 s latency, and noise + latency with MuJoCo's friction x0.8, x1.2 or mass x1.2
+(:data:`CONDITIONS`), with the wall-time budget of the default controller, and prints one
+table (rows also in out/benchmark_closed_loop_conditions.json, written after every condition).
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import time
+from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
 from tasks import pushing as ps
 from tasks.pushing.summary import HEADING_TOL_DEG as HEAD_TOL_DEG
 from tasks.pushing.summary import POSITION_TOL as POS_TOL
+from toolkit.fileio import write_json
 
 SCENARIOS = ("straight", "slipping", "corridor", "min_time", "mode_sequence")
 RANDOM_GOALS = 20
@@ -92,6 +101,144 @@ def run(random_goals: int = RANDOM_GOALS) -> dict:
     }
 
 
+NOISE = (0.002, float(np.radians(1.0)))
+"""Pose noise of the section: 2 mm per axis, 1° [m, rad]."""
+CONDITIONS = {
+    "clean": {},
+    "noise": {"pose_noise": NOISE},
+    "noise+latency": {"pose_noise": NOISE, "latency": 0.1},
+    "noise+latency+friction x0.8": {"pose_noise": NOISE, "latency": 0.1, "friction_scale": 0.8},
+    "noise+latency+friction x1.2": {"pose_noise": NOISE, "latency": 0.1, "friction_scale": 1.2},
+    "noise+latency+mass x1.2": {"pose_noise": NOISE, "latency": 0.1, "mass_scale": 1.2},
+}
+"""Closed-loop conditions of the section (ClosedLoopOptions fields)."""
+TARGET_CONDITIONS = ("noise+latency+friction x0.8", "noise+latency+friction x1.2")
+"""The conditions the issue's targets name: run first (the table keeps CONDITIONS' order)."""
+CORRIDOR_TOL = (0.015, 4.0)
+"""Target of the corridor under noise, latency and friction mismatch [m, deg] (issue #12)."""
+CONDITIONS_FILE = Path("out/benchmark_closed_loop_conditions.json")
+
+
+def _closed_loop_row(task, scene, plan, cond: dict, seed: int) -> dict:
+    opts = replace(ps.ClosedLoopOptions(), seed=seed, **cond)
+    t0 = time.perf_counter()
+    _, cl, _ = ps.run_closed_loop(task, scene, plan, opts)
+    head = float(np.degrees(cl["final_heading_error_rad"]))
+    keys = ("final_position_error_m", "max_penetration_m", "replans", "deadline_misses",
+            "late_plans_used", "fallbacks", "late_commands", "commands", "replan_time_median_s",
+            "replan_time_max_s", "replan_cpu_time_median_s", "estimate_rms_error_m",
+            "measurement_rms_error_m", "estimate_rms_heading_error_rad",
+            "measurement_rms_heading_error_rad")  # fmt: skip
+    out = {"task": task.name, **{k: cl[k] for k in keys}, "final_heading_error_deg": head}
+    pos_ok = cl["final_position_error_m"] <= POS_TOL
+    out["within_target"] = bool(pos_ok and head <= HEAD_TOL_DEG and cl["max_penetration_m"] == 0)
+    out["rollout_wall_s"] = time.perf_counter() - t0
+    return out
+
+
+def _aggregate(name: str, rows: list[dict]) -> dict:
+    corridor, rand = rows[0], rows[1:]
+    replans = sum(r["replans"] for r in rows)
+    misses = sum(r["deadline_misses"] for r in rows)
+    times = [r["replan_time_median_s"] for r in rows]
+    noisy = [r for r in rows if r["measurement_rms_error_m"] > 0]
+    return {
+        "condition": name,
+        "corridor_position_error_m": corridor["final_position_error_m"],
+        "corridor_heading_error_deg": corridor["final_heading_error_deg"],
+        "corridor_within_issue_target": bool(
+            corridor["final_position_error_m"] <= CORRIDOR_TOL[0]
+            and corridor["final_heading_error_deg"] <= CORRIDOR_TOL[1]
+            and corridor["max_penetration_m"] == 0.0
+        ),
+        "random_within_target": sum(r["within_target"] for r in rand),
+        "random_count": len(rand),
+        "penetrating_runs": sum(r["max_penetration_m"] > 0 for r in rows),
+        "replans": replans,
+        "deadline_misses": misses,
+        "deadline_miss_share": misses / replans if replans else 0.0,
+        "late_plans_used": sum(r["late_plans_used"] for r in rows),
+        "late_commands": sum(r["late_commands"] for r in rows),
+        "median_of_run_median_replan_s": float(np.median(times)),
+        "max_replan_s": max(r["replan_time_max_s"] for r in rows),
+        "median_of_run_median_replan_cpu_s": float(
+            np.median([r["replan_cpu_time_median_s"] for r in rows])
+        ),
+        "estimate_rms_error_m": float(np.mean([r["estimate_rms_error_m"] for r in noisy]))
+        if noisy else 0.0,
+        "measurement_rms_error_m": float(np.mean([r["measurement_rms_error_m"] for r in noisy]))
+        if noisy else 0.0,
+    }  # fmt: skip
+
+
+def _table(summary: list[dict]) -> str:
+    head = ("| condition | corridor cm / deg | random within 2 cm / 5 deg | penetrating runs | "
+            "deadline misses / re-plans | late plans used | late commands | median re-plan ms "
+            "(CPU) | max re-plan ms | estimate rms mm (raw) |")  # fmt: skip
+    lines = [head, "|" + "---|" * 10]
+    for a in summary:
+        lines.append(
+            f"| {a['condition']} | {100 * a['corridor_position_error_m']:.2f} / "
+            f"{a['corridor_heading_error_deg']:.1f} | {a['random_within_target']}/"
+            f"{a['random_count']} | {a['penetrating_runs']} | {a['deadline_misses']}/"
+            f"{a['replans']} ({100 * a['deadline_miss_share']:.1f}%) | {a['late_plans_used']} | "
+            f"{a['late_commands']} | {1e3 * a['median_of_run_median_replan_s']:.0f} "
+            f"({1e3 * a['median_of_run_median_replan_cpu_s']:.0f}) | "
+            f"{1e3 * a['max_replan_s']:.0f} | {1e3 * a['estimate_rms_error_m']:.2f} "
+            f"({1e3 * a['measurement_rms_error_m']:.2f}) |"
+        )
+    return "\n".join(lines)
+
+
+def run_conditions(random_goals: int = RANDOM_GOALS, seed: int = 0, out: Path = CONDITIONS_FILE,
+                   conditions: dict | None = None) -> dict:  # fmt: skip
+    """The corridor and random goals in closed loop under each condition; one table.
+
+    Nominal plans are made once per task; every closed loop uses the default controller
+    (0.14 s wall budget per re-plan, late plans used from the tick they would be ready).
+    """
+    tasks = [ps.scenario("corridor"), *ps.random_tasks(random_goals, seed=0)] if random_goals \
+        else [ps.scenario("corridor")]  # fmt: skip
+    nominal = []
+    for task in tasks:
+        scene = ps.load_model(task)
+        nominal.append((task, scene, ps.plan(task, scene)))
+    result = {"conditions": {}, "summary": [], "seed": seed, "machine_note": "wall times "
+              "depend on the machine's load (the budget is wall clock)"}  # fmt: skip
+    conditions = conditions or CONDITIONS
+    first = [n for n in TARGET_CONDITIONS if n in conditions]
+    for name in first + [n for n in conditions if n not in first]:
+        cond = conditions[name]
+        rows = []
+        for task, scene, plan in nominal:
+            if not plan.success:
+                rows.append({"task": task.name, "status": plan.status})
+                continue
+            rows.append(_closed_loop_row(task, scene, plan, cond, seed))
+            r = rows[-1]
+            print(f"  {name:28s} {r['task']:14s} {100 * r['final_position_error_m']:6.2f} cm "
+                  f"{r['final_heading_error_deg']:6.2f} deg pen {r['max_penetration_m']:.4f} | "
+                  f"{r['deadline_misses']}/{r['replans']} misses, median "
+                  f"{1e3 * r['replan_time_median_s']:.0f} ms", flush=True)  # fmt: skip
+        ok = [r for r in rows if "replans" in r]
+        result["conditions"][name] = rows
+        result["summary"].append(_aggregate(name, ok))
+        write_json(out, result)
+    order = list(conditions)
+    result["summary"].sort(key=lambda a: order.index(a["condition"]))
+    result["table"] = _table(result["summary"])
+    write_json(out, result)
+    return result
+
+
 if __name__ == "__main__":
-    result = run()
-    print(json.dumps({k: v for k, v in result.items() if k not in ("scenarios", "random")}))
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--conditions", action="store_true", help="the real-cell section")
+    ap.add_argument("--random-goals", type=int, default=RANDOM_GOALS)
+    ap.add_argument("--seed", type=int, default=0, help="seed of the measurement noise")
+    args = ap.parse_args()
+    if args.conditions:
+        print(run_conditions(args.random_goals, args.seed)["table"])
+    else:
+        result = run(args.random_goals)
+        print(json.dumps({k: v for k, v in result.items() if k not in ("scenarios", "random")}))

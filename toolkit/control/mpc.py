@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Hashable
 from dataclasses import dataclass, field, replace
+from time import process_time
 
 import numpy as np
 
@@ -58,6 +59,8 @@ class ReplanRecord:
             stopped by its wall-time limit).
         overrun_s: wall time past the budget [s] (0 when on time).
         ready_t: simulated time from which the result is followed [s] (None: not used).
+        cpu_time_s: CPU time of the solve [s] (this process; on a loaded machine the wall
+            time exceeds it by the share of the cores the process got).
     """
 
     t: float
@@ -69,6 +72,7 @@ class ReplanRecord:
     deadline_miss: bool = False
     overrun_s: float = 0.0
     ready_t: float | None = None
+    cpu_time_s: float = 0.0
 
 
 class RecedingHorizon:
@@ -222,7 +226,9 @@ class RecedingHorizon:
         if self.pending is not None:  # a late result not yet adopted: superseded
             self.pending[3].ready_t = None
             self.pending = None
+        cpu0 = process_time()
         plan, wall = self._solve(t, state)
+        cpu = process_time() - cpu0
         key = self.warm[2] if self.warm is not None else None
         budget = self.time_budget_s
         overrun = max(0.0, wall - budget) if budget is not None else 0.0
@@ -231,7 +237,7 @@ class RecedingHorizon:
         reason = "" if ok else ("over budget" if plan.success else f"solve {plan.status}")
         fallback = not ok and self.plan is not None
         rec = ReplanRecord(float(t), plan.status, wall, int(plan.stats.get("iterations", 0)),
-                           fallback, reason, miss, overrun)  # fmt: skip
+                           fallback, reason, miss, overrun, cpu_time_s=cpu)  # fmt: skip
         if ok or self.plan is None:
             self.plan, self.plan_t0, self.plan_key = plan, float(t), key
             self.plan_ready_t = rec.ready_t = float(t)
@@ -306,7 +312,8 @@ class RecedingHorizon:
         """Counts and times of the re-plans.
 
         Returns:
-            replans, replan_time_median_s, replan_time_max_s, fallbacks, failed_solves,
+            replans, replan_time_median_s, replan_time_max_s, replan_cpu_time_median_s,
+            fallbacks, failed_solves,
             deadline_misses, late_plans_used (followed from a later tick), late_plans_dropped.
         """
         times = [r.solve_time_s for r in self.records]
@@ -315,6 +322,9 @@ class RecedingHorizon:
             "replans": len(self.records),
             "replan_time_median_s": float(np.median(times)) if times else 0.0,
             "replan_time_max_s": float(np.max(times)) if times else 0.0,
+            "replan_cpu_time_median_s": float(np.median([r.cpu_time_s for r in self.records]))
+            if times
+            else 0.0,
             "fallbacks": sum(r.fallback for r in self.records),
             "failed_solves": sum(r.status != "solved" for r in self.records),
             "deadline_misses": sum(r.deadline_miss for r in self.records),
