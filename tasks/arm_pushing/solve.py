@@ -1,0 +1,118 @@
+"""Planning an arm push: solve, re-linearise the Coal clearances at the plan, re-solve warm."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from tasks.arm_pushing.clearance import all_pairs, distances, linearise
+from tasks.arm_pushing.model import ArmPushingModel
+from tasks.arm_pushing.problem import build_parts, planned_torques
+from tasks.arm_pushing.scenarios import Scenario
+from toolkit.plan import Plan
+from toolkit.solve import Solver
+
+MAX_ROUNDS = 6
+"""Solves at most (the first from the guess's linearisation, then warm re-solves)."""
+TORQUE_SCREEN = 0.9
+"""Planned |torque| / limit above which the torque rows are added and the plan re-solved."""
+TOLERANCE = 1e-4
+"""Shortfall of a Coal distance at a node below the margin still accepted [m]."""
+
+
+def node_clearance(model: ArmPushingModel, plan_: Plan, pairs) -> float:
+    """Smallest Coal distance [m] of the constrained pairs at the plan's nodes."""
+    if not pairs:
+        return float("inf")
+    dist = distances(model, plan_.x("q"), plan_.x("x"), pairs)
+    return float(min(d[1:].min() for d in dist.values()))
+
+
+def trajectories(plan_: Plan) -> dict:
+    """A plan's named trajectories as a guess dict (for a problem of another structure)."""
+    out = {}
+    for name, kind in plan_.kinds.items():
+        get = {"state": plan_.x, "control": plan_.u, "algebraic": plan_.y}.get(kind)
+        if get is not None and not name.startswith("_"):
+            out[name] = get(name)
+    return out
+
+
+def torque_ratio(plan_: Plan, sc: Scenario, model: ArmPushingModel) -> float:
+    """Largest planned |torque| / limit over the joints and intervals (inf for no plan)."""
+    if plan_.w is None or "a" not in plan_.kinds:
+        return float("inf")
+    return float(np.max(np.abs(planned_torques(plan_, sc, model)) / model.effort))
+
+
+def _new_pairs(sc: Scenario, model: ArmPushingModel, plan_: Plan, pairs) -> list:
+    """Pairs without rows that come within the margin (plus 5 mm) at a node of the plan."""
+    if not sc.link_clearance:
+        return []
+    rest = [p for p in all_pairs(model) if p not in pairs]
+    dist = distances(model, plan_.x("q"), plan_.x("x"), rest)
+    return [p for p, d in dist.items() if d[1:].min() < sc.margin + 0.005]
+
+
+def plan(scenario: Scenario, model: ArmPushingModel, pairs: list | None = None) -> Plan:
+    """Build and solve a push (the recommended way; runners and benchmarks use it).
+
+    The torque-limit rows (casadi RNEA of the arm plus J^T f) triple the build and solve
+    times and are inactive on slow pushes, so the first solve leaves them out; a plan whose
+    torques reach :data:`TORQUE_SCREEN` of a limit is re-solved with them. The clearance
+    rows are Coal's signed distance linearised at a path (see
+    :func:`tasks.arm_pushing.clearance.add_clearance_rows`): first at the straight-line IK
+    guess; after each solve they are re-linearised at the plan and the problem re-solved
+    from it (the same NLP, new signals: no rebuild), until Coal's distances at the nodes are
+    within :data:`TOLERANCE` of the margin. ``plan.stats`` gain ``rounds``,
+    ``node_clearance_m`` (Coal at the nodes, constrained pairs), ``total_time_s`` (build and
+    all solves), and sum ``solve_time_s`` and ``iterations`` over the rounds; a plan that
+    still violates the margin at a node after :data:`MAX_ROUNDS` solves gets the status
+    "clearance_not_met" (not solved).
+
+    Args:
+        scenario: the push.
+        model: its model.
+        pairs: clearance pairs (None: every arm geom against every object and the slider).
+    """
+    t0 = time.perf_counter()
+    torque_rows = False
+    task, pairs = build_parts(scenario, model, pairs, torque_rows=torque_rows)
+    solver = Solver(task.problem, task.solve_options)
+    out = solver.solve(guess=task.guess, signals=task.signals)
+    done, builds = [out], solver.build_time_s
+    clear = node_clearance(model, out, pairs)
+    while out.success and len(done) < MAX_ROUNDS:
+        new = _new_pairs(scenario, model, out, pairs)
+        ratio = torque_ratio(out, scenario, model)
+        if new or (ratio > TORQUE_SCREEN and not torque_rows):
+            # a pair left out came close, or the torques near their limits: rebuild with rows
+            torque_rows = torque_rows or ratio > TORQUE_SCREEN
+            pairs = sorted({*pairs, *new}, key=lambda p: (p.body, p.other))
+            task, pairs = build_parts(scenario, model, pairs, guess=trajectories(out),
+                                      torque_rows=torque_rows)  # fmt: skip
+            solver = Solver(task.problem, task.solve_options)
+            builds += solver.build_time_s
+            sig, guess = linearise(model, pairs, out.x("q"), out.x("x"),
+                                   scenario.screen_distance), task.guess  # fmt: skip
+        elif clear < scenario.margin - TOLERANCE:
+            sig, guess = linearise(model, pairs, out.x("q"), out.x("x"),
+                                   scenario.screen_distance), out  # fmt: skip
+        else:
+            break
+        out = solver.solve(guess=guess, signals=sig)
+        done.append(out)
+        clear = node_clearance(model, out, pairs)
+    if out.success and clear < scenario.margin - TOLERANCE:
+        out.status = "clearance_not_met"
+    for key in ("solve_time_s", "iterations"):
+        out.stats[key] = float(sum(p.stats.get(key, 0) for p in done))
+    out.stats["build_time_s"] = builds
+    out.stats["clearance_pairs"] = [f"{p.body}|{p.other}" for p in pairs]
+    out.stats["rounds"] = len(done)
+    out.stats["torque_rows"] = torque_rows
+    out.stats["max_planned_torque_ratio"] = torque_ratio(out, scenario, model)
+    out.stats["node_clearance_m"] = clear if np.isfinite(clear) else None
+    out.stats["total_time_s"] = time.perf_counter() - t0
+    return out

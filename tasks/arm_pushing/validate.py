@@ -1,0 +1,138 @@
+"""Validation of an arm push: the plan's audit, then MuJoCo open loop and in closed loop."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from tasks.arm_pushing.clearance import audit as clearance_audit
+from tasks.arm_pushing.control import ArmMPC, OpenLoop
+from tasks.arm_pushing.model import ArmPushingModel
+from tasks.arm_pushing.problem import push_task
+from tasks.arm_pushing.scenarios import Scenario
+from tasks.arm_pushing.sim import ArmRollout, ArmSim
+from tasks.pushing.closed_loop import ClosedLoopOptions
+from tasks.pushing.reference import PushReference, pusher_reference
+from tasks.pushing.replay import replay_report
+from toolkit.plan import Plan
+
+RESIDUAL_TOL = 1e-6
+"""Largest dynamics defect, bound violation and complementarity residual of a passed audit."""
+SETTLE_S = 0.3
+"""Time simulated after the plan's end, the arm holding its last reference [s]."""
+
+
+def audit(plan: Plan, sc: Scenario, model: ArmPushingModel) -> dict:
+    """Residuals and the Coal clearance audit between nodes; ``passed``, ``status``, ``reason``.
+
+    A plan whose arm or tool comes closer than 0 to an obstacle, the table or the slider
+    between nodes (Coal, 10x finer than the grid) is "unsafe_between_nodes", not solved.
+    """
+    out = {"passed": True, "status": "solved", "reason": None}
+    for key in ("max_dynamics_defect", "max_complementarity_residual", "max_bound_violation"):
+        val = plan.stats.get(key)
+        if val is not None and not float(val) <= RESIDUAL_TOL:
+            out.update(passed=False, status="residual_above_tolerance",
+                       reason=f"{key} {float(val):.1e} above {RESIDUAL_TOL:g}")  # fmt: skip
+    clr = clearance_audit(model, plan.t(), plan.x("q"), plan.x("x"))
+    out["clearance"] = clr
+    slider = _slider_clearance(plan, sc, model)
+    out["slider_clearance_m"] = slider
+    worst = min(clr["min_clearance_m"], np.inf if slider is None else slider)
+    if worst < 0:
+        out.update(passed=False, status="unsafe_between_nodes",
+                   reason=f"{clr['worst_pair']} at {worst * 1e3:.1f} mm (Coal audit)")  # fmt: skip
+    out["min_clearance_m"] = float(worst)
+    return out
+
+
+def _slider_clearance(plan: Plan, sc: Scenario, model: ArmPushingModel) -> float | None:
+    from tasks.pushing.validate import clearance
+
+    push = push_task(sc)
+    return clearance(pusher_reference(plan, push, model.params), push, model.params)
+
+
+def arm_report(rollout: ArmRollout, model: ArmPushingModel) -> dict:
+    """The arm's fields of a run: collisions, clearance, limits, torques."""
+    q = rollout.q
+    over = np.maximum(model.q_lo - q, q - model.q_hi).max()
+    return {
+        "arm_collisions": int(rollout.arm_collisions),
+        "arm_collision_pairs": dict(rollout.collision_pairs),
+        "min_link_clearance_m": float(np.min(rollout.link_clearance)),
+        "max_joint_limit_violation_rad": float(max(0.0, over)),
+        "max_torque_ratio": float(rollout.max_torque_ratio),
+        "max_tracking_error_rad": float(np.abs(rollout.q - rollout.q_ref).max()),
+    }
+
+
+@dataclass
+class Validation:
+    """The report and what produced it (rollouts and controller)."""
+
+    report: dict
+    reference: PushReference | None = None
+    open_loop: ArmRollout | None = None
+    closed_loop: ArmRollout | None = None
+    controller: ArmMPC | None = None
+
+
+def run_open_loop(plan: Plan, sc: Scenario, model: ArmPushingModel):
+    """The joint plan executed open loop: computed torque on the planned q, v, a, f."""
+    ref = pusher_reference(plan, push_task(sc), model.params)
+    sim = ArmSim(model)
+    sim.reset(sc.start, plan.x("q")[0])
+    roll = sim.rollout(OpenLoop(plan, sc, model), ref.duration + SETTLE_S)
+    rep = replay_report(ref, roll)
+    rep.update(arm_report(roll, model))
+    return roll, rep
+
+
+def run_closed_loop(plan: Plan, sc: Scenario, model: ArmPushingModel,
+                    options: ClosedLoopOptions | None = None):  # fmt: skip
+    """The push re-planned at 10 Hz from MuJoCo's state (see :class:`ArmMPC`)."""
+    opt = options or ClosedLoopOptions()
+    ref = pusher_reference(plan, push_task(sc), model.params)
+    ctrl = ArmMPC(sc, model, plan, opt)
+    sim = ArmSim(model)
+    sim.reset(sc.start, plan.x("q")[0])
+    roll = sim.rollout(ctrl, ref.duration + opt.settle_s, control_period=opt.control_period)
+    rep = replay_report(ref, roll)
+    rep.update(arm_report(roll, model))
+    rep.update(ctrl.summary())
+    rep["control_rate_hz"] = 1.0 / opt.replan_period
+    rep["horizon_intervals"] = opt.N
+    return roll, rep, ctrl
+
+
+def run_validation(plan: Plan, sc: Scenario, model: ArmPushingModel, open_loop: bool = True,
+                   closed_loop: bool = True, options: ClosedLoopOptions | None = None,
+                   log: Callable[[str], None] | None = None) -> Validation:  # fmt: skip
+    """Audit the plan, then run it open loop and in closed loop (a failed audit runs nothing)."""
+    out = Validation({"min_clearance_m": None, "sim": None, "closed_loop": None, "audit": None})
+    if not plan.success:
+        return out
+    out.reference = pusher_reference(plan, push_task(sc), model.params)
+    check = audit(plan, sc, model)
+    out.report.update(min_clearance_m=check["min_clearance_m"], audit=check)
+    if not check["passed"]:
+        return out
+    if open_loop:
+        if log:
+            log("open loop: the joint plan under computed torque in MuJoCo ...")
+        out.open_loop, out.report["sim"] = run_open_loop(plan, sc, model)
+    if closed_loop:
+        if log:
+            log("closed loop: re-planning at 10 Hz in MuJoCo ...")
+        out.closed_loop, out.report["closed_loop"], out.controller = run_closed_loop(
+            plan, sc, model, options
+        )
+    return out
+
+
+def validate(plan: Plan, scenario: Scenario, model: ArmPushingModel, **kwargs) -> dict:
+    """The task contract's validation: the report of :func:`run_validation`."""
+    return run_validation(plan, scenario, model, **kwargs).report
