@@ -114,6 +114,8 @@ def screen_pairs(model: ArmPushingModel, sc, q_path, x_path) -> list[ClearancePa
                   key=lambda p: (p.body, p.other))  # fmt: skip
 
 
+MARGIN = "clearance_margin"
+"""Name of the problem constant holding the clearance margin [m]."""
 LIN = 7
 """Signal entries per pair and node: normal n (3), witness point on the arm geom in its own
 frame c1 (3), offset b (n . w2 for obstacles, 0 for the slider, 1 for an inactive row); the
@@ -135,13 +137,17 @@ def add_clearance_rows(prob, ph, model: ArmPushingModel, pairs, place, xs, margi
     its gradient ``n^T (J_w2 - J_w1)`` the exact one; the rows are pure SX, so the NLP keeps
     its expansion and exact Hessian, and the plan re-linearises them between solves
     (:func:`linearise`). A pair far from contact gets ``n = 0``, ``b = 1``: an inactive row.
-    ``place`` is :func:`geom_placements` of the problem's q.
+    ``place`` is :func:`geom_placements` of the problem's q. The margin is the problem
+    constant :data:`MARGIN` (changeable between solves, e.g. grown by a depth found
+    between nodes).
 
     Returns:
         The signal names, in the order of ``pairs``.
     """
     poses = {n: place(n) for n in {p.body for p in pairs}}
     names = []
+    if pairs:
+        margin = prob.constant(MARGIN, 1, value=margin)
     for i, pr in enumerate(pairs):
         sig = prob.signal(f"lin_{i}", LIN + (3 if pr.other == SLIDER else 0))
         n, c1 = sig[0:3], sig[3:6]
@@ -152,7 +158,7 @@ def add_clearance_rows(prob, ph, model: ArmPushingModel, pairs, place, xs, margi
             row = sig[6] + ca.dot(n, w2 - w1)
         else:
             row = sig[6] - ca.dot(n, w1)
-        ph.constraint(row, margin, np.inf)
+        ph.constraint(row - margin, 0.0, np.inf)
         names.append(f"lin_{i}")
     return names
 

@@ -17,6 +17,9 @@ from tasks.pushing.closed_loop import ClosedLoopOptions, PushMPC
 from tasks.pushing.sim import SimState
 from toolkit.plan import Plan
 
+SPEED_SHARE = 0.25
+"""Share of the joint speed limits the closed loop's joint references may use [-]."""
+
 
 def planned_forces(plan: Plan, sc: Scenario, model: ArmPushingModel) -> np.ndarray:
     """Physical tip force on the slider per interval, world x, y (K, 2) [N]."""
@@ -90,7 +93,10 @@ class ArmMPC:
         p = np.r_[cmd.position, self.model.tip_height]
         post = self.nominal.reference(st.t).q
         dt = self.opt.control_period
-        q_next, qdot = self.ik.step(self.q_ref, p, np.r_[cmd.velocity, 0.0], dt, post)
+        _, qdot = self.ik.step(self.q_ref, p, np.r_[cmd.velocity, 0.0], dt, post)
+        # a jump of the tip command (a late plan, a fallback) must not become a torque spike
+        qdot *= min(1.0, float(np.min(SPEED_SHARE * self.model.v_max / (np.abs(qdot) + 1e-12))))
+        q_next = np.clip(self.q_ref + dt * qdot, self.model.q_lo, self.model.q_hi)
         q_cmd = self.q_ref
         self.q_ref = q_next
         return ArmCommand(q_cmd, qdot, np.zeros(7), st.contact_force)

@@ -28,6 +28,9 @@ from toolkit.task import TaskProblem
 
 ACCEL_MAX = 10.0
 """Bound on the planned joint accelerations [rad/s^2] (the controls)."""
+SPEED_SHARE = 0.25
+"""Share of the joint speed limits a plan may use [-]: a push needs ~0.3 rad/s, and a fast
+swing of the elbow between two nodes would cut obstacle corners there."""
 
 
 def push_task(sc: Scenario, **changes) -> PushScenario:
@@ -81,7 +84,8 @@ def _add_arm(prob, sc: Scenario, model: ArmPushingModel, q0: np.ndarray,
     xs = prob.blocks["x"].sym
     fn, ft = prob.blocks["fn"].sym, prob.blocks["ft"].sym
     q = prob.state("q", 7, lb=model.q_lo, ub=model.q_hi, initial=q0)
-    v = prob.state("v", 7, lb=-model.v_max, ub=model.v_max, initial=np.zeros(7))
+    vlim = SPEED_SHARE * model.v_max
+    v = prob.state("v", 7, lb=-vlim, ub=vlim, initial=np.zeros(7))
     a = prob.control("a", 7, lb=-ACCEL_MAX, ub=ACCEL_MAX, guess=0.0)
     ph.ode(q, v)
     ph.ode(v, a)

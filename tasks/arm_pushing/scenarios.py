@@ -72,15 +72,16 @@ SCENARIOS = {
     "link_obstacle": Scenario(
         "link_obstacle",
         goal=(0.35, 0.15, 0.0),
-        obstacles=((0.12, 0.3, 0.04, 0.5),),
+        obstacles=((0.12, 0.27, 0.03, 0.42),),
         duration=8.0,
         N=40,
     ),
 }
 """Built-in scenarios. corridor: the point pusher's corridor (goal (0.5, 0.5, 0), 0.1 m
 squares at (0.5, 0.62) and (0.5, 0.38) relative to the start). free: a push without
-obstacles. link_obstacle: the free push with a 0.5 m tall post between the base and the
-slider's path, clear of the slider but in the way of the arm's links."""
+obstacles. link_obstacle: the free push with a 0.42 m tall post (6 cm square) under the
+forearm's path, 10 cm from the slider's path: planned without the arm's clearances the
+forearm (link5) enters it by 19 mm, with them the elbow swings round it."""
 
 
 def scenario(name: str, **overrides) -> Scenario:

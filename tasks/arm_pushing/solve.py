@@ -6,7 +6,7 @@ import time
 
 import numpy as np
 
-from tasks.arm_pushing.clearance import all_pairs, distances, linearise
+from tasks.arm_pushing.clearance import MARGIN, all_pairs, distances, linearise
 from tasks.arm_pushing.model import ArmPushingModel
 from tasks.arm_pushing.problem import build_parts, planned_torques
 from tasks.arm_pushing.scenarios import Scenario
@@ -18,6 +18,10 @@ MAX_ROUNDS = 6
 TORQUE_SCREEN = 0.9
 """Planned |torque| / limit above which the torque rows are added and the plan re-solved."""
 TOLERANCE = 1e-4
+MAX_REPAIRS = 2
+"""Re-solves with a grown margin when the arm cuts a corner between nodes."""
+REPAIR_EXTRA = 0.002
+"""Added to the depth found between nodes when growing the margin [m]."""
 """Shortfall of a Coal distance at a node below the margin still accepted [m]."""
 
 
@@ -37,6 +41,15 @@ def trajectories(plan_: Plan) -> dict:
         if get is not None and not name.startswith("_"):
             out[name] = get(name)
     return out
+
+
+def between_nodes(plan_: Plan, model: ArmPushingModel, pairs) -> float:
+    """Smallest Coal distance [m] of the constrained pairs 10x finer than the grid."""
+    t, q, x = plan_.t(), plan_.x("q"), plan_.x("x")
+    ts = np.linspace(t[0], t[-1], 10 * (len(t) - 1) + 1)
+    Q = np.column_stack([np.interp(ts, t, q[:, j]) for j in range(q.shape[1])])
+    X = np.column_stack([np.interp(ts, t, x[:, j]) for j in range(3)])
+    return float(min(d.min() for d in distances(model, Q, X, pairs).values()))
 
 
 def torque_ratio(plan_: Plan, sc: Scenario, model: ArmPushingModel) -> float:
@@ -106,6 +119,25 @@ def plan(scenario: Scenario, model: ArmPushingModel, pairs: list | None = None) 
         clear = node_clearance(model, out, pairs)
     if out.success and clear < scenario.margin - TOLERANCE:
         out.status = "clearance_not_met"
+    margin = scenario.margin
+    for _ in range(MAX_REPAIRS):  # corners cut between nodes: grow the margin by the depth
+        gap = between_nodes(out, model, pairs) if out.success and pairs else np.inf
+        if gap >= 0:
+            break
+        margin += -gap + REPAIR_EXTRA
+        sig = linearise(model, pairs, out.x("q"), out.x("x"), scenario.screen_distance)
+        for _ in range(3):
+            out = solver.solve(guess=out, signals=sig, constants={MARGIN: margin})
+            done.append(out)
+            if not out.success or node_clearance(model, out, pairs) >= margin - TOLERANCE:
+                break
+            sig = linearise(model, pairs, out.x("q"), out.x("x"), scenario.screen_distance)
+    out.stats["margin_m"] = margin
+    if out.success and pairs:
+        if node_clearance(model, out, pairs) < margin - TOLERANCE:
+            out.status = "clearance_not_met"
+        elif between_nodes(out, model, pairs) < 0:
+            out.status = "unsafe_between_nodes"
     for key in ("solve_time_s", "iterations"):
         out.stats[key] = float(sum(p.stats.get(key, 0) for p in done))
     out.stats["build_time_s"] = builds
