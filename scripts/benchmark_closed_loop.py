@@ -119,8 +119,10 @@ CORRIDOR_TOL = (0.015, 4.0)
 CONDITIONS_FILE = Path("out/benchmark_closed_loop_conditions.json")
 
 
-def _closed_loop_row(task, scene, plan, cond: dict, seed: int) -> dict:
+def _closed_loop_row(task, scene, plan, cond: dict, seed: int, budget) -> dict:
     opts = replace(ps.ClosedLoopOptions(), seed=seed, **cond)
+    if budget != "default":
+        opts = replace(opts, time_budget_s=budget)
     t0 = time.perf_counter()
     _, cl, _ = ps.run_closed_loop(task, scene, plan, opts)
     head = float(np.degrees(cl["final_heading_error_rad"]))
@@ -191,11 +193,12 @@ def _table(summary: list[dict]) -> str:
 
 
 def run_conditions(random_goals: int = RANDOM_GOALS, seed: int = 0, out: Path = CONDITIONS_FILE,
-                   conditions: dict | None = None) -> dict:  # fmt: skip
+                   conditions: dict | None = None, budget="default") -> dict:  # fmt: skip
     """The corridor and random goals in closed loop under each condition; one table.
 
     Nominal plans are made once per task; every closed loop uses the default controller
-    (0.14 s wall budget per re-plan, late plans used from the tick they would be ready).
+    (0.14 s wall budget per re-plan, late plans used from the tick they would be ready), or
+    ``budget`` [s] (None: no budget, deterministic: no deadline can be missed).
     """
     tasks = [ps.scenario("corridor"), *ps.random_tasks(random_goals, seed=0)] if random_goals \
         else [ps.scenario("corridor")]  # fmt: skip
@@ -203,8 +206,9 @@ def run_conditions(random_goals: int = RANDOM_GOALS, seed: int = 0, out: Path = 
     for task in tasks:
         scene = ps.load_model(task)
         nominal.append((task, scene, ps.plan(task, scene)))
-    result = {"conditions": {}, "summary": [], "seed": seed, "machine_note": "wall times "
-              "depend on the machine's load (the budget is wall clock)"}  # fmt: skip
+    result = {"conditions": {}, "summary": [], "seed": seed, "time_budget_s": budget,
+              "machine_note": "wall times depend on the machine's load (the budget is wall "
+              "clock)"}  # fmt: skip
     conditions = conditions or CONDITIONS
     first = [n for n in TARGET_CONDITIONS if n in conditions]
     for name in first + [n for n in conditions if n not in first]:
@@ -214,7 +218,7 @@ def run_conditions(random_goals: int = RANDOM_GOALS, seed: int = 0, out: Path = 
             if not plan.success:
                 rows.append({"task": task.name, "status": plan.status})
                 continue
-            rows.append(_closed_loop_row(task, scene, plan, cond, seed))
+            rows.append(_closed_loop_row(task, scene, plan, cond, seed, budget))
             r = rows[-1]
             print(f"  {name:28s} {r['task']:14s} {100 * r['final_position_error_m']:6.2f} cm "
                   f"{r['final_heading_error_deg']:6.2f} deg pen {r['max_penetration_m']:.4f} | "
@@ -236,9 +240,19 @@ if __name__ == "__main__":
     ap.add_argument("--conditions", action="store_true", help="the real-cell section")
     ap.add_argument("--random-goals", type=int, default=RANDOM_GOALS)
     ap.add_argument("--seed", type=int, default=0, help="seed of the measurement noise")
+    ap.add_argument("--only", action="append", choices=sorted(CONDITIONS),
+                    help="run only this condition (repeatable)")  # fmt: skip
+    ap.add_argument(
+        "--untimed",
+        action="store_true",
+        help="no wall-time budget (deterministic; the algorithm, not the machine)",
+    )
+    ap.add_argument("--out", type=Path, default=CONDITIONS_FILE)
     args = ap.parse_args()
     if args.conditions:
-        print(run_conditions(args.random_goals, args.seed)["table"])
+        conds = {k: CONDITIONS[k] for k in args.only} if args.only else None
+        budget = None if args.untimed else "default"
+        print(run_conditions(args.random_goals, args.seed, args.out, conds, budget)["table"])
     else:
         result = run(args.random_goals)
         print(json.dumps({k: v for k, v in result.items() if k not in ("scenarios", "random")}))

@@ -4,7 +4,8 @@ Usage: python scripts/plan_pushing.py [--scenario corridor] [--goal X Y THETA] .
 By default the plan is executed in MuJoCo twice: open loop (the planned pusher path) and in
 closed loop (re-planning from the simulated slider pose at 10 Hz); `--open-loop` or
 `--closed-loop` run only one of them, `--no-sim` none.
-Writes DIR/{plan.npz, report.json, playback.html, plots.png}: DIR = out/pushing/<scenario>
+Writes DIR/{plan.npz, report.json, playback.html, plots.png} (and estimate.npz, the closed
+loop's slider estimate, covariance, true and measured poses): DIR = out/pushing/<scenario>
 for a built-in scenario, out/pushing/<scenario>-<what changed> for a variant (e.g.
 corridor-goal_0.4_0.5_0), or --out.
 A plan whose slider enters an obstacle between grid nodes (the Coal audit, 10x finer than the
@@ -29,7 +30,7 @@ from tasks.pushing.calibration import Calibration, calibrate
 from tasks.pushing.closed_loop import ClosedLoopOptions
 from tasks.pushing.geometry import FACES, squares
 from tasks.pushing.model import TABLE_GEOM, PushingScene, load_model
-from tasks.pushing.outputs import plan_meta, report, write_playback
+from tasks.pushing.outputs import plan_meta, report, write_estimate, write_playback
 from tasks.pushing.problem import check_feasible, solve_options
 from tasks.pushing.progress import ClosedLoopBar, homotopy_printer
 from tasks.pushing.provenance import command_line, versions
@@ -370,6 +371,8 @@ def run(args: argparse.Namespace) -> int:
     files.append("report.json")
     if val.reference is not None:
         files += write_outputs(out, plan, task, scene, val, not args.no_html, name)
+    if val.controller is not None:
+        files.append(write_estimate(out / "estimate.npz", val.controller.estimator.arrays()).name)
     print_summary(name, task, plan, rep, solver_status)
     print_conditions(rep.get("closed_loop"))
     print(f"wrote {out}/{{{', '.join(files)}}} in {time.perf_counter() - t_start:.1f} s")

@@ -81,7 +81,9 @@ class ClosedLoopOptions:
         friction_scale: MuJoCo's slider-table and pusher-slider friction over the planner's.
         mass_scale: MuJoCo's slider mass (and inertia) over the planner's.
         late_policy: a re-plan over budget: "next_period" (followed from the tick it would
-            have been ready, unless the next re-plan comes first) or "drop".
+            have been ready, unless a newer plan is followed by then) or "drop".
+        late_window_s: with "next_period", how far past the budget a re-plan may run [s]
+            (Ipopt's wall limit grows by it; a solve cut off yields no plan at all).
         clock: wall clock measuring the re-plans against the budget (tests force misses).
     """
 
@@ -103,6 +105,7 @@ class ClosedLoopOptions:
     friction_scale: float = 1.0
     mass_scale: float = 1.0
     late_policy: str = "next_period"
+    late_window_s: float = 0.1
     clock: Callable[[], float] | None = None
 
     def __post_init__(self) -> None:
@@ -159,7 +162,7 @@ class PushMPC:
         self.stages = [self._stage_task(i) for i in range(len(task.faces))]
         self.stage = 0
         self.stage_heading0 = float(task.start[2])
-        window = self.opt.replan_period if self.opt.late_policy == "next_period" else 0.0
+        window = self.opt.late_window_s if self.opt.late_policy == "next_period" else 0.0
         self.rh = RecedingHorizon(self._request, self.opt.solve_options,
                                   time_budget_s=self.opt.time_budget_s,
                                   late_policy=self.opt.late_policy, clock=self.opt.clock,

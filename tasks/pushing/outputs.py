@@ -102,6 +102,21 @@ def write_playback(
     )
 
 
+def write_estimate(path: Path, log: dict) -> Path:
+    """Write the closed loop's slider estimate log (no pickle) atomically to an .npz file.
+
+    Args:
+        path: The file (e.g. DIR/estimate.npz).
+        log: :meth:`tasks.pushing.estimation.SliderEstimator.arrays`: ``t`` (K,) [s],
+            ``estimate``, ``covariance`` (its diagonal), ``truth`` (MuJoCo) and ``measured``
+            (the latest frame received), each (K, 3) [m, m, rad].
+    """
+    from toolkit.fileio import atomic_write
+
+    arrays = {k: np.asarray(v, dtype=float) for k, v in log.items()}
+    return atomic_write(path, lambda f: np.savez(f, **arrays))
+
+
 def plan_meta(task: Scenario, params: SliderParams) -> dict:
     """What a plan file records of its scenario (read back by the playback runner)."""
     return {

@@ -48,7 +48,7 @@ def test_a_late_solve_is_followed_from_the_first_tick_after_it_would_have_finish
     rh = horizon(cartpole, nominal, BUDGET + 0.05, late_policy="next_period")
     rec = rh.replan(0.0, STATE)
     assert rec.status == "solved" and rec.deadline_miss and rec.fallback
-    assert rec.overrun_s == pytest.approx(0.05) and rec.ready_t == pytest.approx(0.05)
+    assert rec.overrun_s == pytest.approx(0.05) and rec.available_t == pytest.approx(0.05)
     assert rh.plan is nominal  # the command at the deadline comes from the plan held
     assert not rh.adopt_late(0.04)
     assert rh.adopt_late(0.06)
@@ -58,11 +58,14 @@ def test_a_late_solve_is_followed_from_the_first_tick_after_it_would_have_finish
     assert (s["deadline_misses"], s["late_plans_used"], s["late_plans_dropped"]) == (1, 1, 0)
 
 
-def test_a_late_solve_is_dropped_when_the_next_re_plan_comes_first_or_by_policy(cartpole, nominal):
+def test_a_late_solve_is_dropped_once_a_newer_plan_is_followed_or_by_policy(cartpole, nominal):
     rh = horizon(cartpole, nominal, BUDGET + 0.5, late_policy="next_period")
-    first = rh.replan(0.0, STATE)
-    rh.replan(0.1, STATE)  # before the first is ready (0.5 s): it is superseded
-    assert first.ready_t is None and not rh.adopt_late(0.55)
+    first = rh.replan(0.0, STATE)  # available at 0.5 s
+    rh.clock.wall = BUDGET + 0.05
+    second = rh.replan(0.1, STATE)  # available at 0.15 s
+    assert rh.adopt_late(0.2) and rh.plan_t0 == 0.1
+    assert not rh.adopt_late(0.55)  # the first is older than the plan followed: dropped
+    assert first.ready_t is None and second.ready_t == pytest.approx(0.2)
     assert rh.summary()["late_plans_dropped"] == 1
     dropping = horizon(cartpole, nominal, BUDGET + 0.05, late_policy="drop")
     dropping.replan(0.0, STATE)

@@ -59,6 +59,8 @@ class ReplanRecord:
             stopped by its wall-time limit).
         overrun_s: wall time past the budget [s] (0 when on time).
         ready_t: simulated time from which the result is followed [s] (None: not used).
+        available_t: simulated time at which the result exists, t + overrun_s [s] (None:
+            no usable result).
         cpu_time_s: CPU time of the solve [s] (this process; on a loaded machine the wall
             time exceeds it by the share of the cores the process got).
     """
@@ -73,6 +75,7 @@ class ReplanRecord:
     overrun_s: float = 0.0
     ready_t: float | None = None
     cpu_time_s: float = 0.0
+    available_t: float | None = None
 
 
 class RecedingHorizon:
@@ -90,10 +93,12 @@ class RecedingHorizon:
     never waits for a solve. A solve that runs ``o`` seconds over its budget missed its
     deadline (``deadline_miss``); with ``late_policy="next_period"`` its plan becomes
     available at t + o and :meth:`adopt_late` installs it at the caller's first control tick
-    at or after that (it is dropped if the next re-plan comes first); with ``"drop"`` it is
-    never used. Either way the command at t comes from the plan already held, and
-    :attr:`plan_ready_t` (when the followed plan became available) never exceeds the time of
-    a command taken from it: a caller can count late commands against it. The budget is
+    at or after that, unless a plan of a later re-plan is followed by then (the newest
+    available plan wins; each re-plan is taken to run on its own, as on a solver thread per
+    re-plan); with ``"drop"`` it is never used. Either way the command at t comes from the
+    plan already held, and :attr:`plan_ready_t` (when the followed plan became available)
+    never exceeds the time of a command taken from it: a caller can count late commands
+    against it. The budget is
     measured with ``clock`` (wall time); the simulated timeline depends on the machine only
     through which re-plans miss and by how much.
 
@@ -136,7 +141,7 @@ class RecedingHorizon:
             raise ProblemError(f"late_window_s must be >= 0, got {late_window_s}")
         self.late_policy, self.clock, self.late_window_s = late_policy, clock, late_window_s
         self.plan_ready_t = -np.inf
-        self.pending: tuple[Plan, float, Hashable, ReplanRecord] | None = None
+        self.pending: list[tuple[Plan, float, Hashable, ReplanRecord]] = []
         self.builder = builder
         self.options = options or SolveOptions()
         self.time_budget_s = time_budget_s
@@ -223,9 +228,6 @@ class RecedingHorizon:
         A failed solve or a missed deadline keeps the plan held (see the class notes for what
         becomes of a late result).
         """
-        if self.pending is not None:  # a late result not yet adopted: superseded
-            self.pending[3].ready_t = None
-            self.pending = None
         cpu0 = process_time()
         plan, wall = self._solve(t, state)
         cpu = process_time() - cpu0
@@ -238,26 +240,31 @@ class RecedingHorizon:
         fallback = not ok and self.plan is not None
         rec = ReplanRecord(float(t), plan.status, wall, int(plan.stats.get("iterations", 0)),
                            fallback, reason, miss, overrun, cpu_time_s=cpu)  # fmt: skip
+        if plan.success:
+            rec.available_t = float(t) + overrun
         if ok or self.plan is None:
-            self.plan, self.plan_t0, self.plan_key = plan, float(t), key
-            self.plan_ready_t = rec.ready_t = float(t)
+            self._install(plan, float(t), key, rec, float(t))
         elif plan.success and self.late_policy == "next_period":
-            self.pending = (plan, float(t), key, rec)
-            rec.ready_t = float(t) + overrun
+            self.pending.append((plan, float(t), key, rec))
         self.records.append(rec)
         return rec
+
+    def _install(self, plan: Plan, t0: float, key, rec: ReplanRecord, t: float) -> None:
+        """Follow a plan from time t [s]; late plans of earlier re-plans are then superseded."""
+        self.plan, self.plan_t0, self.plan_key = plan, t0, key
+        self.plan_ready_t = rec.ready_t = t
+        self.pending = [p for p in self.pending if p[1] > t0]
 
     def adopt_late(self, t: float) -> bool:
         """At a control tick at time t [s]: install a late plan that is available by now.
 
         Returns True when one was installed (it is then followed from t on, on its own clock).
         """
-        if self.pending is None or self.pending[3].ready_t > t + 1e-9:
+        ready = [p for p in self.pending if p[3].available_t <= t + 1e-9]
+        if not ready:
             return False
-        plan, t0, key, rec = self.pending
-        self.pending = None
-        self.plan, self.plan_t0, self.plan_key = plan, t0, key
-        self.plan_ready_t = rec.ready_t = float(t)
+        plan, t0, key, rec = max(ready, key=lambda p: p[1])  # the newest available
+        self._install(plan, t0, key, rec, float(t))
         return True
 
     def _shifted_guess(self, solver: Solver, req: HorizonRequest, t: float):
@@ -317,7 +324,7 @@ class RecedingHorizon:
             deadline_misses, late_plans_used (followed from a later tick), late_plans_dropped.
         """
         times = [r.solve_time_s for r in self.records]
-        late = [r for r in self.records if r.overrun_s > 0 and r.status == "solved"]
+        late = [r for r in self.records if r.overrun_s > 0 and r.available_t is not None]
         return {
             "replans": len(self.records),
             "replan_time_median_s": float(np.median(times)) if times else 0.0,
