@@ -16,7 +16,7 @@ from types import ModuleType
 from toolkit.errors import ProblemError
 
 #: Task package names.
-TASKS = ("pendulum", "acrobot", "cartpole", "pushing", "reach", "belt_drive")
+TASKS = ("pendulum", "acrobot", "cartpole", "pushing", "reach", "belt_drive", "arm_pushing")
 
 
 def get(name: str) -> ModuleType:

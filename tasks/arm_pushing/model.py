@@ -179,7 +179,8 @@ def build_model(obstacles: tuple[Obstacle, ...] = (), base=(0.0, 0.0, 0.0)) -> A
         name = f"{OBSTACLE_PREFIX}{i}"
         add_box(world, name, half, ob.position, 0.0, default="obstacle")
         world.add_pair(name=f"tip_{name}", geomname1=PUSHER_GEOM, geomname2=name, condim=3)
-    model = compile_spec(world, "arm-pushing scene")
+    with _quiet():
+        model = compile_spec(world, "arm-pushing scene")
     params = read_slider_params(model)
     box_id = geom_id(model, SLIDER_GEOM)
     slider_z = float(model.geom_pos[box_id, 2])

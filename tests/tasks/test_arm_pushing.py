@@ -1,0 +1,159 @@
+"""The panda pushes the slider: its model against Pinocchio and MuJoCo, plans run in MuJoCo."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import casadi as ca
+import mujoco
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import tasks.arm_pushing as ap
+from tasks.arm_pushing.clearance import (
+    ClearancePair,
+    add_clearance_rows,
+    distances,
+    geom_placements,
+    linearise,
+)
+from tasks.arm_pushing.model import TIP_SITE
+from tasks.arm_pushing.validate import audit, run_closed_loop, run_open_loop
+from toolkit.errors import InfeasibleError
+from toolkit.problem import Problem
+
+
+@pytest.fixture(scope="module")
+def corridor_model():
+    return ap.load_model(ap.SCENARIOS["corridor"])
+
+
+def test_the_arms_casadi_fk_jacobian_and_rnea_match_pinocchio_and_mujoco(corridor_model):
+    m = corridor_model
+    robot = m.robot
+    data = robot.model.createData()
+    md = mujoco.MjData(m.model)
+    site = mujoco.mj_name2id(m.model, mujoco.mjtObj.mjOBJ_SITE, TIP_SITE)
+    fid = robot.frame_id(TIP_SITE)
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        q = rng.uniform(m.q_lo, m.q_hi)
+        v, a = rng.normal(size=7), rng.normal(size=7)
+        pin.framesForwardKinematics(robot.model, data, q)
+        assert np.abs(robot.frame_position(TIP_SITE, q) - data.oMf[fid].translation).max() < 1e-12
+        J = pin.computeFrameJacobian(robot.model, data, q, fid, pin.LOCAL_WORLD_ALIGNED)
+        assert np.abs(robot.frame_jacobian(TIP_SITE, q) - J).max() < 1e-12
+        tau = pin.rnea(robot.model, data, q, v, a) + robot.model.damping * v
+        assert np.abs(robot.rnea(q, v, a) - tau).max() < 1e-9
+        md.qpos[:] = 0.0
+        md.qpos[m.model.jnt_qposadr[m.model.joint(m.joints[0]).id] :][:7] = q
+        mujoco.mj_kinematics(m.model, md)
+        assert np.abs(md.site_xpos[site] - robot.frame_position(TIP_SITE, q)).max() < 1e-12
+
+
+def test_coal_distances_of_the_arm_agree_with_mujocos_and_the_rows_with_their_gradient(
+    corridor_model,
+):
+    m = corridor_model
+    sc = ap.SCENARIOS["corridor"]
+    q0 = ap.problem.initial_configuration(sc, m)
+    qs = q0 + np.random.default_rng(0).normal(scale=0.05, size=(4, 7))
+    pairs = [ClearancePair(b, "obstacle_1") for b in ("panda_leftfinger_3", "tool_rod",
+                                                        "panda_link6_0")]  # fmt: skip
+    coal_d = distances(m, qs, np.zeros((4, 3)), pairs)
+    md = mujoco.MjData(m.model)
+    adr = m.model.jnt_qposadr[m.model.joint(m.joints[0]).id]
+    ft = np.zeros(6)
+    for k, q in enumerate(qs):
+        md.qpos[adr : adr + 7] = q
+        mujoco.mj_kinematics(m.model, md)
+        for p in pairs:
+            g1, g2 = m.geom_ids([p.body, p.other])
+            d_mj = mujoco.mj_geomDistance(m.model, md, g1, g2, 1.0, ft)
+            assert abs(d_mj - coal_d[p][k]) < 2e-4  # both on the convex hulls
+    # the linearised row equals Coal's distance at its point and moves with its gradient
+    prob = Problem("rows")
+    q = prob.state("q", 7)
+    xs = prob.state("x", 4)
+    add_clearance_rows(prob, prob.phase("p", N=1, duration=1.0), m, pairs, geom_placements(m, q),
+                       xs, 0.0)  # fmt: skip
+    sig = linearise(m, pairs, qs[:1], np.zeros((1, 3)), 1.0)
+    rows = ca.vertcat(*[c[0] for c in prob.phases[0].constraints])
+    syms = [prob.blocks[f"lin_{i}"].sym for i in range(len(pairs))]
+    margin = prob.blocks["clearance_margin"].sym
+    f = ca.Function("rows", [q, xs, margin, *syms], [rows, ca.jacobian(rows, q)])
+    val, jac = f(qs[0], np.zeros(4), 0.0, *[s[0] for s in sig.values()])
+    assert np.allclose(np.array(val).ravel(), [coal_d[p][0] for p in pairs], atol=1e-9)
+    h = 1e-6
+    for j in range(7):
+        e = np.zeros(7)
+        e[j] = h
+        dp = distances(m, np.array([qs[0] + e, qs[0] - e]), np.zeros((2, 3)), pairs)
+        fd = [(dp[p][0] - dp[p][1]) / (2 * h) for p in pairs]
+        assert np.allclose(np.array(jac)[:, j], fd, atol=1e-5)
+
+
+def test_goals_outside_the_reach_or_inside_an_obstacle_are_refused_with_the_reason(
+    corridor_model,
+):
+    with pytest.raises(InfeasibleError, match="from the arm's base axis"):
+        ap.build(ap.scenario("free", goal=(0.6, 0.5, 0.0)), ap.load_model(ap.SCENARIOS["free"]))
+    with pytest.raises(InfeasibleError, match="bearing"):
+        ap.check_reachable(ap.scenario("free", goal=(-0.55, 0.55, 0.0)))
+    with pytest.raises(InfeasibleError, match="obstacle"):
+        ap.build(ap.scenario("corridor", goal=(0.5, 0.62, 0.0)), corridor_model)
+
+
+def test_a_short_push_plans_in_joint_space_and_runs_in_mujoco_open_and_closed_loop():
+    sc = replace(ap.SCENARIOS["free"], name="short", goal=(0.12, 0.04, 0.0), duration=3.0, N=15)
+    m = ap.load_model(sc)
+    plan = ap.plan(sc, m)
+    assert plan.success, plan.status
+    x, q = plan.x("x"), plan.x("q")
+    assert np.abs(x[-1, :3] - sc.absolute_goal()).max() < 1e-6
+    tips = np.array([m.robot.frame_position(TIP_SITE, qk) for qk in q[1:]])
+    assert np.abs(tips[:, 2] - m.tip_height).max() < 1e-6  # tip at the slider's mid-height
+    assert np.all(q >= m.q_lo - 1e-9) and np.all(q <= m.q_hi + 1e-9)
+    assert plan.stats["max_planned_torque_ratio"] < 1.0
+    check = audit(plan, sc, m)
+    assert check["passed"] and check["min_clearance_m"] > 0
+    _, ol = run_open_loop(plan, sc, m)
+    assert ol["arm_collisions"] == 0 and ol["max_joint_limit_violation_rad"] == 0.0
+    assert ol["max_torque_ratio"] < 1.0
+    from tasks.pushing.closed_loop import ClosedLoopOptions
+
+    _, cl, _ = run_closed_loop(plan, sc, m, ClosedLoopOptions(time_budget_s=None))
+    assert cl["final_position_error_m"] < 0.01 and cl["final_heading_error_rad"] < np.radians(3)
+    assert cl["arm_collisions"] == 0 and cl["max_torque_ratio"] < 1.0
+    assert cl["replans"] > 5 and cl["replans_arm_unsafe"] == 0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["free", "corridor"])
+def test_the_free_push_and_the_corridor_end_within_1_cm_and_3_degrees_in_closed_loop(name):
+    from tasks.pushing.closed_loop import ClosedLoopOptions
+
+    sc = ap.SCENARIOS[name]
+    m = ap.load_model(sc)
+    plan = ap.plan(sc, m)
+    assert plan.success and audit(plan, sc, m)["passed"]
+    _, cl, _ = run_closed_loop(plan, sc, m, ClosedLoopOptions(time_budget_s=None))
+    assert cl["final_position_error_m"] < 0.01 and cl["final_heading_error_rad"] < np.radians(3)
+    assert cl["arm_collisions"] == 0 and cl["max_joint_limit_violation_rad"] == 0.0
+    assert cl["max_torque_ratio"] <= 1.0 and cl["max_penetration_m"] < 1e-3
+
+
+@pytest.mark.slow
+def test_without_link_clearances_the_forearm_hits_the_post_and_with_them_it_does_not():
+    sc = ap.SCENARIOS["link_obstacle"]
+    m = ap.load_model(sc)
+    bare = ap.plan(ap.scenario("link_obstacle", link_clearance=False), m)
+    assert bare.success
+    assert audit(bare, sc, m)["clearance"]["min_clearance_m"] < -0.01
+    _, ol = run_open_loop(bare, sc, m)
+    assert ol["arm_collisions"] > 0 and ol["min_link_clearance_m"] < 0
+    safe = ap.plan(sc, m)
+    assert safe.success and audit(safe, sc, m)["passed"]
+    _, ol = run_open_loop(safe, sc, m)
+    assert ol["arm_collisions"] == 0 and ol["min_link_clearance_m"] > 0
