@@ -118,7 +118,8 @@ def random_scenarios(n: int = 20, seed: int = 0, n_obstacles: int = 2) -> list[S
     Goals: radius and bearing uniform in REACH x BEARING, heading uniform in [-pi/4, pi/4],
     at least 0.15 m from the start; the face whose normal points most towards the goal.
     Obstacles: 0.1 m tall squares of half side 0.03-0.05 m, uniform in the box spanned by
-    start and goal (widened by 0.1 m), kept 0.04 m (Coal) from the slider at start and goal.
+    start and goal (widened by 0.1 m), kept 0.04 m (Coal) from the slider at start and goal
+    and from the tool's start (the slider's footprint 5 cm behind the pushed face).
     """
     from tasks.pushing.geometry import FACES, face, footprint_distance, square
     from tasks.pushing.model import PushingScene
@@ -134,13 +135,14 @@ def random_scenarios(n: int = 20, seed: int = 0, n_obstacles: int = 2) -> list[S
                 break
         goal = (float(g[0]), float(g[1]), float(rng.uniform(-np.pi / 4, np.pi / 4)))
         lo, hi = np.minimum(0, g) - 0.1, np.maximum(0, g) + 0.1
+        best = max(FACES, key=lambda f: float(np.dot(face(f, par).n, g)))
         obs = []
         while len(obs) < n_obstacles:
             c, h = rng.uniform(lo, hi), float(rng.uniform(0.03, 0.05))
             ob = square(float(c[0]), float(c[1]), h)
+            tool = -(par.half_x + 0.05) * face(best, par).n  # the tool's start, 5 cm out
             if all(footprint_distance(p, par.half_x, par.half_y, ob) >= 0.04
-                   for p in ((0.0, 0.0, 0.0), goal)):  # fmt: skip
+                   for p in ((0.0, 0.0, 0.0), goal, (*tool, 0.0))):  # fmt: skip
                 obs.append((float(c[0]), float(c[1]), h, 0.1))
-        best = max(FACES, key=lambda f: float(np.dot(face(f, par).n, g)))
         out.append(Scenario(f"random_{seed}_{i}", goal=goal, obstacles=tuple(obs), faces=(best,)))
     return out

@@ -1,0 +1,119 @@
+"""Benchmark of the arm push: the corridor, seeded random goals, the link-obstacle comparison.
+
+Usage: python scripts/benchmark_arm_pushing.py [--n 20] [--seed 0] [--out out/arm_pushing]
+Writes OUT/benchmark.json with every figure and the targets of issue #17, met or missed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+
+from tasks.arm_pushing.model import load_model
+from tasks.arm_pushing.scenarios import SCENARIOS, random_scenarios, scenario
+from tasks.arm_pushing.solve import plan as plan_push
+from tasks.arm_pushing.validate import audit, run_closed_loop, run_open_loop
+from toolkit.errors import ToolkitError
+from toolkit.fileio import write_json
+
+KEYS = ("final_position_error_m", "final_heading_error_rad", "arm_collisions",
+        "min_link_clearance_m", "max_joint_limit_violation_rad", "max_torque_ratio",
+        "replans", "replan_time_median_s", "replan_time_max_s", "fallbacks",
+        "replans_arm_unsafe", "max_penetration_m")  # fmt: skip
+
+
+def one(sc, closed: bool = True) -> dict:
+    """Plan a scenario and run it in closed loop; the figures of the run (errors as text)."""
+    row = {"scenario": sc.name, "goal": list(sc.absolute_goal())}
+    try:
+        model = load_model(sc)
+        t0 = time.perf_counter()
+        p = plan_push(sc, model)
+        row.update(status=p.status, plan_time_s=time.perf_counter() - t0,
+                   iterations=p.stats.get("iterations"), rounds=p.stats.get("rounds"))  # fmt: skip
+        if not p.success:
+            return row
+        chk = audit(p, sc, model)
+        row.update(audit=chk["status"], min_clearance_m=chk["min_clearance_m"])
+        if chk["passed"] and closed:
+            _, rep, _ = run_closed_loop(p, sc, model)
+            row["closed_loop"] = {k: rep.get(k) for k in KEYS}
+    except ToolkitError as exc:
+        row.update(status="error", error=str(exc))
+    return row
+
+
+def link_obstacle() -> dict:
+    """The post under the forearm: MuJoCo open loop of the plans without and with the arm."""
+    out = {}
+    for flag in (False, True):
+        sc = scenario("link_obstacle", link_clearance=flag)
+        model = load_model(sc)
+        p = plan_push(sc, model)
+        row = {"status": p.status, "plan_time_s": p.stats.get("total_time_s")}
+        if p.w is not None and "q" in p.kinds:
+            row["planned_min_clearance_m"] = audit(p, sc, model)["clearance"]["min_clearance_m"]
+            _, rep = run_open_loop(p, sc, model)
+            row.update({k: rep[k] for k in ("arm_collisions", "min_link_clearance_m",
+                                            "arm_collision_pairs")})  # fmt: skip
+        out["with_link_clearance" if flag else "without_link_clearance"] = row
+    return out
+
+
+def _ok(cl: dict | None, pos: float, head: float) -> bool:
+    return bool(cl and cl["final_position_error_m"] <= pos and cl["final_heading_error_rad"]
+                <= head and cl["arm_collisions"] == 0)  # fmt: skip
+
+
+def targets(res: dict) -> dict:
+    """The issue's targets, each with the measured value and whether it is met."""
+    cor = res["corridor"].get("closed_loop") or {}
+    rnd = res["random"]
+    within = sum(_ok(r.get("closed_loop"), 0.02, np.radians(5)) for r in rnd)
+    times = [r["replan_time_median_s"] for r in [cor] if r]
+    lo = res["link_obstacle"]
+    return {
+        "corridor_closed_loop_1cm_3deg": _ok(cor, 0.01, np.radians(3))
+        and cor.get("max_joint_limit_violation_rad", 1) == 0
+        and cor.get("max_torque_ratio", 2) <= 1,
+        "random_within_2cm_5deg": f"{within} / {len(rnd)} (target >= 18 / 20)",
+        "random_target_met": within >= 18 and len(rnd) >= 20,
+        "nominal_corridor_plan_s": res["corridor"].get("plan_time_s"),
+        "nominal_under_5s": (res["corridor"].get("plan_time_s") or 99) < 5.0,
+        "replan_median_s": times[0] if times else None,
+        "replan_median_under_100ms": bool(times and times[0] <= 0.1),
+        "replan_max_under_250ms": bool(cor and cor.get("replan_time_max_s", 1) <= 0.25),
+        "link_obstacle_shown": bool(
+            lo["without_link_clearance"].get("arm_collisions", 0) > 0
+            and lo["with_link_clearance"].get("arm_collisions", 1) == 0
+        ),
+    }
+
+
+def main(argv=None) -> int:
+    """Run the benchmark and write benchmark.json; exit 0 when every target is met, else 1."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n", type=int, default=20)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--out", type=Path, default=Path("out/arm_pushing"))
+    args = ap.parse_args(argv)
+    res = {"note": "wall times on a shared, loaded machine (2 cores, several jobs)"}
+    print("corridor ...", flush=True)
+    res["corridor"] = one(SCENARIOS["corridor"])
+    print(res["corridor"], flush=True)
+    print("link obstacle ...", flush=True)
+    res["link_obstacle"] = link_obstacle()
+    res["random"] = []
+    for sc in random_scenarios(args.n, args.seed):
+        res["random"].append(one(sc))
+        print(res["random"][-1], flush=True)
+        write_json(args.out / "benchmark.json", res)
+    res["targets"] = targets(res)
+    write_json(args.out / "benchmark.json", res)
+    print(res["targets"])
+    t = res["targets"]
+    met = all(v for k, v in t.items() if isinstance(v, bool))
+    return 0 if met else 1

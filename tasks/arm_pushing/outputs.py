@@ -1,0 +1,145 @@
+"""Outputs of an arm push: report.json, plan.npz, the meshcat playback and the figure."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from tasks.arm_pushing.clearance import all_pairs, distances
+from tasks.arm_pushing.model import ArmPushingModel
+from tasks.arm_pushing.problem import planned_torques
+from tasks.arm_pushing.scenarios import Scenario
+from tasks.arm_pushing.sim import ArmRollout
+from tasks.pushing.model import SLIDER_JOINTS
+from toolkit.fileio import write_json
+from toolkit.plan import Plan
+
+FILES = ("plan.npz", "report.json", "playback.html", "plots.png")
+
+
+def make_report(sc: Scenario, model: ArmPushingModel, plan: Plan, checks: dict) -> dict:
+    """The run's report: the point pusher's fields plus the arm's (see the README of #17)."""
+    st = plan.stats
+    return {
+        "task": "arm_pushing",
+        "scenario": sc.name,
+        "status": plan.status
+        if (checks.get("audit") or {}).get("passed", True)
+        else checks["audit"]["status"],
+        "solve_time_s": st.get("solve_time_s"),
+        "build_time_s": st.get("build_time_s"),
+        "total_time_s": st.get("total_time_s"),
+        "iterations": st.get("iterations"),
+        "rounds": st.get("rounds"),
+        "max_complementarity_residual": st.get("max_complementarity_residual"),
+        "max_dynamics_defect": st.get("max_dynamics_defect"),
+        "min_clearance_m": checks.get("min_clearance_m"),
+        "margin_m": st.get("margin_m", sc.margin),
+        "clearance_pairs": st.get("clearance_pairs"),
+        "max_planned_torque_ratio": st.get("max_planned_torque_ratio"),
+        "torque_rows": st.get("torque_rows"),
+        "start": list(sc.start),
+        "goal": list(sc.absolute_goal()),
+        "obstacles": [list(r) for r in sc.absolute_obstacles()],
+        "link_clearance": sc.link_clearance,
+        "audit": checks.get("audit"),
+        "sim": checks.get("sim"),
+        "closed_loop": checks.get("closed_loop"),
+    }
+
+
+def world_qpos(model: ArmPushingModel, slider: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Full MuJoCo qpos rows (T, nq) of slider poses (T, >= 3) and joint angles (T, 7)."""
+    m = model.model
+    out = np.tile(m.qpos0, (len(q), 1))
+    for name, col in zip(SLIDER_JOINTS, (0, 1, None, 2), strict=True):
+        if col is not None:
+            out[:, m.jnt_qposadr[m.joint(name).id]] = slider[:, col]
+    for k, name in enumerate(model.joints):
+        out[:, m.jnt_qposadr[m.joint(name).id]] = q[:, k]
+    return out
+
+
+def write_playback(path: Path, sc: Scenario, model: ArmPushingModel, plan: Plan,
+                   roll: ArmRollout | None, label: str = "closed loop") -> None:  # fmt: skip
+    """Animated meshcat HTML: the arm's meshes, slider, obstacles; MuJoCo run and plan ghost."""
+    from toolkit.viz.animate import BodyTrajectory, Marker, write_animation_html
+    from toolkit.viz.scene import load_scene
+
+    scene = load_scene(model.model)
+    t = plan.t()
+    trajs = [BodyTrajectory.from_qpos(scene, t, world_qpos(model, plan.x("x"), plan.x("q")),
+                                      name="plan")]  # fmt: skip
+    legend = [("plan", (0.6, 0.6, 0.6))]
+    if roll is not None:
+        k = slice(None, None, 5)
+        qp = world_qpos(model, roll.slider_pose[k], roll.q[k])
+        trajs.insert(0, BodyTrajectory.from_qpos(scene, roll.t[k], qp, name="mujoco"))
+        legend = [(f"MuJoCo, {label} (solid)", (0.6, 0.6, 0.6)), ("plan (ghost)", (0.55,) * 3)]
+    goal = np.array([[*sc.absolute_goal()[:2], model.slider_z]])
+    markers = [Marker("goal", goal, color=(0.1, 0.7, 0.2), radius=0.012)]
+    legend.append(("slider goal", (0.1, 0.7, 0.2)))
+    write_animation_html(path, scene, trajs, markers, legend=legend,
+                         title=f"arm pushing: {sc.name}")  # fmt: skip
+
+
+def _series(sc: Scenario, model: ArmPushingModel, plan: Plan, roll: ArmRollout | None) -> dict:
+    """Panels: slider, joints against limits, torques against limits, link clearances.
+
+    Joints and torques show the MuJoCo run when there is one (else the plan), as fractions
+    of their ranges (0 and 1: the limits) and of the torque limits.
+    """
+    t = plan.t()
+    span = model.q_hi - model.q_lo
+    series = {"slider x, y [m]": {"plan": (t, plan.x("x")[:, :2])}}
+    if roll is not None:
+        series["slider x, y [m]"]["mujoco"] = (roll.t, roll.slider_pose[:, :2])
+        series["joint position within limits [-]"] = (roll.t, (roll.q - model.q_lo) / span)
+        series["|torque| / limit [-]"] = (roll.t, np.abs(roll.tau) / model.effort)
+    else:
+        series["joint position within limits [-]"] = (t, (plan.x("q") - model.q_lo) / span)
+        tau = np.abs(planned_torques(plan, sc, model)) / model.effort
+        series["|torque| / limit [-]"] = (t[1:], tau)
+    dist = distances(model, plan.x("q"), plan.x("x"), all_pairs(model, constrained=False))
+    per = {}
+    for p, d in dist.items():
+        per[p.other] = np.minimum(per.get(p.other, np.inf), d)
+    panel = {f"plan: arm to {k}": (t, v) for k, v in per.items()}
+    if roll is not None:
+        panel["mujoco: arm to obstacles, table"] = (roll.t, roll.link_clearance)
+    series["clearance (Coal / MuJoCo) [m]"] = panel
+    return series
+
+
+def write_outputs(out: Path, sc: Scenario, model: ArmPushingModel, plan: Plan, report: dict,
+                  roll: ArmRollout | None, html: bool = True, replans=None,
+                  label: str = "closed loop") -> None:  # fmt: skip
+    """Write plan.npz, report.json, playback.html (unless ``html`` False) and plots.png."""
+    from toolkit.viz.plots import plot_time_series
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    plan.meta.update(task="arm_pushing", scenario=sc.name)
+    plan.save(out / "plan.npz")
+    write_json(out / "report.json", report)
+    if plan.w is None or "q" not in plan.kinds:
+        return
+    if html:
+        write_playback(out / "playback.html", sc, model, plan, roll, label)
+    kw = {}
+    if replans:
+        kw = {"replan_times": [r.t for r in replans],
+              "replan_values": [r.solve_time_s for r in replans],
+              "replan_fallbacks": [r.fallback for r in replans]}  # fmt: skip
+    joints = [f"j{k + 1}" for k in range(7)]
+    kw["labels"] = {"joint position within limits [-]": joints, "|torque| / limit [-]": joints}
+    plot_time_series(out / "plots.png", _series(sc, model, plan, roll), plan.t(),
+                     title=f"arm pushing: {sc.name} (MuJoCo: {label})", panel_height=2.2,
+                     **kw)  # fmt: skip
+
+
+def mj_version() -> str:
+    """MuJoCo's version (for the report)."""
+    return mujoco.__version__
