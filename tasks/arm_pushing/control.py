@@ -4,13 +4,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import casadi as ca
 import numpy as np
 
 from tasks.arm_pushing.clearance import all_pairs, distances
 from tasks.arm_pushing.ik import ToolIK
 from tasks.arm_pushing.model import ArmPushingModel
-from tasks.arm_pushing.problem import contact_force, push_task
+from tasks.arm_pushing.path import joint_path
+from tasks.arm_pushing.problem import push_task
 from tasks.arm_pushing.scenarios import Scenario
 from tasks.arm_pushing.sim import ArmCommand
 from tasks.pushing.closed_loop import ClosedLoopOptions, PushMPC
@@ -21,21 +21,12 @@ SPEED_SHARE = 0.25
 """Share of the joint speed limits the closed loop's joint references may use [-]."""
 
 
-def planned_forces(plan: Plan, sc: Scenario, model: ArmPushingModel) -> np.ndarray:
-    """Physical tip force on the slider per interval, world x, y (K, 2) [N]."""
-    x, fn, ft = plan.x("x")[1:], plan.u("fn")[:, 0], plan.u("ft")[:, 0]
-    out = [np.array(contact_force(model, ca.DM(xk[:3]), xk[3], a, b, sc.faces[0])).ravel()
-           for xk, a, b in zip(x, fn, ft, strict=True)]  # fmt: skip
-    return np.array(out, dtype=float)
-
-
 class OpenLoop:
     """The joint plan as references: q, v at the nodes (linear), a and f per interval."""
 
     def __init__(self, plan: Plan, sc: Scenario, model: ArmPushingModel) -> None:
-        self.t = plan.t()
-        self.q, self.v, self.a = plan.x("q"), plan.x("v"), plan.u("a")
-        self.f = planned_forces(plan, sc, model)
+        path = joint_path(plan, sc, model)
+        self.t, self.q, self.v, self.a, self.f = path.t, path.q, path.v, path.a, path.f
 
     def reference(self, t: float) -> ArmCommand:
         """The planned joint reference at time t [s] (the last node held after the end)."""
@@ -79,7 +70,7 @@ class ArmMPC:
         self.mpc = PushMPC(self.push, model.params, nominal, self.opt)
         self.nominal = OpenLoop(nominal, sc, model)
         self.ik = ToolIK(model)
-        self.q_ref = nominal.x("q")[0].copy()
+        self.q_ref = self.nominal.q[0].copy()
         self.check = ArmCheck()
         self._seen = None
         self._pairs = all_pairs(model)

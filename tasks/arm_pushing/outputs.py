@@ -9,7 +9,7 @@ import numpy as np
 
 from tasks.arm_pushing.clearance import all_pairs, distances
 from tasks.arm_pushing.model import ArmPushingModel
-from tasks.arm_pushing.problem import planned_torques
+from tasks.arm_pushing.path import joint_path
 from tasks.arm_pushing.scenarios import Scenario
 from tasks.arm_pushing.sim import ArmRollout
 from tasks.pushing.model import SLIDER_JOINTS
@@ -69,8 +69,8 @@ def write_playback(path: Path, sc: Scenario, model: ArmPushingModel, plan: Plan,
     from toolkit.viz.scene import load_scene
 
     scene = load_scene(model.model)
-    t = plan.t()
-    trajs = [BodyTrajectory.from_qpos(scene, t, world_qpos(model, plan.x("x"), plan.x("q")),
+    path = joint_path(plan, sc, model)
+    trajs = [BodyTrajectory.from_qpos(scene, path.t, world_qpos(model, path.x, path.q),
                                       name="plan")]  # fmt: skip
     legend = [("plan", (0.6, 0.6, 0.6))]
     if roll is not None:
@@ -91,18 +91,19 @@ def _series(sc: Scenario, model: ArmPushingModel, plan: Plan, roll: ArmRollout |
     Joints and torques show the MuJoCo run when there is one (else the plan), as fractions
     of their ranges (0 and 1: the limits) and of the torque limits.
     """
-    t = plan.t()
+    path = joint_path(plan, sc, model)
+    t = path.t
     span = model.q_hi - model.q_lo
-    series = {"slider x, y [m]": {"plan": (t, plan.x("x")[:, :2])}}
+    series = {"slider x, y [m]": {"plan": (t, path.x[:, :2])}}
     if roll is not None:
         series["slider x, y [m]"]["mujoco"] = (roll.t, roll.slider_pose[:, :2])
         series["joint position within limits [-]"] = (roll.t, (roll.q - model.q_lo) / span)
         series["|torque| / limit [-]"] = (roll.t, np.abs(roll.tau) / model.effort)
     else:
-        series["joint position within limits [-]"] = (t, (plan.x("q") - model.q_lo) / span)
-        tau = np.abs(planned_torques(plan, sc, model)) / model.effort
+        series["joint position within limits [-]"] = (t, (path.q - model.q_lo) / span)
+        tau = np.abs(path.torques(model)) / model.effort
         series["|torque| / limit [-]"] = (t[1:], tau)
-    dist = distances(model, plan.x("q"), plan.x("x"), all_pairs(model, constrained=False))
+    dist = distances(model, path.q, path.x, all_pairs(model, constrained=False))
     per = {}
     for p, d in dist.items():
         per[p.other] = np.minimum(per.get(p.other, np.inf), d)
@@ -124,7 +125,7 @@ def write_outputs(out: Path, sc: Scenario, model: ArmPushingModel, plan: Plan, r
     plan.meta.update(task="arm_pushing", scenario=sc.name)
     plan.save(out / "plan.npz")
     write_json(out / "report.json", report)
-    if plan.w is None or "q" not in plan.kinds:
+    if plan.w is None:
         return
     if html:
         write_playback(out / "playback.html", sc, model, plan, roll, label)
@@ -135,7 +136,8 @@ def write_outputs(out: Path, sc: Scenario, model: ArmPushingModel, plan: Plan, r
               "replan_fallbacks": [r.fallback for r in replans]}  # fmt: skip
     joints = [f"j{k + 1}" for k in range(7)]
     kw["labels"] = {"joint position within limits [-]": joints, "|torque| / limit [-]": joints}
-    plot_time_series(out / "plots.png", _series(sc, model, plan, roll), plan.t(),
+    t = joint_path(plan, sc, model).t
+    plot_time_series(out / "plots.png", _series(sc, model, plan, roll), t,
                      title=f"arm pushing: {sc.name} (MuJoCo: {label})", panel_height=2.2,
                      **kw)  # fmt: skip
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import casadi as ca
 import numpy as np
@@ -34,12 +34,21 @@ swing of the elbow between two nodes would cut obstacle corners there."""
 
 
 def push_task(sc: Scenario, **changes) -> PushScenario:
-    """The point pusher's scenario of an arm push (absolute poses, planar obstacle squares)."""
+    """The point pusher's scenario of an arm push (absolute poses, planar obstacle squares).
+
+    A mode sequence (``sc.sequence``) takes its faces, free durations, turn bounds and
+    objective from the point pusher's scenario of that name.
+    """
     obs = tuple(square(x, y, h, f"obstacle_{i}")
                 for i, (x, y, h, _) in enumerate(sc.absolute_obstacles()))  # fmt: skip
-    fields = dict(goal=sc.absolute_goal(), start=sc.start, obstacles=obs, faces=sc.faces, N=sc.N,
-                  duration=sc.duration, v_max=sc.v_max, margin=sc.slider_margin)  # fmt: skip
+    fields = dict(goal=sc.absolute_goal(), start=sc.start, obstacles=obs, v_max=sc.v_max,
+                  margin=sc.slider_margin)  # fmt: skip
     fields.update(changes)
+    if sc.sequence is not None:
+        from tasks.pushing.scenarios import scenario as push_scenario
+
+        return replace(push_scenario(sc.sequence, **fields), name=sc.name)
+    fields.update(faces=sc.faces, N=sc.N, duration=sc.duration)
     return PushScenario(sc.name, **fields)
 
 

@@ -35,6 +35,8 @@ class Scenario:
         v_max: tool tip speed bound [m/s].
         screen_distance: arm-object pairs that come within this distance [m] of each other
             on the guess (or on a plan found without them) get clearance rows.
+        sequence: a mode sequence: the point pusher's scenario whose faces, free durations
+            and turn bounds it takes (planned at the slider level, the arm through IK).
         meta: notes carried along (not used by the planner).
     """
 
@@ -50,6 +52,7 @@ class Scenario:
     link_clearance: bool = True
     v_max: float = 0.08
     screen_distance: float = 0.08
+    sequence: str | None = None
     meta: dict = field(default_factory=dict, compare=False)
 
     def absolute_goal(self) -> tuple[float, float, float]:
@@ -69,6 +72,9 @@ SCENARIOS = {
         goal=(0.5, 0.5, 0.0),
         obstacles=((0.5, 0.62, 0.05, 0.1), (0.5, 0.38, 0.05, 0.1)),
     ),
+    "mode_sequence": Scenario(
+        "mode_sequence", goal=(0.0, 0.0, -np.pi), faces=("left", "top"), sequence="mode_sequence"
+    ),
     "link_obstacle": Scenario(
         "link_obstacle",
         goal=(0.35, 0.15, 0.0),
@@ -81,7 +87,9 @@ SCENARIOS = {
 squares at (0.5, 0.62) and (0.5, 0.38) relative to the start). free: a push without
 obstacles. link_obstacle: the free push with a 0.42 m tall post (6 cm square) under the
 forearm's path, 10 cm from the slider's path: planned without the arm's clearances the
-forearm (link5) enters it by 19 mm, with them the elbow swings round it."""
+forearm (link5) enters it by 19 mm, with them the elbow swings round it. mode_sequence: the
+point pusher's mode sequence (left face, then top face, the slider turned by 180 degrees in
+place) with the tool carried round the corner between the faces."""
 
 
 def scenario(name: str, **overrides) -> Scenario:

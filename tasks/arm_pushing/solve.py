@@ -89,6 +89,10 @@ def plan(scenario: Scenario, model: ArmPushingModel, pairs: list | None = None) 
         model: its model.
         pairs: clearance pairs (None: every arm geom against every object and the slider).
     """
+    if scenario.sequence is not None:
+        from tasks.arm_pushing.sequence import plan_sequence
+
+        return plan_sequence(scenario, model)
     t0 = time.perf_counter()
     torque_rows = False
     task, pairs = build_parts(scenario, model, pairs, torque_rows=torque_rows)

@@ -10,6 +10,7 @@ import numpy as np
 from tasks.arm_pushing.clearance import audit as clearance_audit
 from tasks.arm_pushing.control import ArmMPC, OpenLoop
 from tasks.arm_pushing.model import ArmPushingModel
+from tasks.arm_pushing.path import joint_path
 from tasks.arm_pushing.problem import push_task
 from tasks.arm_pushing.scenarios import Scenario
 from tasks.arm_pushing.sim import ArmRollout, ArmSim
@@ -36,7 +37,8 @@ def audit(plan: Plan, sc: Scenario, model: ArmPushingModel) -> dict:
         if val is not None and not float(val) <= RESIDUAL_TOL:
             out.update(passed=False, status="residual_above_tolerance",
                        reason=f"{key} {float(val):.1e} above {RESIDUAL_TOL:g}")  # fmt: skip
-    clr = clearance_audit(model, plan.t(), plan.x("q"), plan.x("x"))
+    path = joint_path(plan, sc, model)
+    clr = clearance_audit(model, path.t, path.q, path.x)
     out["clearance"] = clr
     slider = _slider_clearance(plan, sc, model)
     out["slider_clearance_m"] = slider
@@ -84,7 +86,7 @@ def run_open_loop(plan: Plan, sc: Scenario, model: ArmPushingModel):
     """The joint plan executed open loop: computed torque on the planned q, v, a, f."""
     ref = pusher_reference(plan, push_task(sc), model.params)
     sim = ArmSim(model)
-    sim.reset(sc.start, plan.x("q")[0])
+    sim.reset(sc.start, joint_path(plan, sc, model).q[0])
     roll = sim.rollout(OpenLoop(plan, sc, model), ref.duration + SETTLE_S)
     rep = replay_report(ref, roll)
     rep.update(arm_report(roll, model))
@@ -98,7 +100,7 @@ def run_closed_loop(plan: Plan, sc: Scenario, model: ArmPushingModel,
     ref = pusher_reference(plan, push_task(sc), model.params)
     ctrl = ArmMPC(sc, model, plan, opt)
     sim = ArmSim(model)
-    sim.reset(sc.start, plan.x("q")[0])
+    sim.reset(sc.start, joint_path(plan, sc, model).q[0])
     roll = sim.rollout(ctrl, ref.duration + opt.settle_s, control_period=opt.control_period)
     rep = replay_report(ref, roll)
     rep.update(arm_report(roll, model))

@@ -20,6 +20,7 @@ from tasks.arm_pushing.clearance import (
 )
 from tasks.arm_pushing.model import TIP_SITE
 from tasks.arm_pushing.validate import audit, run_closed_loop, run_open_loop
+from tasks.pushing.closed_loop import ClosedLoopOptions
 from toolkit.errors import InfeasibleError
 from toolkit.problem import Problem
 
@@ -121,8 +122,6 @@ def test_a_short_push_plans_in_joint_space_and_runs_in_mujoco_open_and_closed_lo
     _, ol = run_open_loop(plan, sc, m)
     assert ol["arm_collisions"] == 0 and ol["max_joint_limit_violation_rad"] == 0.0
     assert ol["max_torque_ratio"] < 1.0
-    from tasks.pushing.closed_loop import ClosedLoopOptions
-
     _, cl, _ = run_closed_loop(plan, sc, m, ClosedLoopOptions(time_budget_s=None))
     assert cl["final_position_error_m"] < 0.01 and cl["final_heading_error_rad"] < np.radians(3)
     assert cl["arm_collisions"] == 0 and cl["max_torque_ratio"] < 1.0
@@ -132,8 +131,6 @@ def test_a_short_push_plans_in_joint_space_and_runs_in_mujoco_open_and_closed_lo
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["free", "corridor"])
 def test_the_free_push_and_the_corridor_end_within_1_cm_and_3_degrees_in_closed_loop(name):
-    from tasks.pushing.closed_loop import ClosedLoopOptions
-
     sc = ap.SCENARIOS[name]
     m = ap.load_model(sc)
     plan = ap.plan(sc, m)
@@ -142,6 +139,18 @@ def test_the_free_push_and_the_corridor_end_within_1_cm_and_3_degrees_in_closed_
     assert cl["final_position_error_m"] < 0.01 and cl["final_heading_error_rad"] < np.radians(3)
     assert cl["arm_collisions"] == 0 and cl["max_joint_limit_violation_rad"] == 0.0
     assert cl["max_torque_ratio"] <= 1.0 and cl["max_penetration_m"] < 1e-3
+
+
+@pytest.mark.slow
+def test_the_mode_sequence_carries_the_tool_round_the_corner_and_ends_on_target():
+    sc = ap.SCENARIOS["mode_sequence"]
+    m = ap.load_model(sc)
+    plan = ap.plan(sc, m)
+    assert plan.success and plan.stats["relocation_clearance_m"] > -1e-3
+    assert audit(plan, sc, m)["passed"]
+    _, cl, _ = run_closed_loop(plan, sc, m, ClosedLoopOptions(time_budget_s=None))
+    assert cl["final_position_error_m"] < 0.01 and cl["final_heading_error_rad"] < np.radians(3)
+    assert cl["arm_collisions"] == 0 and cl["max_torque_ratio"] <= 1.0
 
 
 @pytest.mark.slow
