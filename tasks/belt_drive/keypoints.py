@@ -11,8 +11,9 @@ from toolkit.errors import ProblemError
 from toolkit.plan import Plan
 
 #: Hand a holds vertex GRASP_OFFSET, hand b vertex n - GRASP_OFFSET (the smallest of these
-#: whose grasped strand reaches round pulley 2, :func:`grasp_offset`).
-GRASP_OFFSETS = (5, 10, 15)
+#: whose grasped strand reaches round pulley 2, :func:`grasp_offset`): the shorter the grasped
+#: strand, the more belt the long side has to reach round pulley 1 while it is carried.
+GRASP_OFFSETS = tuple(range(5, 16))
 GRASP_OFFSET = GRASP_OFFSETS[0]
 #: Lateral clearance of a hand to pulley 2's flange at the release [m] (hand margin included).
 RELEASE_REACH = 0.011
@@ -70,22 +71,24 @@ class KeypointBelt:
 
 
 def keypoint_vertices(n: int, k: int = GRASP_OFFSET, step: int = KEYPOINT_STEP) -> list[int]:
-    """Keypoint vertices in loop order: k, k + step, ..., n - k, then vertex 0 (mid-strand).
+    """Keypoint vertices in loop order: k, about every ``step`` vertices to n - k, then vertex 0.
 
     Hand a holds vertex k, hand b vertex n - k; the strand between them (through vertex 0) is
-    the one that goes round pulley 2, so it gets its own keypoint at vertex 0.
+    the one that goes round pulley 2, so it gets its own keypoint at vertex 0. The long side
+    is cut into round((n - 2k) / step) segments as equal as whole vertices allow.
 
     Args:
         n: Number of belt vertices.
         k: Grasped vertex of hand a.
-        step: Vertices between keypoints on the long side.
+        step: Vertices between keypoints on the long side (about).
 
     Raises:
-        ProblemError: the spacing does not fit the belt.
+        ProblemError: the grasp does not fit the belt.
     """
-    if not 0 < k < n // 4 or (n - 2 * k) % step:
+    if not 0 < k < n // 4 or step < 1:
         raise ProblemError(f"grasp vertex {k} and step {step} do not fit {n} belt vertices")
-    return list(range(k, n - k + 1, step)) + [0]
+    m = max(2, round((n - 2 * k) / step))
+    return [k + round(i * (n - 2 * k) / m) for i in range(m + 1)] + [0]
 
 
 def release_spread(model: BeltModel) -> float:
@@ -100,11 +103,11 @@ def grasp_offset(model: BeltModel, step: int = KEYPOINT_STEP) -> int:
     At the release the hands stand beside pulley 2's axis, clear of its flange, and the strand's
     middle lies against its far side: the two chords need 2 sqrt(w^2 + (r2 + r_v)^2) with
     w = :func:`release_spread`; the smallest of GRASP_OFFSETS whose strand is that long and
-    that fits the belt's keypoint grid.
+    that fits the belt.
     """
     p2, n = model.pulleys[1], model.n_vertices
     need = 2.0 * float(np.hypot(release_spread(model), p2.radius + model.vertex_radius))
-    fits = [k for k in GRASP_OFFSETS if 0 < k < n // 4 and (n - 2 * k) % step == 0]
+    fits = [k for k in GRASP_OFFSETS if 0 < k < n // 4]
     if not fits:
         raise ProblemError(f"no grasp offset of {GRASP_OFFSETS} fits {n} belt vertices")
     for k in fits:

@@ -8,7 +8,8 @@ import casadi as ca
 import numpy as np
 
 from tasks.belt_drive.checks import check_model, check_reach, phase_durations
-from tasks.belt_drive.geometry import belt_pulley_gap, flange_gap, rounded_cylinder_gap
+from tasks.belt_drive.constraints import chords, hands, release, strand
+from tasks.belt_drive.geometry import belt_pulley_gap
 from tasks.belt_drive.guess import geometric_guess, scripted_guess
 from tasks.belt_drive.keypoints import KEYPOINT_STEP, KeypointBelt, keypoint_belt
 from tasks.belt_drive.model import BeltModel
@@ -16,22 +17,16 @@ from tasks.belt_drive.path_guess import Frame
 from tasks.belt_drive.scenarios import Scenario
 from tasks.belt_drive.tuning import (
     A_MAX,
-    CHORD_POINTS,
+    DELTA_MIN,
     DT,
     DURATION_RANGE,
     F_CONTACT_MAX,
     F_MAX,
     GAP_SCALE,
-    HAND_EXPONENT,
-    HAND_MARGIN,
     HAND_Z_MAX,
-    PULL_BACK,
-    RELEASE_SPREAD,
-    RELEASE_Z,
     STRAND_MARGIN,
     TOL,
     V_KEY,
-    V_MAX,
     W_KEY_SPEED,
     W_TENSION,
 )
@@ -44,9 +39,9 @@ from toolkit.task import TaskProblem
 
 
 def solve_options(max_iter: int = 400) -> SolveOptions:
-    """The options the belt plan is solved with (δ 1e-2 → 1e-8, dual warm starts)."""
+    """The options the belt plan is solved with (δ 1e-2 → DELTA_MIN, dual warm starts)."""
     return SolveOptions(
-        homotopy=Homotopy(delta0=1e-2, factor=0.1, delta_min=1e-8, tol=TOL),
+        homotopy=Homotopy(delta0=1e-2, factor=0.1, delta_min=DELTA_MIN, tol=TOL),
         # pinned: the plans were validated with Ipopt's monotone barrier update; "adaptive"
         # solved the nominal and far layouts faster but stalled on the near one
         ipopt={"max_iter": max_iter, "print_level": 0, "mu_strategy": "monotone"},
@@ -187,39 +182,6 @@ def _balance(
     return on
 
 
-def _hands(ph, model: BeltModel, var: _Vars) -> None:
-    """Hands: clear of both pulleys by HAND_MARGIN, above the table, speed-limited."""
-    infl = model.hand_radius + HAND_MARGIN
-    for pulley in model.pulleys:
-        for h in (var.hand_a, var.hand_b):
-            # exponent 12 contains the pulley inflated by R + margin, rim included
-            a, c = pulley.flange_radius + infl, pulley.flange_top + infl
-            gh = rounded_cylinder_gap(h, pulley.center, a, c, model.table_z, n=HAND_EXPONENT)
-            ph.constraint(gh, 0.0, np.inf)
-    z = ca.vertcat(var.hand_a[2], var.hand_b[2]) - model.table_z
-    ph.constraint(z, model.vertex_radius, HAND_Z_MAX)
-    ph.constraint(ca.vertcat(ca.sumsqr(var.vel_a), ca.sumsqr(var.vel_b)), 0.0, V_MAX**2)
-
-
-def _strand(ph, name: str, model: BeltModel, var: _Vars) -> None:
-    """The grasped strand: chords out of pulley 2's core, its middle over (or by) the flange."""
-    pulley2 = model.pulleys[1]
-    pm = var.pos(var.belt.middle)
-    for end in (var.hand_a, var.hand_b):
-        for f in CHORD_POINTS:
-            pt = (1 - f) * end + f * pm
-            ph.constraint(belt_pulley_gap(pt, model, pulley2), 0.0, np.inf)
-    if name == "over":
-        rv = model.vertex_radius
-        a, c = pulley2.flange_radius + rv, pulley2.flange_top + rv
-        gap = rounded_cylinder_gap(pm, pulley2.center, a, c, model.table_z)
-        ph.constraint(gap, STRAND_MARGIN, np.inf)
-    else:  # lowered beyond the flange: the strand's middle keeps out of it
-        ph.constraint(flange_gap(pm, model, pulley2), 0.0, np.inf)
-    fr = Frame(model)
-    ph.constraint(ca.dot(pm[:2] - fr.origin, fr.eu) - var.mid_x_min, 0.0, np.inf)
-
-
 def _phase(
     prob: Problem, name: str, T: float, free: bool, dt: float, model: BeltModel, var: _Vars
 ) -> None:
@@ -238,6 +200,8 @@ def _phase(
         keys = sorted(belt.free + [0, belt.hand_b])
         on = _balance(ph, name, model, var, forces, keys, slide=var.slide)
         eu = Frame(model).eu
+        # no chord rows here: a taut keypoint polygon bends only at keypoints on a pulley, so
+        # its chords must cut the arcs (each keypoint on a pulley turns the belt by its share)
         # the belt pushes pulley 2 back against the tensioner's force (along the slide)
         push = sum(ca.dot(f[1][:2], eu) for f in on) * belt.force_unit
         # at the end (signal ``tension`` > 0 only there) it equals the tensioner's force
@@ -248,9 +212,10 @@ def _phase(
         ph.constraint(z, model.vertex_radius, HAND_Z_MAX)
     else:
         _balance(ph, name, model, var, forces, belt.free)
-        _hands(ph, model, var)
-        _strand(ph, name, model, var)
-        _release(ph, model, var)
+        hands(ph, model, var)
+        strand(ph, name, model, var)
+        release(ph, model, var)
+        chords(ph, model, var)
         ph.constraint(var.slide, 0.0, 0.0)
     ph.ode("p", var.v)
     ph.ode("hand_a", var.vel_a)
@@ -265,33 +230,6 @@ def _phase(
         + W_TENSION * W**2 * ca.sumsqr(f_el)
         + ca.sumsqr(var.v_slide)
     )
-
-
-def _release(ph, model: BeltModel, var: _Vars) -> None:
-    """Subtask 2's goal at the release (signal ``release`` = 1 at the last node of "wrap").
-
-    The hands at rest on either side of pulley 2, low, not beyond its axis; the strand's middle
-    beyond the axis, low. Written ``expr <= bound + BIG (1 - release)`` so the constraints hold
-    only at the release and their Jacobian rows never vanish.
-    """
-    pulley2, z0 = model.pulleys[1], model.table_z
-    fr, c2 = Frame(model), pulley2.center
-    ha, hb, pm = var.hand_a, var.hand_b, var.pos(var.belt.middle)
-    off = 1.0 - var.release
-
-    def u(p):  # along the line of centres from pulley 2's axis
-        return ca.dot(p[:2] - c2, fr.eu)
-
-    def w(p):  # across it
-        return ca.dot(p[:2] - c2, fr.ew)
-
-    vel = ca.vertcat(var.vel_a, var.vel_b)
-    ph.constraint(ca.vertcat(vel - V_MAX * off, vel + V_MAX * off), [-np.inf] * 6 + [0] * 6,
-                  [0] * 6 + [np.inf] * 6)  # fmt: skip
-    upper = ca.vertcat(ha[2] - z0, hb[2] - z0, u(ha), u(hb), pm[2] - z0, -u(pm))
-    bound = [RELEASE_Z, RELEASE_Z, PULL_BACK, PULL_BACK, pulley2.core_top, -pulley2.radius]
-    ph.constraint(upper - ca.DM(bound) - HAND_Z_MAX * off, -np.inf, 0.0)
-    ph.constraint(ca.vertcat(w(ha), -w(hb)) + HAND_Z_MAX * off, RELEASE_SPREAD, np.inf)
 
 
 def _goal(prob: Problem, var: _Vars) -> None:
@@ -352,7 +290,9 @@ def build(
     Directions are taken along and across the line of centres, so pulley 2 may stand anywhere.
     The durations are free within DURATION_RANGE of :func:`phase_durations` (the geometric
     hand path at V_GUESS); the initial guess comes from the layout alone by default.
-    The hands keep HAND_MARGIN from both pulleys.
+    The hands keep HAND_MARGIN from both pulleys. The long side's segments keep their
+    midpoints out of both pulleys (:func:`tasks.belt_drive.constraints.chords`): a segment
+    through a pulley would let the keypoint belt reach farther than the real one.
 
     Args:
         scenario: The scenario.

@@ -71,9 +71,13 @@ class Scenario:
 
     @property
     def ring_center(self) -> np.ndarray:
-        """Centre of the initial ring: its +x vertex lies just outside pulley 1's flange [m]."""
+        """Centre of the initial ring [m]: behind pulley 1 on the line of centres.
+
+        Vertex 0 (the ring's first vertex, along :attr:`slide_axis`) lies just outside pulley
+        1's flange, towards pulley 2: the belt is laid round pulley 1 the way the drive runs.
+        """
         gap = self.flange_extra + 0.004
-        return np.array([-(self.ring_radius - self.r1 - self.vertex_radius - gap), 0.0])
+        return 0.0 - (self.ring_radius - self.r1 - self.vertex_radius - gap) * self.slide_axis
 
     @property
     def belt_length(self) -> float:

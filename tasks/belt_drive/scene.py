@@ -15,6 +15,8 @@ from toolkit.fileio import atomic_write_text
 TABLE_Z = 0.0
 #: Impedance of the edge-length equality: near-hard (the default 0.9-0.95 stretches 10%+).
 EDGE_SOLIMP = "0.99 0.999 0.0001"
+#: Colour attribute of the belt.
+BELT_RGBA = 'rgba="0.1 0.1 0.1 1"'
 #: Mocap hand bodies of the scene, in mocap order (hand h holds ``grasp_vertices[h]``).
 HANDS = ("hand", "hand2")
 
@@ -83,7 +85,11 @@ def _hands_and_belt(lay: Scenario) -> str:
     """The two mocap hands (hand at belt vertex 0, hand2 above it) and the flexcomp belt."""
     cx, cy = lay.ring_center
     rv = lay.vertex_radius
-    hand0 = np.array([cx + lay.ring_radius, cy, TABLE_Z + rv])
+    ax, ay = lay.slide_axis
+    hand0 = np.array([cx + lay.ring_radius * ax, cy + lay.ring_radius * ay, TABLE_Z + rv])
+    # the ring turned so that vertex 0 points along the line of centres (towards pulley 2)
+    turn = float(np.arctan2(ay, ax))
+    euler = f' euler="0 0 {turn:.9f}"' if turn else ""  # the nominal scene file has none
     return f"""  <body name="hand" mocap="true" pos="{hand0[0]:.6f} {hand0[1]:.6f} {hand0[2]:.6f}">
     <geom name="hand" type="sphere" size="0.008" contype="0" conaffinity="0"
           rgba="0.1 0.4 0.9 0.6"/>
@@ -94,7 +100,7 @@ def _hands_and_belt(lay: Scenario) -> str:
   </body>
   <flexcomp name="belt" type="circle" count="{lay.n_vertices + 1} 1 1"
             spacing="{lay.spacing} {lay.spacing} {lay.spacing}" radius="{rv}" dim="1" dof="full"
-            mass="{lay.belt_mass}" pos="{cx:.6f} {cy:.6f} {TABLE_Z + rv:.6f}" rgba="0.1 0.1 0.1 1">
+            mass="{lay.belt_mass}" pos="{cx:.6f} {cy:.6f} {TABLE_Z + rv:.6f}"{euler} {BELT_RGBA}>
     <edge equality="true" solref="{lay.edge_solref} 1" solimp="{EDGE_SOLIMP}"/>
     <contact condim="3" friction="{lay.belt_friction} 0.005 0.0001" contype="3"
              conaffinity="3" selfcollide="none" solref="0.004 1"/>
