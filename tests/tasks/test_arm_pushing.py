@@ -166,3 +166,16 @@ def test_without_link_clearances_the_forearm_hits_the_post_and_with_them_it_does
     assert safe.success and audit(safe, sc, m)["passed"]
     _, ol = run_open_loop(safe, sc, m)
     assert ol["arm_collisions"] == 0 and ol["min_link_clearance_m"] > 0
+
+
+def test_the_runner_refuses_an_unreachable_goal_and_a_bad_obstacle_with_one_line_exit_2(
+    tmp_path, capsys
+):
+    from tasks.arm_pushing.cli import main
+
+    assert main(["--goal", "0.6", "0.5", "0", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: goal") and "base axis" in err[0]
+    assert main(["--obstacle", "0.1", "0.1", "-1", "--out", str(tmp_path)]) == 2
+    assert "HALF_SIZE > 0" in capsys.readouterr().err
+    assert not any(tmp_path.iterdir())  # nothing written for a refused request
