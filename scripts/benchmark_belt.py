@@ -6,7 +6,7 @@ a solved plan (complementarity residual <= 1e-6) whose replay routes the belt (b
 wrap >= 120 deg each, ratio within 10 % of r1 / r2). Several minutes per layout on 2 cores.
 
 Usage:
-    python scripts/benchmark_belt.py [--layouts 10] [--seed 0]
+    python scripts/benchmark_belt.py [--layouts 10] [--seed 0] [--out FILE]
 """
 
 from __future__ import annotations
@@ -14,12 +14,15 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
+from pathlib import Path
 
 import numpy as np
 
 import tasks.belt_drive as belt_drive
 from tasks.belt_drive.scenarios import layout
 from toolkit.errors import ToolkitError
+from toolkit.fileio import write_json
 
 #: Layouts of the default run (``scripts/benchmark.py`` runs :func:`run` with it).
 LAYOUTS = 2
@@ -66,15 +69,24 @@ def one(scen) -> dict:
     return row
 
 
-def run(n: int = LAYOUTS, seed: int = 0) -> dict:
+def run(n: int = LAYOUTS, seed: int = 0, progress: bool = False) -> dict:
     """Plan and replay ``n`` seeded random layouts; success count and solve times."""
-    rows = [one(s) for s in random_layouts(n, seed)]
+    rows = []
+    for scen in random_layouts(n, seed):
+        rows.append(one(scen))
+        if progress:
+            r = rows[-1]
+            print(f"{r['layout']}: {r['status']} solve {r.get('solve_time_s') or 0:.1f} s, "
+                  f"wrap {r.get('wrap_angle_deg')}, ratio {r.get('transmission_ratio')} / "
+                  f"{r.get('expected_ratio')}, success {r['success']}", file=sys.stderr,
+                  flush=True)  # fmt: skip
     times = [r["solve_time_s"] for r in rows if r.get("solve_time_s") is not None]
     return {
         "layouts": n,
         "seed": seed,
         "guess": "geometry",
         "successes": sum(bool(r["success"]) for r in rows),
+        "under_2_s": sum((r.get("solve_time_s") or 1e9) < 2.0 for r in rows),
         "target": "9 of 10 routed, solve < 2 s each",
         "median_solve_time_s": float(np.median(times)) if times else None,
         "rows": rows,
@@ -85,5 +97,8 @@ if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--layouts", type=int, default=10)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--out", default="out/belt_drive/benchmark.json", help="report file")
     a = ap.parse_args()
-    print(json.dumps(run(a.layouts, a.seed), indent=2))
+    result = run(a.layouts, a.seed, progress=True)
+    write_json(Path(a.out), result)
+    print(json.dumps({k: v for k, v in result.items() if k != "rows"}, indent=2))

@@ -13,10 +13,11 @@ from tasks.belt_drive.geometry import audit_hands
 from tasks.belt_drive.keypoints import hand_path, keypoint_path
 from tasks.belt_drive.model import BeltModel, load_model
 from tasks.belt_drive.outputs import plan_forces, plot_belt_plan, write_belt_playback
-from tasks.belt_drive.problem import GUESSES
+from tasks.belt_drive.problem import GUESSES, SEAT
 from tasks.belt_drive.problem import plan as make_plan
 from tasks.belt_drive.routing import spread_routing_path
 from tasks.belt_drive.scenarios import NOMINAL, SCENARIOS, Scenario, belt_span, layout
+from tasks.belt_drive.seat import seat_forces
 from tasks.belt_drive.tuning import TOL
 from tasks.belt_drive.validate import keypoint_agreement, plan_belt, replay_path, sim_entry
 from toolkit.errors import InfeasibleError, ProblemError, ToolkitError
@@ -27,6 +28,7 @@ from toolkit.plan import Plan
 SUBTASKS = {
     "over": "subtask 1: hook the belt off pulley 1's side and carry it over pulley 2",
     "wrap": "subtask 2: lower it beyond pulley 2 and pull it round pulley 2's far side",
+    "seat": "after the release: the tensioner pushes pulley 2 out until the belt is seated",
 }
 #: Frame period of the recorded replay for playback [s].
 RECORD_DT = 1 / 30
@@ -56,6 +58,8 @@ def parse(argv: list[str] | None = None) -> argparse.Namespace:
         help="if the plan does not solve, replay the hand-scripted routing (labelled as such)",
     )
     ap.add_argument("--png", action="store_true", help="also render playback.html to PNG")
+    seat = "skip phase 'seat' (the hands let go, the tensioner seats the belt in the plan)"
+    ap.add_argument("--no-seat", dest="seat", action="store_false", help=seat)
     return ap.parse_args(argv)
 
 
@@ -92,22 +96,28 @@ def layout_numbers(scen: Scenario, model: BeltModel) -> dict:
 
 
 def contact_report(plan: Plan, model: BeltModel) -> dict:
-    """Planned pulley contact forces at the end [N] (sum over keypoints, per pulley) and tension."""
-    belt = plan_belt(plan, model)
-    last = plan.phases[-1]
-    fn = plan.y(f"f_n_{last}", last)[-1].reshape(-1, 2) * belt.force_unit
-    fel = plan.y(f"f_el_{last}", last)[-1] * belt.force_unit
-    return {
-        "planned_contact_force_n": fn.sum(axis=0).tolist(),
-        "planned_final_tension_n": fel.tolist(),
-    }
+    """Planned pulley contact forces at the end of the plan [N] against the seated belt's.
+
+    See :func:`tasks.belt_drive.seat.seat_forces`; without phase "seat" the plan ends at the
+    release, the hands holding the belt, and the expected forces are not defined (0).
+    """
+    plan_belt(plan, model)
+    out = seat_forces(plan, model)
+    if SEAT in plan.phases:
+        st = plan.stats.get(SEAT, {})
+        out["seat"] = {
+            "status": plan.status,
+            "what": "hands released, tensioner force ramped to the scenario's, belt seated",
+        } | {k: st.get(k) for k in ("iterations", "solve_time_s", "homotopy_steps",
+                                    "max_complementarity_residual")}  # fmt: skip
+    return out
 
 
 def _plan_report(plan: Plan, model: BeltModel, audit, accepted: bool) -> dict:
     """Status, acceptance, solver figures, the clearance audit and the keypoint model of a plan."""
     st = plan.stats
     return dict(
-        status=plan.status,
+        status=st.get("routing", {}).get("status", plan.status),
         accepted=bool(accepted),
         solve_time_s=st.get("solve_time_s"),
         build_time_s=st.get("build_time_s"),
@@ -133,8 +143,8 @@ def _plan_report(plan: Plan, model: BeltModel, audit, accepted: bool) -> dict:
 def _replay(args, out: Path, model: BeltModel, plan: Plan, accepted: bool, report: dict):
     """Replay the plan (or, if asked, the scripted routing), write the playback; the source."""
     belt = plan_belt(plan, model)
-    keys = keypoint_path(belt, plan)
     times, hands = hand_path(plan)
+    keys = keypoint_path(belt, plan)[: len(times)]  # up to the release
     if accepted:
         source, r_times, r_hands = "plan", times, hands
     elif args.fallback_scripted:
@@ -171,7 +181,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         model = load_model(scen)
         report["layout_numbers"] = layout_numbers(scen, model)
-        plan = make_plan(scen, model, max_iter=args.max_iter, guess=args.guess)
+        plan = make_plan(scen, model, max_iter=args.max_iter, guess=args.guess, seat=args.seat)
     except InfeasibleError as err:
         report.update(status="infeasible", message=str(err), solve_time_s=0.0, sim=None)
         report["wall_time_s"] = time.time() - t0
@@ -182,10 +192,12 @@ def run(args: argparse.Namespace) -> int:
     st = plan.stats
     times, hands = hand_path(plan)
     audit = audit_hands(model, times, hands, factor=10)
+    # the routing is what is accepted and replayed; phase "seat" is reported beside it
+    rst = st.get("routing") or {**st, "status": plan.status}
     accepted = (
-        plan.success
-        and st["max_complementarity_residual"] <= TOL
-        and st["max_dynamics_defect"] <= TOL
+        rst["status"] == "solved"
+        and rst["max_complementarity_residual"] <= TOL
+        and rst["max_dynamics_defect"] <= TOL
         and audit.ok
     )
     report.update(_plan_report(plan, model, audit, accepted))
@@ -203,7 +215,9 @@ def run(args: argparse.Namespace) -> int:
         f"defect {st['max_dynamics_defect']:.1e}, clearance {audit.min_distance * 1e3:.1f} mm, "
         f"{st['solve_time_s']:.1f} s); sim ({source}): success={sim.get('success')} "
         f"wrap={np.round(sim.get('wrap_angle_deg', []), 1).tolist()} "
-        f"ratio={sim.get('transmission_ratio')} ({report['wall_time_s']:.1f} s) -> {out}"
+        f"ratio={sim.get('transmission_ratio')}; seat {report.get('seat', {}).get('status')}, "
+        f"contact {np.round(report['planned_contact_force_n'], 2).tolist()} N "
+        f"({report['wall_time_s']:.1f} s) -> {out}"
     )
     return 0 if accepted and sim.get("success") else 1
 

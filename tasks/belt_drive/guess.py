@@ -184,6 +184,18 @@ def _seat_forces(g: dict, kp: np.ndarray, model: BeltModel, belt: KeypointBelt, 
             fn[:, i, q] = np.where(gn[:, i, q] < 5e-3, mag, 0.0)
     g["f_n_seat"] = fn.reshape(len(kp), -1)
     g["f_el_seat"] = np.repeat((T / W)[:, None], belt.n, axis=1)
+    # segment midpoints: within 5 mm of a pulley they take the mean of their ends' pulls
+    eu = Frame(model).eu
+    mid = 0.5 * (kp + np.roll(kp, -1, axis=1))
+    gc = np.zeros((len(kp), belt.n, 2))
+    for n, m in enumerate(mid):
+        centers = [model.pulleys[0].center, model.pulleys[1].center + slide[n] * eu]
+        for q, pul in enumerate(model.pulleys):
+            gc[n, :, q] = [float(belt_pulley_gap(x, model, pul, center=centers[q])) for x in m]
+    pull = np.linalg.norm(net[..., :2], axis=2)
+    pull = 0.5 * (pull + np.roll(pull, -1, axis=1)) * (T / W)[:, None]
+    g["g_c_seat"] = (GAP_SCALE * np.maximum(gc, 0.0)).reshape(len(kp), -1)
+    g["f_c_seat"] = np.where(gc < 5e-3, pull[..., None], 0.0).reshape(len(kp), -1)
 
 
 def _assemble(

@@ -23,7 +23,10 @@ def plan_forces(belt: KeypointBelt, plan: Plan) -> dict[str, tuple[np.ndarray, n
     t = plan.t_intervals()
     out = {}
     for key, label in (("f_el", "belt tension"), ("f_z", "table"), ("f_n", "pulley")):
-        v = np.vstack([plan.y(f"{key}_{ph}", ph) for ph in plan.phases])
+        parts = [plan.y(f"{key}_{ph}", ph) for ph in plan.phases]
+        width = max(v.shape[1] for v in parts)  # phase "seat" balances the hands' keypoints too
+        v = np.vstack([np.pad(v, ((0, 0), (0, width - v.shape[1])), constant_values=np.nan)
+                       for v in parts])  # fmt: skip
         out[label] = (t, W * v)
     return out
 

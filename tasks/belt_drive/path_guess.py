@@ -226,6 +226,21 @@ def keypoint_guess(
     return out
 
 
+def seat_radii(model: BeltModel, belt: KeypointBelt) -> tuple[float, float]:
+    """Radii [m] of the circles the seated keypoints lie on round pulley 1 and pulley 2.
+
+    A taut keypoint polygon whose chords touch a pulley at their midpoints has its keypoints
+    at hypot(r + r_v, L / 2) from the axis, L the segment's length: a long-side segment on
+    pulley 1, the grasped strand's on pulley 2.
+    """
+    rv, (p1, p2) = model.vertex_radius, model.pulleys
+    seg = belt.segment_length
+    return (
+        math.hypot(p1.radius + rv, 0.5 * float(seg[: belt.hand_b].max())),
+        math.hypot(p2.radius + rv, 0.5 * float(seg[belt.hand_b :].max())),
+    )
+
+
 def seat_extension(model: BeltModel) -> float:
     """Tensioner extension [m] at which the identified belt is taut round both pulleys."""
     travel = model.scenario.tensioner_travel
@@ -241,15 +256,27 @@ def seat_extension(model: BeltModel) -> float:
     return 0.5 * (lo + hi)
 
 
-def seated_keypoints(model: BeltModel, belt: KeypointBelt, extension: float) -> np.ndarray:
+def seated_keypoints(
+    model: BeltModel,
+    belt: KeypointBelt,
+    extension: float,
+    radii: tuple[float, float] | None = None,
+) -> np.ndarray:
     """Keypoints (K, 3) [m] of the seated belt: on the tangent lines and arcs round both pulleys.
 
     Pulley 2 stands ``extension`` beyond its retracted stop; the strand's middle keypoint lies
     at pulley 2's far point and the others follow counter-clockwise at their shares of the belt.
+
+    Args:
+        model: The belt model.
+        belt: The keypoint belt.
+        extension: Tensioner extension [m].
+        radii: Radii of the path round pulley 1 and 2 [m] (default r + r_v).
     """
     fr, (p1, p2) = Frame(model), model.pulleys
     rv = model.vertex_radius
-    ra, rb, D = p1.radius + rv, p2.radius + rv, fr.D + extension
+    ra, rb = radii or (p1.radius + rv, p2.radius + rv)
+    D = fr.D + extension
     th = 0.5 * math.pi + math.asin((ra - rb) / D)
     c2 = np.array([D, 0.0])
 

@@ -134,6 +134,38 @@ def _springs(ph, name: str, var: _Vars) -> tuple[list, ca.SX]:
     return forces, f_el
 
 
+def _chord_contacts(ph, name: str, model: BeltModel, var: _Vars, forces: list, centers) -> list:
+    """Contacts at the segments' midpoints ``0 <= f_c ⊥ gap(mid) >= 0``, half on each end.
+
+    A taut keypoint polygon round a pulley wider than a segment's sagitta touches it with its
+    chords, not only its corners: each midpoint contact pushes the segment out along the
+    pulley's normal there, its two keypoints taking half each (added to ``forces``).
+
+    Returns:
+        Per segment, the contact force on it from each pulley (2 x (3,) SX) [keypoint weights].
+    """
+    belt = var.belt
+    K = belt.n
+    W = belt.force_unit
+    f_c = ph.algebraic(f"f_c_{name}", 2 * K, lb=0.0, ub=F_CONTACT_MAX / W)
+    g_c = ph.algebraic(f"g_c_{name}", 2 * K, lb=0.0)
+    gaps, on = [], []
+    for s in range(K):
+        a, b = var.pos(s), var.pos((s + 1) % K)
+        per = []
+        for q, pulley in enumerate(model.pulleys):
+            g = belt_pulley_gap(0.5 * (a + b), model, pulley, center=centers[q])
+            grad = ca.gradient(g, a)  # half the gap's gradient at the midpoint
+            per.append(f_c[2 * s + q] * grad / ca.sqrt(ca.sumsqr(grad) + 1e-12))
+            forces[s] += 0.5 * per[-1]
+            forces[(s + 1) % K] += 0.5 * per[-1]
+            gaps.append(g)
+        on.append(per)
+    ph.equation(g_c - GAP_SCALE * ca.vertcat(*gaps))
+    ph.complementarity((f"f_c_{name}", "lower"), (f"g_c_{name}", "lower"))
+    return on
+
+
 def _balance(
     ph, name: str, model: BeltModel, var: _Vars, forces: list, keys: list[int], slide=None
 ):
@@ -198,10 +230,10 @@ def _phase(
     belt = var.belt
     if name == SEAT:  # released: the hands' keypoints balance too; pulley 2 on the tensioner
         keys = sorted(belt.free + [0, belt.hand_b])
-        on = _balance(ph, name, model, var, forces, keys, slide=var.slide)
         eu = Frame(model).eu
-        # no chord rows here: a taut keypoint polygon bends only at keypoints on a pulley, so
-        # its chords must cut the arcs (each keypoint on a pulley turns the belt by its share)
+        centers = [model.pulleys[0].center, model.pulleys[1].center + var.slide * eu]
+        on = _chord_contacts(ph, name, model, var, forces, centers)
+        on += _balance(ph, name, model, var, forces, keys, slide=var.slide)
         # the belt pushes pulley 2 back against the tensioner's force (along the slide)
         push = sum(ca.dot(f[1][:2], eu) for f in on) * belt.force_unit
         # at the end (signal ``tension`` > 0 only there) it equals the tensioner's force
@@ -349,7 +381,9 @@ def plan(
         model: ``load_model(scenario)``.
         max_iter: Ipopt iterations per homotopy step.
         guess: How the initial guess is made (``"geometry"`` or ``"mujoco_trace"``).
-        seat: Add phase "seat" (see :func:`build`; experimental: slow and not yet reliable).
+        seat: Then solve phase "seat" from the release (:func:`tasks.belt_drive.seat.
+            solve_seat`: the hands let go, the tensioner seats the belt) and join the two: the
+            plan ends with the belt seated, its pulley contacts carrying the load.
 
     Returns:
         The plan, ``meta`` holding the layout, keypoint model, keypoint and grasp vertices.
@@ -357,9 +391,13 @@ def plan(
     Raises:
         InfeasibleError: The layout is out of the belt's reach (before any solve).
     """
-    task = build(scenario, model, max_iter=max_iter, guess=guess, seat=seat)
+    task = build(scenario, model, max_iter=max_iter, guess=guess)
     belt = keypoint_belt(model)
     result = task.solve()
+    if seat and result.success:
+        from tasks.belt_drive.seat import solve_seat  # it builds on this module
+
+        result = solve_seat(model, result, max_iter=max_iter)
     result.meta.update(
         task="belt_drive",
         guess=guess,
