@@ -4,9 +4,11 @@
   hand-written casadi NLP (implicit Euler, relaxation 2a, δ from 0.1 by ×0.1 to 1e-8, each
   step warm-started from the last, Ipopt at its defaults) against the toolkit's default
   solve of the same task, timed in the same run.
-- ``table``: task × reformulation × δ0 -> status, cost, iterations, time over the MPCC tasks,
-  each built through the task contract and solved with the task's own options except the
-  reformulation and δ0; ``best`` per task.
+- ``table``: task × reformulation × δ schedule (δ0, factor) -> status, cost, iterations, time
+  over the MPCC tasks, each built through the task contract and solved with the task's own
+  options except the reformulation and the schedule; ``best`` per task; the cart-pole
+  parameter estimation (one seeded run through its Estimator) is a row too. The markdown of
+  the table is written to ``out/benchmark_mpcc_table.md``.
 - ``ipopt``: the Ipopt options the toolkit sets itself (``mu_strategy``, ``constr_viol_tol``)
   against Ipopt's defaults, on the same tasks and the smooth cart-pole swing-ups.
 
@@ -16,6 +18,7 @@ Run alone with ``python scripts/benchmark_mpcc.py`` or within ``scripts/benchmar
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -24,13 +27,16 @@ import casadi as ca
 import numpy as np
 
 import tasks
+from tasks.cartpole import estimation as est
 from tasks.cartpole.dynamics import mass_matrix_rhs, wall_terms
-from toolkit.fileio import write_json
+from toolkit.estimation import Estimator
+from toolkit.fileio import atomic_write_text, write_json
 from toolkit.solve import SolveOptions, Solver
 
 ROOT = Path(__file__).resolve().parents[1]
 REFORMULATIONS = ("per_pair", "per_step", "penalty")
-DELTA0 = (1.0, 0.1, 0.01)
+#: (δ0, factor) columns: the previous default, the floor's, δ0 = 0.01 by ×0.1, the default.
+SCHEDULES = ((1.0, 0.1), (0.1, 0.1), (0.01, 0.1), (0.01, 0.01))
 FLOOR_DELTAS = tuple(10.0**-k for k in range(1, 9))  # 0.1 ... 1e-8
 
 
@@ -59,6 +65,15 @@ def mpcc_tasks():
     yield "belt_drive_nominal", belt.build(sc, belt.load_model(sc))
 
 
+def task_names() -> list[str]:
+    """Names of the table's rows (without building their problems)."""
+    names = [
+        f"cartpole_{k}_N{n}" for k in ("soft_walls_lcs", "soft_walls_light") for n in (100, 200)
+    ]
+    names += ["pendulum_soft_walls"] + [f"pushing_{k}" for k in tasks.get("pushing").SCENARIOS]
+    return names + ["reach_two_boxes_polytope", "belt_drive_nominal", "cartpole_estimation"]
+
+
 def solve_once(tp, options: SolveOptions) -> dict:
     """Build and solve a task problem once with options: status, cost, iterations, times."""
     t0 = time.perf_counter()
@@ -81,10 +96,14 @@ def solve_once(tp, options: SolveOptions) -> dict:
     }
 
 
-def variant(tp, reformulation: str | None = None, delta0: float | None = None, **ipopt):
-    """The task's own options with another reformulation, δ0 or Ipopt options."""
-    o = tp.solve_options
+def variant(tp, reformulation=None, delta0=None, factor=None, **ipopt) -> SolveOptions:
+    """The task's own options with another reformulation, δ0, factor or Ipopt options."""
+    return _variant(tp.solve_options, reformulation, delta0, factor, **ipopt)
+
+
+def _variant(o: SolveOptions, reformulation=None, delta0=None, factor=None, **ipopt):
     hom = o.homotopy if delta0 is None else replace(o.homotopy, delta0=delta0)
+    hom = hom if factor is None else replace(hom, factor=factor)
     if hom.delta_min > hom.delta0:
         hom = replace(hom, delta_min=hom.delta0)
     return replace(
@@ -96,32 +115,81 @@ def variant(tp, reformulation: str | None = None, delta0: float | None = None, *
     )
 
 
+def _key(ref: str, d0: float, f: float) -> str:
+    return f"{ref}@{d0:g}x{f:g}"
+
+
+def _own(o: SolveOptions) -> str:
+    return _key(o.reformulation, o.homotopy.delta0, o.homotopy.factor)
+
+
 def _fmt(r: dict) -> str:
     return (
         f"{r['status'][:14]:14s} J={r['cost']:10.5g} it={r['iterations']:5d} t={r['solve_s']:7.3f}s"
     )
 
 
+def _rows(name: str, own: str, solve) -> dict:
+    """Rows of one task: "task" (its own options), every reformulation × schedule, "best"."""
+    rows = {"task": solve(None, None, None)}
+    rows["task"]["options"] = own
+    print(f"  {name:30s} {'task ' + own:24s} {_fmt(rows['task'])}", flush=True)
+    for ref in REFORMULATIONS:
+        for d0, f in SCHEDULES:
+            key = _key(ref, d0, f)
+            rows[key] = solve(ref, d0, f)
+            print(f"  {name:30s} {key:24s} {_fmt(rows[key])}", flush=True)
+    rows["best"] = best_key(rows)
+    print(f"  {name:30s} best: {rows['best']}")
+    return rows
+
+
 def table_rows(names: list[str] | None = None) -> dict:
-    """Rows per task: "task" (its own options), "<reformulation>@<δ0>", and the "best" key."""
+    """Rows per task (see :func:`_rows`), the estimation last."""
     out = {}
     for name, tp in mpcc_tasks():
-        if names is not None and name not in names:
-            continue
-        rows = {"task": solve_once(tp, variant(tp))}
-        rows["task"]["options"] = (
-            f"{tp.solve_options.reformulation}@{tp.solve_options.homotopy.delta0:g}"
-        )
-        print(f"  {name:28s} {'task ' + rows['task']['options']:20s} {_fmt(rows['task'])}")
-        for ref in REFORMULATIONS:
-            for d0 in DELTA0:
-                key = f"{ref}@{d0:g}"
-                rows[key] = solve_once(tp, variant(tp, ref, d0))
-                print(f"  {name:28s} {key:20s} {_fmt(rows[key])}")
-        rows["best"] = best_key(rows)
-        print(f"  {name:28s} best: {rows['best']}")
-        out[name] = rows
+        if names is None or name in names:
+            out[name] = _rows(
+                name,
+                _own(tp.solve_options),
+                lambda r, d, f, tp=tp: solve_once(tp, variant(tp, r, d, f)),
+            )
+    if names is None or "cartpole_estimation" in names:
+        out["cartpole_estimation"] = _rows("cartpole_estimation", _own(est.options()), _estimate)
     return out
+
+
+def _estimation_data(seed: int = 0, sigma: float = 1e-3):
+    spec = est.RunSpec(seed=seed, sigma=sigma)
+    true, rng, data = est.generate(spec)
+    exps = [est.experiment(s, u, spec.dt, sigma, rng, f"e{i}") for i, (s, u) in enumerate(data)]
+    guess = [est.contact_guess(ex, est.known_params(), spec.substeps) for ex in exps]
+    return spec, exps, [{k: v for k, v in g.items() if k != "z"} for g in guess]
+
+
+def _estimate(reformulation, delta0, factor) -> dict:
+    """One estimation (seed 0, σ = 1e-3, model data) with the estimator's options varied."""
+    spec, exps, guess = _estimation_data()
+    options = _variant(est.options(), reformulation, delta0, factor)
+    t0 = time.perf_counter()
+    estimator = Estimator(
+        est.estimation_model(), spec.n_experiments, spec.n_samples, spec.dt, est.OBSERVED,
+        spec.substeps, options,
+    )  # fmt: skip
+    build_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    res = estimator.estimate(exps, guess)
+    st = res.plan.stats
+    return {
+        "status": res.status,
+        "cost": st["objective"],
+        "iterations": st["iterations"],
+        "steps": st["homotopy_steps"],
+        "solve_s": time.perf_counter() - t0,
+        "build_s": build_s,
+        "residual": st["max_complementarity_residual"],
+        "nrmse": float(np.mean(res.nrmse)),
+    }
 
 
 def best_key(rows: dict, rel: float = 1e-3) -> str | None:
@@ -139,19 +207,19 @@ def best_key(rows: dict, rel: float = 1e-3) -> str | None:
 
 
 def markdown(table: dict) -> str:
-    """The table as markdown: a row per task and reformulation, a column per δ0.
+    """The table as markdown: a row per task and reformulation, a column per δ schedule.
 
     Each cell is ``cost / iterations / time [s]`` (``-`` when the plan is not solved); the
     task's own options and the best cell (least time within 0.1% of the least cost) are named
     in the last columns.
     """
-    head = "| task | reformulation | " + " | ".join(f"δ0 = {d:g}" for d in DELTA0)
-    lines = [head + " | task's own | best |", "|" + "---|" * (len(DELTA0) + 4)]
+    head = "| task | reformulation | " + " | ".join(f"δ0 = {d:g}, ×{f:g}" for d, f in SCHEDULES)
+    lines = [head + " | task's own | best |", "|" + "---|" * (len(SCHEDULES) + 4)]
     for name, rows in table.items():
         for i, ref in enumerate(REFORMULATIONS):
             cells = []
-            for d0 in DELTA0:
-                r = rows[f"{ref}@{d0:g}"]
+            for d0, f in SCHEDULES:
+                r = rows[_key(ref, d0, f)]
                 ok = r["status"] == "solved"
                 cells.append(
                     f"{r['cost']:.5g} / {r['iterations']} / {r['solve_s']:.2f}" if ok else "-"
@@ -225,16 +293,24 @@ def floor_solve(N: int = 200) -> dict:
 
 
 def floor_row(N: int = 200, repeats: int = 3) -> dict:
-    """The toolkit's default solve of soft_walls_lcs at N against the hand-written floor."""
+    """The toolkit's default solve of soft_walls_lcs at N against the hand-written floor.
+
+    The two alternate ``repeats`` times (the machine's load shared); each keeps its fastest.
+    """
     tp, _ = _cartpole("soft_walls_lcs", N)
-    fl = min((floor_solve(N) for _ in range(repeats)), key=lambda r: r["solve_s"])
-    tk = min((solve_once(tp, tp.solve_options) for _ in range(repeats)),
-             key=lambda r: r["solve_s"])  # fmt: skip
+    fls, tks = [], []
+    for _ in range(repeats):
+        fls.append(floor_solve(N))
+        tks.append(solve_once(tp, tp.solve_options))
+    fl = min(fls, key=lambda r: r["solve_s"])
+    tk = min(tks, key=lambda r: r["solve_s"])
     row = {
         "N": N,
         "floor": fl,
         "toolkit": tk,
+        "toolkit_options": _own(tp.solve_options),
         "ratio": tk["solve_s"] / fl["solve_s"],
+        "iteration_ratio": tk["iterations"] / fl["iterations"],
         "cost_ratio": tk["cost"] / fl["cost"],
     }
     print(
@@ -282,26 +358,41 @@ def ipopt_rows(names: list[str] | None = None) -> dict:
     return out
 
 
-def run(names: list[str] | None = None, repeats: int = 3) -> dict:
+def run(names: list[str] | None = None, repeats: int = 3, ipopt: bool = True) -> dict:
     """The section: the floor, the defaults table, the Ipopt options (see the module doc)."""
     print(" floor:")
     floor = floor_row(200, repeats)
-    print(" table (task x reformulation@delta0):")
+    print(" table (task x reformulation@delta0xfactor):")
     table = table_rows(names)
-    print(markdown(table))
-    print(" ipopt options:")
-    ipopt = ipopt_rows(names)
-    return {"floor": floor, "table": table, "ipopt": ipopt}
+    md = markdown(table)
+    print(md)
+    out = {"floor": floor, "table": table, "table_markdown": md}
+    if ipopt:
+        print(" ipopt options:")
+        out["ipopt"] = ipopt_rows(names)
+    return out
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--tasks", nargs="*", default=None, help="table rows to run (default all)")
     ap.add_argument("--repeats", type=int, default=3, help="runs of the floor comparison")
+    ap.add_argument("--no-ipopt", action="store_true", help="skip the Ipopt option rows")
     ap.add_argument("--out", default=str(ROOT / "out" / "benchmark_mpcc.json"))
     args = ap.parse_args(argv)
-    out = write_json(args.out, run(args.tasks, args.repeats))
-    print(f"wrote {out}")
+    if args.repeats < 1:
+        print("error: --repeats must be >= 1", file=sys.stderr)
+        return 2
+    unknown = sorted(set(args.tasks or ()) - set(task_names()))
+    if unknown:
+        print(f"error: unknown --tasks {unknown}; choose from {task_names()}", file=sys.stderr)
+        return 2
+    result = run(args.tasks, args.repeats, ipopt=not args.no_ipopt)
+    out = write_json(args.out, result)
+    md = atomic_write_text(
+        Path(args.out).with_name("benchmark_mpcc_table.md"), result["table_markdown"] + "\n"
+    )
+    print(f"wrote {out} and {md}")
     return 0
 
 

@@ -126,6 +126,10 @@ def normalize_reformulation(name: str) -> str:
 class Homotopy:
     """Schedule of the relaxation parameter δ over a sequence of warm-started solves.
 
+    The field defaults (δ0 = 1, ×0.1) are the penalty form's default schedule; a
+    :class:`~toolkit.options.SolveOptions` without a homotopy gives the relaxations (2a, 2b)
+    δ0 = 1e-2, ×0.01 instead (:func:`toolkit.options.default_homotopy`, chosen by measurement).
+
     Attributes:
         delta0: first δ.
         factor: multiplier per step (0 < factor < 1).
