@@ -17,6 +17,7 @@ from tasks.belt_drive.problem import _declare as declare
 from tasks.belt_drive.problem import _goal as goal
 from tasks.belt_drive.problem import _phase as add_phase
 from tasks.belt_drive.problem import _signals as signals
+from toolkit.complementarity import Homotopy
 from toolkit.errors import ProblemError
 from toolkit.plan import Plan
 from toolkit.problem import Problem
@@ -24,8 +25,13 @@ from toolkit.task import TaskProblem
 
 #: Grid step of phase "seat" [s] (the belt only settles: a coarse grid is enough).
 SEAT_DT = 0.1
-#: First δ of phase "seat"'s homotopy.
-SEAT_DELTA0 = 1.0
+#: First and last δ of phase "seat"'s homotopy, and its factor. From δ = 1: at the routing's
+#: 1e-2 Ipopt stalls in a bent, slack polygon (infeasible). Below ~2e-3 it reported local
+#: infeasibility on two of three routings (keypoint and midpoint contacts side by side on a
+#: pulley share its force in any proportion: degenerate pairs); products there were 3-5e-6.
+SEAT_DELTAS, SEAT_FACTOR = (1.0, 2e-3), 0.3
+#: Complementarity residual of an accepted phase "seat" (the routing's is TOL).
+SEAT_TOL = 1e-5
 #: States that phase "seat" continues from the routing's last node.
 CONTINUED = ("p", "hand_a", "hand_b", "vel_a", "vel_b", "slide")
 #: Statistics that add up over the two solves, and those whose worst value counts.
@@ -103,8 +109,9 @@ def build_seat(
     keys = keypoint_path(belt, routing)[-1]
     guess = seat_guess(prob, model, belt, keys)
     opts = solve_options(max_iter)
-    # from δ = 1: at the routing's 1e-2 Ipopt stalls in a bent, slack polygon (infeasible)
-    opts.homotopy.delta0 = SEAT_DELTA0
+    opts.homotopy = Homotopy(
+        delta0=SEAT_DELTAS[0], factor=SEAT_FACTOR, delta_min=SEAT_DELTAS[1], tol=SEAT_TOL
+    )
     return TaskProblem(prob, guess, signals(prob, model), opts), start
 
 

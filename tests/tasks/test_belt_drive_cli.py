@@ -49,6 +49,17 @@ def test_runner_writes_plan_report_playback_and_plots_for_the_planned_nominal_ro
     assert min(sim["wrap_angle_deg"]) >= 120
     assert abs(sim["transmission_ratio"] / sim["expected_ratio"] - 1) <= 0.10
     assert rep["model_vs_sim"]["keypoint_vertices"] == rep["keypoint_vertices"]
+    # how the guess was made, the layout's numbers, the subtasks as phases, the end's contacts
+    assert rep["guess"] == "geometry"
+    nums = rep["layout_numbers"]
+    assert nums["center_distance_m"] == pytest.approx(0.18) and nums["r1_m"] == 0.05
+    lo, hi = nums["belt_span_m"]
+    assert lo <= nums["belt_length_m"] <= hi
+    assert [p["name"] for p in rep["phases"]][:2] == ["over", "wrap"]
+    assert all(p["subtask"] for p in rep["phases"])
+    assert len(rep["planned_contact_force_n"]) == 2 and rep["seat"]["status"]
+    if rep["seat"]["status"] == "solved":  # the seated belt: the tensioner's force on both
+        assert max(rep["contact_force_error"]) <= 0.20
     plan = Plan.load(tmp_path / "plan.npz")
     assert plan.success and plan.x("hand_a").shape[1] == 3
     assert len(read_html_commands(tmp_path / "playback.html")) > 10

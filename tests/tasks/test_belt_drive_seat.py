@@ -9,7 +9,7 @@ from tasks.belt_drive.geometry import belt_pulley_gap
 from tasks.belt_drive.keypoints import keypoint_belt, keypoint_path
 from tasks.belt_drive.path_guess import Frame, seat_radii, seated_keypoints
 from tasks.belt_drive.scenarios import layout
-from tasks.belt_drive.seat import polygon_extension, seat_forces
+from tasks.belt_drive.seat import SEAT_TOL, polygon_extension, seat_forces
 
 UNEVEN = (0.20, 0.0, 0.04, 0.03)
 
@@ -48,7 +48,8 @@ def test_seated_plan_ends_with_both_pulleys_taking_the_tensioner_force():
     plan = belt_drive.plan(scen, model, seat=True)
     assert plan.phases == ["over", "wrap", "seat"]
     assert plan.status == "solved" and plan.stats["routing"]["status"] == "solved"
-    assert plan.stats["max_complementarity_residual"] <= 1e-6
+    assert plan.stats["routing"]["max_complementarity_residual"] <= 1e-6
+    assert plan.stats["seat"]["max_complementarity_residual"] <= SEAT_TOL
     belt = keypoint_belt(model)
     W, K = belt.force_unit, belt.n
     P = keypoint_path(belt, plan)[-1]
