@@ -337,7 +337,9 @@ def build(
         free_durations: The durations are decision variables within DURATION_RANGE times
             ``durations``.
         seat: Add phase "seat": the hands let go (their keypoints balance like the others) and
-            the tensioner's force ramps up, pulley 2 sliding out, until the belt is seated.
+            the tensioner's force ramps up, pulley 2 sliding out, until the belt is seated
+            (one problem of three phases; :func:`plan` solves the seat after the routing
+            instead, :mod:`tasks.belt_drive.seat`).
         check: Run :func:`check_reach` first.
         max_iter: Ipopt iterations per homotopy step.
         guess: ``"geometry"`` (from the layout alone, :func:`geometric_guess`) or
