@@ -383,9 +383,10 @@ def main(argv=None) -> int:
     if args.repeats < 1:
         print("error: --repeats must be >= 1", file=sys.stderr)
         return 2
-    unknown = sorted(set(args.tasks or ()) - set(task_names()))
+    known = task_names() + [f"cartpole_swing_up_N{n}" for n in (100, 400, 1600)]  # ipopt rows
+    unknown = sorted(set(args.tasks or ()) - set(known))
     if unknown:
-        print(f"error: unknown --tasks {unknown}; choose from {task_names()}", file=sys.stderr)
+        print(f"error: unknown --tasks {unknown}; choose from {known}", file=sys.stderr)
         return 2
     result = run(args.tasks, args.repeats, ipopt=not args.no_ipopt)
     out = write_json(args.out, result)

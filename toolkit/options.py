@@ -74,7 +74,7 @@ class SolveOptions:
 #: δ0 and factor of the relaxations (2a, 2b) when no homotopy is given: δ = 1e-2, 1e-4, 1e-6,
 #: 1e-8 (four warm-started solves). Chosen by ``scripts/benchmark_mpcc.py`` on the MPCCs that
 #: take the default (2a; cart-pole soft walls lcs and light at N = 100 and 200, pendulum soft
-#: walls) against the previous δ0 = 1, ×0.1: 26-73% fewer Ipopt iterations on every one; cost
+#: walls) against the previous δ0 = 1, ×0.1: 21-73% fewer Ipopt iterations on every one; cost
 #: -4.2% (lcs N = 200: 87.90, below the hand-written floor's 88.67), -72% (pendulum: the plan
 #: no longer leans on the walls), +2.3% (lcs N = 100), +1.6% and +1.5% (light N = 100, 200).
 #: From δ0 = 0.01 the factor 0.01 reaches the same optimum as 0.1 on all five in 25-45% fewer
@@ -117,14 +117,16 @@ def ipopt_options(options: SolveOptions, has_externals: bool, has_pairs: bool, w
     if not has_externals:
         # re-measured against Ipopt's "monotone" (scripts/benchmark_mpcc.py, ipopt): swing-up
         # N = 100/400/1600 in 72/71/27 iterations instead of 95/93/90, the MPCC tasks in
-        # 1.0-3.1x fewer (the local optimum moves either way); with external functions
+        # 1.0-3.1x fewer (at the relaxations' default schedule the soft-wall cart-poles and
+        # pendulum in 1.7-2.6x fewer; the local optimum moves either way); with external functions
         # (inexact Hessians, e.g. Coal callbacks) it can stall.
         ip["mu_strategy"] = "adaptive"
     if has_pairs:
         # a·b <= δ with δ down to 1e-12 needs a tighter feasibility tolerance than
         # Ipopt's default (1e-4) or "solved" iterates violate the relaxation (and the audit's
         # feasibility tolerance is this value). Re-measured, Ipopt's 1e-4 only moves the
-        # local optimum (cost -13% to +1.6%, up to 1.8x the time): no win, kept.
+        # local optimum (cost -13% to +1.6%, up to 1.8x the time; at the relaxations' default
+        # schedule +0% to +59%, light soft-wall cart-pole N = 100 417.9 vs 262.2): no win, kept.
         ip["constr_viol_tol"] = 1e-10
     ip.update(options.ipopt)
     if warm:
