@@ -5,9 +5,11 @@ import mujoco
 import numpy as np
 import pytest
 
+import tasks
 from tasks import cartpole
 from tasks.cartpole.dynamics import SoftWalls, mass_matrix_rhs, wall_terms
 from tasks.cartpole.walls_scene import measure_wall_stiffness
+from toolkit.complementarity import Homotopy
 from toolkit.solve import SolveOptions, solve
 from toolkit.task import check_task
 
@@ -215,3 +217,18 @@ def test_a_walled_scenario_on_a_model_without_walls_is_refused():
     with pytest.raises(ProblemError, match="needs walls"):
         cartpole.build(sc, cartpole.load_model(cartpole.SCENARIOS["swing_up"]))
     assert SoftWalls(0.1, 5.0).k == 5.0
+
+
+@pytest.mark.slow
+def test_the_default_reaches_below_the_floors_schedule_on_lcs_walls_at_n200_in_fewer_iterations():
+    # the benchmark's MPCC floor: δ from 0.1 by x0.1 (88.70 here, the hand-written NLP 88.67)
+    sc = tasks.scenario(cartpole, "soft_walls_lcs", N=200)
+    tp = cartpole.build(sc, cartpole.load_model(sc))
+    default = tp.solve()
+    floor = solve(tp.problem, SolveOptions(homotopy=Homotopy(delta0=0.1, factor=0.1)))
+    for plan in (default, floor):
+        assert plan.success and plan.stats["max_complementarity_residual"] <= 1e-6
+        assert plan.stats["max_dynamics_defect"] <= 1e-6
+    assert default.stats["objective"] < 0.995 * floor.stats["objective"]
+    assert default.stats["iterations"] < 0.6 * floor.stats["iterations"]
+    assert default.stats["homotopy_steps"] == 4
