@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from tasks.belt_drive.checks import check_model, check_reach, phase_durations
+from tasks.belt_drive.checks import check_carry, check_model, check_reach, phase_durations
 from tasks.belt_drive.constraints import chords, hands, release, strand
 from tasks.belt_drive.geometry import belt_pulley_gap
 from tasks.belt_drive.guess import geometric_guess, scripted_guess
@@ -340,7 +340,7 @@ def build(
             the tensioner's force ramps up, pulley 2 sliding out, until the belt is seated
             (one problem of three phases; :func:`plan` solves the seat after the routing
             instead, :mod:`tasks.belt_drive.seat`).
-        check: Run :func:`check_reach` first.
+        check: Run :func:`check_reach` and :func:`tasks.belt_drive.checks.check_carry` first.
         max_iter: Ipopt iterations per homotopy step.
         guess: ``"geometry"`` (from the layout alone, :func:`geometric_guess`) or
             ``"mujoco_trace"`` (the scripted routing traced in MuJoCo, :func:`scripted_guess`).
@@ -348,7 +348,8 @@ def build(
     Raises:
         ProblemError: The model was not loaded for the scenario, k/step do not fit, or an
             unknown guess.
-        InfeasibleError: The layout is out of the belt's reach (with ``check``).
+        InfeasibleError: The layout is out of the belt's reach, or the belt is too short to be
+            carried over pulley 2 (with ``check``).
     """
     check_model(scenario, model)
     if guess not in GUESSES:
@@ -356,6 +357,8 @@ def build(
     if check:
         check_reach(model)
     belt = keypoint_belt(model, k, step)
+    if check:
+        check_carry(model, belt)
     prob = Problem(f"belt_drive_{scenario.name}")
     var = _declare(prob, model, belt)
     if durations is None:

@@ -9,12 +9,13 @@ import pytest
 
 import tasks.belt_drive as belt_drive
 import tasks.belt_drive.cli as cli
+from tasks.belt_drive.checks import carry_margin
 from tasks.belt_drive.geometry import belt_pulley_gap
 from tasks.belt_drive.keypoints import KEYPOINT_STEP, grasp_offset, keypoint_belt, release_spread
 from tasks.belt_drive.path_guess import Frame, seat_extension, seated_keypoints
 from tasks.belt_drive.scenarios import belt_span, default_belt_length, layout
 from tasks.belt_drive.scene import compile_scene
-from toolkit.errors import ProblemError
+from toolkit.errors import InfeasibleError, ProblemError
 
 OFF_AXIS = (0.17, 0.06, 0.05, 0.025)
 UNEVEN = (0.20, 0.0, 0.04, 0.03)
@@ -202,3 +203,17 @@ def test_a_layout_that_is_not_built_in_plans_from_geometry_and_routes_the_belt(n
     assert rep["on_both_pulleys"] and min(rep["wrap_angle_deg"]) >= 120.0
     assert abs(rep["transmission_ratio"] / (scen.r1 / scen.r2) - 1) <= 0.10
     assert rep["max_length_stretch"] <= 0.05 and rep["success"], rep
+
+
+def test_a_belt_too_short_to_carry_over_a_large_pulley_two_is_refused_before_any_solve():
+    big = layout(0.238, -0.029, 0.05, 0.049)  # benchmark layout 7 (seed 0): Ipopt infeasible
+    model = belt_drive.load_model(big)
+    belt = keypoint_belt(model)
+    margin = carry_margin(model, belt)
+    assert margin < 0
+    need = model.keypoints.belt_length - margin
+    with pytest.raises(InfeasibleError, match=rf"more belt .* about {need:.3f} m"):
+        belt_drive.build(big, model)
+    for numbers in (OFF_AXIS, UNEVEN):  # both route in MuJoCo (the slow test below)
+        m = belt_drive.load_model(layout(*numbers))
+        assert carry_margin(m, keypoint_belt(m)) > 0
