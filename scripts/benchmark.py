@@ -125,14 +125,22 @@ def floor_solver(N: int = 100, dt: float = 0.033):
 
 
 def floor_row(repeats: int, N: int = 100) -> dict:
-    """Toolkit vs hand-written floor on the cart-pole swing-up over 3.3 s (solve times)."""
+    """Toolkit vs hand-written floor on the cart-pole swing-up over 3.3 s (solve times).
+
+    The two solves alternate (the machine's load is shared); each keeps its median time.
+    """
     dt = 3.3 / N
     solver, args = floor_solver(N, dt)
-    floor_s, sol = timed(lambda: solver(**args), repeats)
-    it_floor = solver.stats()["iter_count"]
     sc, model = cartpole_swing_up(N, dt)
     tk = Solver(tasks.get("cartpole").build(sc, model).problem)
-    tk_s, plan = timed(tk.solve, repeats)
+    floor_times, tk_times = [], []
+    for _ in range(repeats):
+        t, sol = timed(lambda: solver(**args), 1)
+        floor_times.append(t)
+        t, plan = timed(tk.solve, 1)
+        tk_times.append(t)
+    it_floor = solver.stats()["iter_count"]
+    floor_s, tk_s = statistics.median(floor_times), statistics.median(tk_times)
     row = {
         "N": N,
         "toolkit_s": tk_s,
