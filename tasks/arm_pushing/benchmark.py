@@ -16,17 +16,24 @@ from tasks.arm_pushing.model import load_model
 from tasks.arm_pushing.scenarios import SCENARIOS, random_scenarios, scenario
 from tasks.arm_pushing.solve import plan as plan_push
 from tasks.arm_pushing.validate import audit, run_closed_loop, run_open_loop
+from tasks.pushing.closed_loop import ClosedLoopOptions
 from toolkit.errors import ToolkitError
 from toolkit.fileio import write_json
 
+BUDGET = ClosedLoopOptions().time_budget_s
+"""The point pusher's re-plan time budget [s] (0.14)."""
 KEYS = ("final_position_error_m", "final_heading_error_rad", "arm_collisions",
         "min_link_clearance_m", "max_joint_limit_violation_rad", "max_torque_ratio",
         "replans", "replan_time_median_s", "replan_time_max_s", "fallbacks",
         "replans_arm_unsafe", "max_penetration_m")  # fmt: skip
 
 
-def one(sc, closed: bool = True) -> dict:
-    """Plan a scenario and run it in closed loop; the figures of the run (errors as text)."""
+def one(sc, closed: bool = True, budgets=(BUDGET,)) -> dict:
+    """Plan a scenario and run it in closed loop; the figures of the run (errors as text).
+
+    One closed loop per re-plan time budget in ``budgets`` (None: unlimited, deterministic);
+    the first is reported as ``closed_loop``, the others as ``closed_loop_budget_<b>``.
+    """
     row = {"scenario": sc.name, "goal": list(sc.absolute_goal())}
     try:
         model = load_model(sc)
@@ -38,9 +45,10 @@ def one(sc, closed: bool = True) -> dict:
             return row
         chk = audit(p, sc, model)
         row.update(audit=chk["status"], min_clearance_m=chk["min_clearance_m"])
-        if chk["passed"] and closed:
-            _, rep, _ = run_closed_loop(p, sc, model)
-            row["closed_loop"] = {k: rep.get(k) for k in KEYS}
+        for i, b in enumerate(budgets if chk["passed"] and closed else ()):
+            _, rep, _ = run_closed_loop(p, sc, model, ClosedLoopOptions(time_budget_s=b))
+            key = "closed_loop" if i == 0 else f"closed_loop_budget_{b}"
+            row[key] = {k: rep.get(k) for k in KEYS} | {"time_budget_s": b}
     except ToolkitError as exc:
         row.update(status="error", error=str(exc))
     return row
@@ -99,16 +107,19 @@ def main(argv=None) -> int:
     ap.add_argument("--n", type=int, default=20)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", type=Path, default=Path("out/arm_pushing"))
+    ap.add_argument("--no-budget", action="store_true",
+                    help="random goals without a re-plan time budget")  # fmt: skip
     args = ap.parse_args(argv)
-    res = {"note": "wall times on a shared, loaded machine (2 cores, several jobs)"}
+    res = {"note": "wall times on a shared, loaded machine (2 cores, several jobs)",
+           "random_time_budget_s": None if args.no_budget else BUDGET}  # fmt: skip
     print("corridor ...", flush=True)
-    res["corridor"] = one(SCENARIOS["corridor"])
+    res["corridor"] = one(SCENARIOS["corridor"], budgets=(BUDGET, None))
     print(res["corridor"], flush=True)
     print("link obstacle ...", flush=True)
     res["link_obstacle"] = link_obstacle()
     res["random"] = []
     for sc in random_scenarios(args.n, args.seed):
-        res["random"].append(one(sc))
+        res["random"].append(one(sc, budgets=(None,) if args.no_budget else (BUDGET,)))
         print(res["random"][-1], flush=True)
         write_json(args.out / "benchmark.json", res)
     res["targets"] = targets(res)

@@ -2,19 +2,22 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
+import mujoco
 import numpy as np
 
-from tasks.arm_pushing.clearance import all_pairs, distances
+from tasks.arm_pushing.clearance import all_pairs, arm_bodies, distances, objects
 from tasks.arm_pushing.ik import ToolIK
-from tasks.arm_pushing.model import ArmPushingModel
+from tasks.arm_pushing.model import TIP_SITE, ArmPushingModel
 from tasks.arm_pushing.path import joint_path
 from tasks.arm_pushing.problem import push_task
 from tasks.arm_pushing.scenarios import Scenario
 from tasks.arm_pushing.sim import ArmCommand
 from tasks.pushing.closed_loop import ClosedLoopOptions, PushMPC
+from tasks.pushing.model import PUSHER_GEOM
 from tasks.pushing.sim import SimState
+from toolkit.geometry.distance import distance_request, query
 from toolkit.plan import Plan
 
 SPEED_SHARE = 0.25
@@ -50,16 +53,69 @@ class ArmCheck:
     min_limit_margin_rad: list = field(default_factory=list)
 
 
+class Avoidance:
+    """Joint velocity moving arm geoms away from obstacles they come near (Coal, MuJoCo Jacobians).
+
+    For every arm geom within ``active`` of an obstacle or the table, the joint velocity
+    that opens its Coal distance d at the rate ``gain (active - d)``: along the gradient
+    -n^T J_w1 (n the normal from the geom to the obstacle, J_w1 MuJoCo's point Jacobian at
+    the geom's witness point); the contributions are summed.
+
+    Args:
+        model: the model.
+        active: distance below which a pair repels [m].
+        gain: rate gain [1/s].
+    """
+
+    def __init__(self, model: ArmPushingModel, active: float = 0.05, gain: float = 20.0) -> None:
+        self.model, self.active, self.gain = model, active, gain
+        self.m = model.robot.mj_model
+        self.d = mujoco.MjData(self.m)
+        self.bodies = {b.name: b for b in arm_bodies(model)}
+        objs = objects(model)
+        self.pairs = [(b, objs[p.other]) for p in all_pairs(model)
+                      if p.other in objs and (b := p.body) in self.bodies]  # fmt: skip
+        rod = int(self.m.geom_bodyid[self.m.geom("tool_rod").id])  # the tip rides on it
+        self.body_of = {n: int(self.m.geom_bodyid[self.m.geom(n).id]) if n != PUSHER_GEOM
+                        else rod for n in self.bodies}  # fmt: skip
+        self.req = distance_request(1e-8)
+        self._jp = np.zeros((3, self.m.nv))
+
+    def __call__(self, q) -> np.ndarray:
+        """Joint velocity [rad/s] away from the obstacles near the arm at q."""
+        out = np.zeros(7)
+        self.d.qpos[:] = q
+        mujoco.mj_kinematics(self.m, self.d)
+        mujoco.mj_comPos(self.m, self.d)  # mj_jac reads cdof
+        poses = {}
+        for name, ob in self.pairs:
+            if name not in poses:
+                poses[name] = self.bodies[name].pose_numeric(q)
+            P, R = poses[name]
+            r = query(self.bodies[name].shape, P, R, ob.shape, ob.position, ob.rotation,
+                      self.req)  # fmt: skip
+            if r.distance >= self.active:
+                continue
+            mujoco.mj_jac(self.m, self.d, self._jp, None, r.point1, self.body_of[name])
+            g = -r.normal @ self._jp
+            out += g * self.gain * (self.active - r.distance) / (g @ g + 1e-9)
+        return out
+
+
 class ArmMPC:
     """Split re-planning: slider-level re-plans at 10 Hz, the arm through its kinematics.
 
     The slider-level push is re-planned by the point pusher's receding-horizon controller
     (:class:`tasks.pushing.PushMPC`: warm starts, time budget, fallback) from MuJoCo's slider
     pose and tip position; the arm tracks the tip path through differential IK (tool
-    vertical, null space pulled towards the nominal joint plan) under computed torque, with
+    vertical, null space pulled towards the nominal joint plan's posture at the same tip
+    position, :meth:`posture`, and away from obstacles the
+    arm comes near, :class:`Avoidance`) under computed torque, with
     the measured contact force as feed-forward. Each new slider-level plan is mapped to
     joint space along its nodes and audited (joint limits, Coal clearances of every arm
-    geom); the results are in :attr:`check`.
+    geom); the results are in :attr:`check`. A re-plan whose joint path would leave the
+    limits or touch an object is not followed: the previous plan is kept (counted in
+    ``replans_rejected_for_the_arm``).
     """
 
     def __init__(self, sc: Scenario, model: ArmPushingModel, nominal: Plan,
@@ -74,17 +130,38 @@ class ArmMPC:
         self.check = ArmCheck()
         self._seen = None
         self._pairs = all_pairs(model)
+        self.avoid = Avoidance(model)
+        self.rejected = 0
+        tips = [model.robot.frame_position(TIP_SITE, q) for q in self.nominal.q]
+        self._tips = np.array(tips)[:, :2]
+
+    def posture(self, p_xy) -> np.ndarray:
+        """The nominal joint angles whose tip is nearest a tip position (progress, not time).
+
+        Indexing the posture by where the tip is rather than by the clock keeps the elbow's
+        planned swings (round a post) where the plan put them when the re-plans run the push
+        faster or slower than the nominal.
+        """
+        k = int(np.argmin(np.sum((self._tips - np.asarray(p_xy)[:2]) ** 2, axis=1)))
+        return self.nominal.q[k]
 
     def __call__(self, st: SimState) -> ArmCommand:
         """Re-plan when due (inside PushMPC), then the joint command of the tip command."""
-        cmd = self.mpc(st)
-        if self.mpc.reference is not self._seen:
-            self._seen = self.mpc.reference
-            self._audit(st.t)
+        mpc = self.mpc
+        prev = (mpc.followed, mpc.followed_task, mpc.ref_t0)
+        cmd = mpc(st)
+        if mpc.reference is not self._seen:
+            if not self._audit(st.t) and self._seen is not None:
+                # the arm cannot follow this re-plan safely: keep following the previous one
+                mpc._follow(*prev)
+                self.rejected += 1
+                cmd = mpc.ol(replace(st, t=st.t - mpc.ref_t0))
+            self._seen = mpc.reference
         p = np.r_[cmd.position, self.model.tip_height]
-        post = self.nominal.reference(st.t).q
+        post = self.posture(cmd.position)
         dt = self.opt.control_period
-        _, qdot = self.ik.step(self.q_ref, p, np.r_[cmd.velocity, 0.0], dt, post)
+        _, qdot = self.ik.step(self.q_ref, p, np.r_[cmd.velocity, 0.0], dt, post,
+                               avoid=self.avoid)  # fmt: skip
         # a jump of the tip command (a late plan, a fallback) must not become a torque spike
         qdot *= min(1.0, float(np.min(SPEED_SHARE * self.model.v_max / (np.abs(qdot) + 1e-12))))
         q_next = np.clip(self.q_ref + dt * qdot, self.model.q_lo, self.model.q_hi)
@@ -92,19 +169,24 @@ class ArmMPC:
         self.q_ref = q_next
         return ArmCommand(q_cmd, qdot, np.zeros(7), st.contact_force)
 
-    def _audit(self, t: float) -> None:
-        """Map the followed slider-level plan to joints (differential IK) and audit it."""
+    def _audit(self, t: float) -> bool:
+        """Map the followed slider-level plan to joints (differential IK) and audit it.
+
+        Returns:
+            Whether its joint path keeps within the joint limits and clear of every object.
+        """
         ref = self.mpc.reference
         ts = ref.t[ref.t + self.mpc.ref_t0 >= t - 1e-9]
         if ts.size < 2:
-            return
+            return True
         q, qs = self.q_ref.copy(), []
         xy = ref.sample(ts, "pusher_xy")
         for k in range(len(ts)):
             p = np.r_[xy[k], self.model.tip_height]
-            post = self.nominal.reference(ts[k] + self.mpc.ref_t0).q
+            post = self.posture(xy[k])
             for _ in range(3):  # Newton steps of the damped least squares, posture pulled
-                q, _ = self.ik.step(q, p, np.zeros(3), 1.0, post, gain=1.0, post=0.3)
+                q, _ = self.ik.step(q, p, np.zeros(3), 1.0, post, gain=1.0, post=0.3,
+                                    avoid=self.avoid)  # fmt: skip
             qs.append(q.copy())
         Q = np.array(qs)
         X = ref.sample(ts, "slider_pose")
@@ -112,6 +194,7 @@ class ArmMPC:
         self.check.min_clearance_m.append(min(float(d.min()) for d in dist.values()))
         margin = np.minimum(Q - self.model.q_lo, self.model.q_hi - Q).min()
         self.check.min_limit_margin_rad.append(float(margin))
+        return bool(self.check.min_clearance_m[-1] >= 0 and margin >= 0)
 
     def summary(self) -> dict:
         """The re-plan summary of the point pusher's controller and the arm audit."""
@@ -122,4 +205,5 @@ class ArmMPC:
         out["replans_arm_checked"] = len(c.min_clearance_m)
         out["replans_arm_unsafe"] = int(sum(d < 0 for d in c.min_clearance_m)
                                         + sum(m < 0 for m in c.min_limit_margin_rad))  # fmt: skip
+        out["replans_rejected_for_the_arm"] = self.rejected
         return out

@@ -73,11 +73,14 @@ class ToolIK:
             out.append(q)
         return np.array(out)
 
-    def step(self, q, p, v, dt: float, q_post, gain: float = 20.0, post: float = 1.0):
+    def step(self, q, p, v, dt: float, q_post, gain: float = 20.0, post: float = 1.0,
+             avoid=None):  # fmt: skip
         """One differential-IK step: joint velocity [rad/s] moving the tip along v [m/s].
 
         Damped least squares on the 5 task rows (tip position and tool axis) with a
-        feedback ``gain`` [1/s] on their error and a null-space pull towards ``q_post``.
+        feedback ``gain`` [1/s] on their error and a null-space pull towards ``q_post``
+        plus ``avoid(q)`` (a joint velocity [rad/s], e.g. away from obstacles), also
+        projected into the null space so that the tip is not disturbed.
 
         Returns:
             (q_next [rad], qdot [rad/s]).
@@ -87,6 +90,9 @@ class ToolIK:
         J = np.array(self._jac(q))
         rate = np.r_[v, 0.0, 0.0] + gain * e
         Jp = J.T @ np.linalg.inv(J @ J.T + 1e-6 * np.eye(5))
-        null = (np.eye(7) - Jp @ J) @ (post * (np.asarray(q_post) - q))
+        pull = post * (np.asarray(q_post) - q)
+        if avoid is not None:
+            pull = pull + avoid(q)
+        null = (np.eye(7) - Jp @ J) @ pull
         qdot = Jp @ rate + null
         return q + dt * qdot, qdot

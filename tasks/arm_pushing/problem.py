@@ -28,6 +28,9 @@ from toolkit.task import TaskProblem
 
 ACCEL_MAX = 10.0
 """Bound on the planned joint accelerations [rad/s^2] (the controls)."""
+POSTURE_WEIGHT = 1e-4
+"""Running cost weight on |q - q0|^2 [1/(rad^2 s)]: small, so that the arm's costs do not
+reshape the slider's push (the closed loop re-plans it with the point pusher's costs only)."""
 SPEED_SHARE = 0.25
 """Share of the joint speed limits a plan may use [-]: a push needs ~0.3 rad/s, and a fast
 swing of the elbow between two nodes would cut obstacle corners there."""
@@ -109,7 +112,7 @@ def _add_arm(prob, sc: Scenario, model: ArmPushingModel, q0: np.ndarray,
     tau = model.robot.rnea(q, v, a) + J.T @ force
     if torque_rows:
         ph.constraint(tau, -model.effort, model.effort)
-    ph.running_cost(1e-3 * ca.sumsqr(a) + 1e-2 * ca.sumsqr(q - q0))
+    ph.running_cost(1e-3 * ca.sumsqr(a) + POSTURE_WEIGHT * ca.sumsqr(q - q0))
     prob.terminal_cost(10.0 * ca.sumsqr(v))
     return ArmTerms(q, v, a, tau, q0, place)
 

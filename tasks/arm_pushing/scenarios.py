@@ -124,7 +124,8 @@ def random_scenarios(n: int = 20, seed: int = 0, n_obstacles: int = 2) -> list[S
     """Seeded random pushes with goals inside the region and random square obstacles.
 
     Goals: radius and bearing uniform in REACH x BEARING, heading uniform in [-pi/4, pi/4],
-    at least 0.15 m from the start; the face whose normal points most towards the goal.
+    at least 0.15 m from the start; the face whose normal points most towards the goal; a
+    duration of 10 s, or 20 s per metre for goals farther than 0.5 m (5 cm/s on average).
     Obstacles: 0.1 m tall squares of half side 0.03-0.05 m, uniform in the box spanned by
     start and goal (widened by 0.1 m), kept 0.04 m (Coal) from the slider at start and goal
     and from the tool's start (the slider's footprint 5 cm behind the pushed face).
@@ -152,5 +153,7 @@ def random_scenarios(n: int = 20, seed: int = 0, n_obstacles: int = 2) -> list[S
             if all(footprint_distance(p, par.half_x, par.half_y, ob) >= 0.04
                    for p in ((0.0, 0.0, 0.0), goal, (*tool, 0.0))):  # fmt: skip
                 obs.append((float(c[0]), float(c[1]), h, 0.1))
-        out.append(Scenario(f"random_{seed}_{i}", goal=goal, obstacles=tuple(obs), faces=(best,)))
+        dur = max(10.0, 20.0 * float(np.linalg.norm(g)))  # at most 5 cm/s on average
+        out.append(Scenario(f"random_{seed}_{i}", goal=goal, obstacles=tuple(obs), faces=(best,),
+                            duration=dur))  # fmt: skip
     return out

@@ -52,6 +52,13 @@ def between_nodes(plan_: Plan, model: ArmPushingModel, pairs) -> float:
     return float(min(d.min() for d in distances(model, Q, X, pairs).values()))
 
 
+def _inactive(sig: np.ndarray) -> np.ndarray:
+    """Signals of inactive clearance rows (n = 0, offset 1) of the same shape."""
+    out = np.zeros_like(sig)
+    out[:, 6] = 1.0
+    return out
+
+
 def torque_ratio(plan_: Plan, sc: Scenario, model: ArmPushingModel) -> float:
     """Largest planned |torque| / limit over the joints and intervals (inf for no plan)."""
     if plan_.w is None or "a" not in plan_.kinds:
@@ -97,7 +104,10 @@ def plan(scenario: Scenario, model: ArmPushingModel, pairs: list | None = None) 
     torque_rows = False
     task, pairs = build_parts(scenario, model, pairs, torque_rows=torque_rows)
     solver = Solver(task.problem, task.solve_options)
-    out = solver.solve(guess=task.guess, signals=task.signals)
+    # first without the arm's clearances (rows inactive): the straight-line guess crosses the
+    # obstacles, and rows linearised there contradict the slider's way round them
+    free = None if task.signals is None else {k: _inactive(v) for k, v in task.signals.items()}
+    out = solver.solve(guess=task.guess, signals=free)
     done, builds = [out], solver.build_time_s
     clear = node_clearance(model, out, pairs)
     while out.success and len(done) < MAX_ROUNDS:
