@@ -40,6 +40,7 @@ CHORD_POINTS = (0.25, 0.5, 0.75)
 W_KEY_SPEED, W_TENSION = 10.0, 1e-3
 #: Complementarity residual and dynamics defect of an accepted plan.
 TOL = 1e-6
-#: Last δ of the homotopy: a relaxed pair a·b <= δ meets TOL there (1e-8 took 45-664 more
-#: Ipopt iterations on the nominal, off-axis and r1 != 2 r2 layouts for no change that counts).
-DELTA_MIN = 1e-7
+#: Last δ of the homotopy. 1e-7 would meet TOL and save 45-664 Ipopt iterations (nominal,
+#: off-axis, r1 != 2 r2 layouts), but the off-axis plan stopped there left the belt off pulley
+#: 2 in MuJoCo (wrap 325 / 0 deg) where the 1e-8 one routes it (250 / 245 deg).
+DELTA_MIN = 1e-8
