@@ -75,6 +75,36 @@ def _new_pairs(sc: Scenario, model: ArmPushingModel, plan_: Plan, pairs) -> list
     return [p for p, d in dist.items() if d[1:].min() < sc.margin + 0.005]
 
 
+def _repair(sc: Scenario, model: ArmPushingModel, solver: Solver, out: Plan, pairs, done: list):
+    """Re-solve with the margin grown by the depth of a corner cut between nodes.
+
+    At most :data:`MAX_REPAIRS` times; the final plan's status tells whether it holds.
+
+    Returns:
+        The last plan and the margin it was solved with [m].
+    """
+    margin = sc.margin
+    for _ in range(MAX_REPAIRS):
+        gap = between_nodes(out, model, pairs) if out.success and pairs else np.inf
+        if gap >= 0:
+            break
+        margin += -gap + REPAIR_EXTRA
+        sig = linearise(model, pairs, out.x("q"), out.x("x"), sc.screen_distance)
+        for _ in range(3):
+            out = solver.solve(guess=out, signals=sig, constants={MARGIN: margin})
+            done.append(out)
+            if not out.success or node_clearance(model, out, pairs) >= margin - TOLERANCE:
+                break
+            sig = linearise(model, pairs, out.x("q"), out.x("x"), sc.screen_distance)
+    out.stats["margin_m"] = margin
+    if out.success and pairs:
+        if node_clearance(model, out, pairs) < margin - TOLERANCE:
+            out.status = "clearance_not_met"
+        elif between_nodes(out, model, pairs) < 0:
+            out.status = "unsafe_between_nodes"
+    return out, margin
+
+
 def plan(scenario: Scenario, model: ArmPushingModel, pairs: list | None = None) -> Plan:
     """Build and solve a push (the recommended way; runners and benchmarks use it).
 
@@ -82,10 +112,11 @@ def plan(scenario: Scenario, model: ArmPushingModel, pairs: list | None = None) 
     times and are inactive on slow pushes, so the first solve leaves them out; a plan whose
     torques reach :data:`TORQUE_SCREEN` of a limit is re-solved with them. The clearance
     rows are Coal's signed distance linearised at a path (see
-    :func:`tasks.arm_pushing.clearance.add_clearance_rows`): first at the straight-line IK
-    guess; after each solve they are re-linearised at the plan and the problem re-solved
-    from it (the same NLP, new signals: no rebuild), until Coal's distances at the nodes are
-    within :data:`TOLERANCE` of the margin. ``plan.stats`` gain ``rounds``,
+    :func:`tasks.arm_pushing.clearance.add_clearance_rows`): inactive in the first solve
+    (the straight-line guess crosses the obstacles); after each solve they are linearised
+    at the plan and the problem re-solved from it (the same NLP, new signals: no rebuild),
+    until Coal's distances at the nodes are within :data:`TOLERANCE` of the margin; then
+    corner cuts between nodes are repaired (:func:`_repair`). ``plan.stats`` gain ``rounds``,
     ``node_clearance_m`` (Coal at the nodes, constrained pairs), ``total_time_s`` (build and
     all solves), and sum ``solve_time_s`` and ``iterations`` over the rounds; a plan that
     still violates the margin at a node after :data:`MAX_ROUNDS` solves gets the status
@@ -94,7 +125,7 @@ def plan(scenario: Scenario, model: ArmPushingModel, pairs: list | None = None) 
     Args:
         scenario: the push.
         model: its model.
-        pairs: clearance pairs (None: every arm geom against every object and the slider).
+        pairs: clearance pairs (None: those within ``screen_distance`` on the guess).
     """
     if scenario.sequence is not None:
         from tasks.arm_pushing.sequence import plan_sequence
@@ -104,8 +135,6 @@ def plan(scenario: Scenario, model: ArmPushingModel, pairs: list | None = None) 
     torque_rows = False
     task, pairs = build_parts(scenario, model, pairs, torque_rows=torque_rows)
     solver = Solver(task.problem, task.solve_options)
-    # first without the arm's clearances (rows inactive): the straight-line guess crosses the
-    # obstacles, and rows linearised there contradict the slider's way round them
     free = None if task.signals is None else {k: _inactive(v) for k, v in task.signals.items()}
     out = solver.solve(guess=task.guess, signals=free)
     done, builds = [out], solver.build_time_s
@@ -133,25 +162,7 @@ def plan(scenario: Scenario, model: ArmPushingModel, pairs: list | None = None) 
         clear = node_clearance(model, out, pairs)
     if out.success and clear < scenario.margin - TOLERANCE:
         out.status = "clearance_not_met"
-    margin = scenario.margin
-    for _ in range(MAX_REPAIRS):  # corners cut between nodes: grow the margin by the depth
-        gap = between_nodes(out, model, pairs) if out.success and pairs else np.inf
-        if gap >= 0:
-            break
-        margin += -gap + REPAIR_EXTRA
-        sig = linearise(model, pairs, out.x("q"), out.x("x"), scenario.screen_distance)
-        for _ in range(3):
-            out = solver.solve(guess=out, signals=sig, constants={MARGIN: margin})
-            done.append(out)
-            if not out.success or node_clearance(model, out, pairs) >= margin - TOLERANCE:
-                break
-            sig = linearise(model, pairs, out.x("q"), out.x("x"), scenario.screen_distance)
-    out.stats["margin_m"] = margin
-    if out.success and pairs:
-        if node_clearance(model, out, pairs) < margin - TOLERANCE:
-            out.status = "clearance_not_met"
-        elif between_nodes(out, model, pairs) < 0:
-            out.status = "unsafe_between_nodes"
+    out, margin = _repair(scenario, model, solver, out, pairs, done)
     for key in ("solve_time_s", "iterations"):
         out.stats[key] = float(sum(p.stats.get(key, 0) for p in done))
     out.stats["build_time_s"] = builds
