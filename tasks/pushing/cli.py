@@ -37,6 +37,7 @@ from tasks.pushing.provenance import command_line, versions
 from tasks.pushing.request import (
     ArgParser,
     RequestError,
+    add_condition_flags,
     check_args,
     check_on_table,
     check_out,
@@ -105,41 +106,14 @@ def parse(argv=None) -> argparse.Namespace:
         action="store_true",
         help="keep a plan unsafe between nodes (default: re-solve with a margin)",
     )
-    cl = ap.add_argument_group("closed-loop conditions (a real cell)")
-    cl.add_argument(
-        "--pose-noise",
-        nargs=2,
-        type=float,
-        metavar=("SIGMA_M", "SIGMA_RAD"),
-        help="Gaussian noise of the measured slider position (each axis) and "
-        "heading; the controller plans from a Kalman filter's estimate",
-    )
-    cl.add_argument(
-        "--latency",
-        type=float,
-        metavar="SECONDS",
-        help="age of a slider pose measurement when it reaches the controller",
-    )
-    cl.add_argument(
-        "--friction-scale",
-        type=float,
-        metavar="F",
-        help="MuJoCo's slider friction (table and pusher) over the planner's",
-    )
-    cl.add_argument(
-        "--mass-scale", type=float, metavar="F", help="MuJoCo's slider mass over the planner's"
-    )
-    cl.add_argument("--seed", type=int, metavar="S", help="seed of the measurement noise (0)")
+    add_condition_flags(ap)
     ap.add_argument("--debug", action="store_true", help="show tracebacks of errors")
     return ap.parse_args(argv)
 
 
 def closed_loop_options(args: argparse.Namespace) -> ClosedLoopOptions:
     """The closed loop's settings: the defaults with the command line's conditions."""
-    c = conditions(args)
-    return ClosedLoopOptions(pose_noise=c["pose_noise"], latency=c["latency"],
-                             friction_scale=c["friction_scale"], mass_scale=c["mass_scale"],
-                             seed=c["seed"])  # fmt: skip
+    return ClosedLoopOptions(**conditions(args))
 
 
 def make_scenario(args: argparse.Namespace) -> Scenario:

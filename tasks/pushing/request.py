@@ -93,6 +93,39 @@ def check_conditions(args: argparse.Namespace) -> None:
         raise RequestError(f"seed {args.seed}: give an integer >= 0", "--seed")
 
 
+def add_condition_flags(ap: argparse.ArgumentParser) -> None:
+    """Add --pose-noise, --latency, --friction-scale, --mass-scale and --seed to a parser.
+
+    Any runner with a pushing closed loop can share them (with :func:`check_conditions` and
+    :func:`conditions`, whose keys are :class:`tasks.pushing.ClosedLoopOptions` fields).
+    """
+    cl = ap.add_argument_group("closed-loop conditions (a real cell)")
+    cl.add_argument(
+        "--pose-noise",
+        nargs=2,
+        type=float,
+        metavar=("SIGMA_M", "SIGMA_RAD"),
+        help="Gaussian noise of the measured slider position (each axis) and "
+        "heading; the controller plans from a Kalman filter's estimate",
+    )
+    cl.add_argument(
+        "--latency",
+        type=float,
+        metavar="SECONDS",
+        help="age of a slider pose measurement when it reaches the controller",
+    )
+    cl.add_argument(
+        "--friction-scale",
+        type=float,
+        metavar="F",
+        help="MuJoCo's slider friction (table and pusher) over the planner's",
+    )
+    cl.add_argument(
+        "--mass-scale", type=float, metavar="F", help="MuJoCo's slider mass over the planner's"
+    )
+    cl.add_argument("--seed", type=int, metavar="S", help="seed of the measurement noise (0)")
+
+
 def conditions(args: argparse.Namespace) -> dict:
     """The closed-loop conditions asked for, defaults filled in (keys of CONDITIONS)."""
     out = {}
