@@ -62,6 +62,7 @@ def test_noisy_late_poses_and_lower_friction_still_land_the_corridor_push(corrid
     assert np.all(log["covariance"] > 0)  # the filter's covariance is logged at every tick
 
 
+@pytest.mark.slow
 def test_re_plans_that_all_miss_their_deadline_are_used_late_and_no_command_is_late(corridor):
     task, model, p = corridor
     opts = replace(REAL_CELL, time_budget_s=10.0, clock=FakeClock(10.025), replan_period=0.5)
