@@ -116,6 +116,7 @@ def contact_report(plan: Plan, model: BeltModel) -> dict:
 def _plan_report(plan: Plan, model: BeltModel, audit, accepted: bool) -> dict:
     """Status, acceptance, solver figures, the clearance audit and the keypoint model of a plan."""
     st = plan.stats
+    rst = st.get("routing") or st  # the routing's figures; phase "seat" has its own block
     return dict(
         status=st.get("routing", {}).get("status", plan.status),
         accepted=bool(accepted),
@@ -125,9 +126,9 @@ def _plan_report(plan: Plan, model: BeltModel, audit, accepted: bool) -> dict:
         homotopy_steps=st.get("homotopy_steps"),
         final_delta=st.get("final_delta"),
         objective=st.get("objective"),
-        max_dynamics_defect=st.get("max_dynamics_defect"),
-        max_complementarity_residual=st.get("max_complementarity_residual"),
-        max_constraint_violation=st.get("max_constraint_violation"),
+        max_dynamics_defect=rst.get("max_dynamics_defect"),
+        max_complementarity_residual=rst.get("max_complementarity_residual"),
+        max_constraint_violation=rst.get("max_constraint_violation"),
         min_clearance_m=audit.min_distance,
         clearance=audit.to_dict() | {"what": "hand spheres vs pulley cores and flanges (Coal)"},
         keypoint_params=model.keypoints.to_dict(),
@@ -211,8 +212,9 @@ def run(args: argparse.Namespace) -> int:
     write_json(out / "report.json", report)
     sim = report.get("sim") or {}
     print(
-        f"{scen.name}: plan {plan.status} (residual {st['max_complementarity_residual']:.1e}, "
-        f"defect {st['max_dynamics_defect']:.1e}, clearance {audit.min_distance * 1e3:.1f} mm, "
+        f"{scen.name}: plan {report['status']} "
+        f"(residual {rst['max_complementarity_residual']:.1e}, "
+        f"defect {rst['max_dynamics_defect']:.1e}, clearance {audit.min_distance * 1e3:.1f} mm, "
         f"{st['solve_time_s']:.1f} s); sim ({source}): success={sim.get('success')} "
         f"wrap={np.round(sim.get('wrap_angle_deg', []), 1).tolist()} "
         f"ratio={sim.get('transmission_ratio')}; seat {report.get('seat', {}).get('status')}, "
