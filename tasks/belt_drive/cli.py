@@ -103,8 +103,12 @@ def contact_report(plan: Plan, model: BeltModel) -> dict:
     """
     plan_belt(plan, model)
     out = seat_forces(plan, model)
+    out["planned_contact_force_source"] = "the release (no phase seat: the hands hold the belt)"
     if SEAT in plan.phases:
         st = plan.stats.get(SEAT, {})
+        out["planned_contact_force_source"] = "the end of phase seat" + (
+            "" if plan.success else f" (not solved: {plan.status}; its last accepted δ step)"
+        )
         out["seat"] = {
             "status": plan.status,
             "what": "hands released, tensioner force ramped to the scenario's, belt seated",

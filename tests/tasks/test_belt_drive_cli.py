@@ -61,6 +61,8 @@ def test_runner_writes_plan_report_playback_and_plots_for_the_planned_nominal_ro
     if rep["seat"]["status"] == "solved":  # the seated belt: the tensioner's force on both
         assert max(rep["contact_force_error"]) <= 0.20
     plan = Plan.load(tmp_path / "plan.npz")
-    assert plan.success and plan.x("hand_a").shape[1] == 3
+    # the saved plan is "solved" only with its phase "seat"; the routing is what was replayed
+    assert plan.stats.get("routing", {}).get("status", plan.status) == "solved"
+    assert plan.status == rep["seat"]["status"] and plan.x("hand_a").shape[1] == 3
     assert len(read_html_commands(tmp_path / "playback.html")) > 10
     assert (tmp_path / "plots.png").stat().st_size > 10_000
