@@ -22,16 +22,15 @@ from tasks.belt_drive.tuning import (
 
 
 def chords(ph, model: BeltModel, var) -> None:
-    """The long side's segments do not cut through pulley 1: their midpoints keep out of it.
+    """The long side's segments do not cut through a pulley: their midpoints keep out of both.
 
     A keypoint segment is a straight chord of the belt; round a pulley smaller than the
     segments, a chord between keypoints on either side would pass through it and the keypoint
     belt would need less length than the real one (its hand path then stretches the MuJoCo
     belt: 11 % on the r1 = 0.04, r2 = 0.03 layout without these rows). Not used once the
     belt is taut round a pulley: a keypoint polygon bends only at keypoints touching a pulley,
-    and one whose chords keep out of it cannot turn round it. Pulley 2 is left out: the long
-    side only passes it, and keeping its chords out of pulley 2 moved the off-axis layout's
-    release so that the belt missed pulley 2 in MuJoCo.
+    and one whose chords keep out of it cannot turn round it. (Rows against pulley 1 only
+    routed fewer benchmark layouts: 0 of the first 7 against 2 of 10.)
 
     Args:
         ph: The phase.
@@ -39,9 +38,10 @@ def chords(ph, model: BeltModel, var) -> None:
         var: The problem's variables (``pos(j)``, ``belt``).
     """
     belt = var.belt
-    pulley1 = model.pulleys[0]
-    rows = [belt_pulley_gap(0.5 * (var.pos(s) + var.pos(s + 1)), model, pulley1)
-            for s in range(belt.hand_b)]  # fmt: skip
+    rows = []
+    for s in range(belt.hand_b):
+        mid = 0.5 * (var.pos(s) + var.pos(s + 1))
+        rows += [belt_pulley_gap(mid, model, pulley) for pulley in model.pulleys]
     ph.constraint(ca.vertcat(*rows), 0.0, np.inf)
 
 

@@ -175,7 +175,7 @@ def test_grasped_strand_is_the_shortest_that_reaches_round_pulley_two():
     assert belt.segment_length.sum() == pytest.approx(model.keypoints.belt_length)
 
 
-def test_chord_rows_keep_the_long_sides_segment_midpoints_out_of_pulley_one():
+def test_chord_rows_keep_the_long_sides_segment_midpoints_out_of_both_pulleys():
     model = belt_drive.load_model(layout(*UNEVEN))
     belt = keypoint_belt(model)
     rows = {}
@@ -189,12 +189,12 @@ def test_chord_rows_keep_the_long_sides_segment_midpoints_out_of_pulley_one():
         chords(Phase(), model, var)
         return rows["expr"]
 
-    # the belt at rest round pulley 1: every row is the midpoint's gap to pulley 1, positive
+    # the belt at rest round pulley 1: the rows are the midpoints' gaps to both pulleys, > 0
     P = model.rest_vertices[belt.vertices]
     g = with_keys(P)
-    assert g.shape == (belt.hand_b,) and rows["lb"] == 0 and np.isinf(rows["ub"])
+    assert g.shape == (2 * belt.hand_b,) and rows["lb"] == 0 and np.isinf(rows["ub"])
     mids = 0.5 * (P[: belt.hand_b] + P[1 : belt.hand_b + 1])
-    want = [float(belt_pulley_gap(m, model, model.pulleys[0])) for m in mids]
+    want = [float(belt_pulley_gap(m, model, p)) for m in mids for p in model.pulleys]
     np.testing.assert_allclose(g, want, rtol=1e-12)
     assert g.min() > 0
     # keypoints 1 and 2 either side of pulley 1, both outside it: their chord is refused
@@ -202,15 +202,14 @@ def test_chord_rows_keep_the_long_sides_segment_midpoints_out_of_pulley_one():
     P = P.copy()
     P[1], P[2] = [-0.2 * r, 1.2 * r, 0.005], [-0.2 * r, -1.2 * r, 0.005]
     assert min(float(belt_pulley_gap(P[j], model, model.pulleys[0])) for j in (1, 2)) > 0
-    assert with_keys(P)[1] < -0.5 * r
+    assert with_keys(P)[2] < -0.5 * r  # segment 1 against pulley 1
 
 
 OFF_AXIS_OPEN = (
-    "issue 16 open: with the long side's chords kept out of pulley 1 (needed for r1 != 2 r2: "
-    "without them that plan stretched the MuJoCo belt 11 %) the off-axis plan needs ~730 Ipopt "
-    "iterations in its first step (max_iterations at the default 400; solved with 1500) and its "
-    "replay leaves the belt off pulley 2 (wrap 279 / 0 deg); without the chord rows it routed "
-    "(250 / 245 deg)"
+    "issue 16 open: with the long side's chords kept out of the pulleys (needed for r1 != 2 r2: "
+    "without them that plan stretched the MuJoCo belt 11 %) the off-axis plan solves (711 "
+    "Ipopt iterations) but its replay leaves the belt off pulley 2 (wrap 325 / 0 deg); "
+    "without the chord rows it routed (250 / 245 deg)"
 )
 
 
