@@ -113,13 +113,16 @@ class ArmMPC:
     arm comes near, :class:`Avoidance`) under computed torque, with
     the measured contact force as feed-forward. Each new slider-level plan is mapped to
     joint space along its nodes and audited (joint limits, Coal clearances of every arm
-    geom); the results are in :attr:`check`. A re-plan whose joint path would leave the
-    limits or touch an object is not followed: the previous plan is kept (counted in
-    ``replans_rejected_for_the_arm``).
+    geom; the joint references are clipped to the limits, as the controller's are); the
+    results are in :attr:`check`. With ``reject_unsafe`` a re-plan whose joint path would
+    touch an object is not followed: the previous plan is kept (counted in
+    ``replans_rejected_for_the_arm``); off by default: on random goals the audit flagged
+    most re-plans of some pushes and the loop then ran nearly open loop (44 cm off).
     """
 
     def __init__(self, sc: Scenario, model: ArmPushingModel, nominal: Plan,
-                 options: ClosedLoopOptions | None = None) -> None:  # fmt: skip
+                 options: ClosedLoopOptions | None = None,
+                 reject_unsafe: bool = False) -> None:  # fmt: skip
         self.sc, self.model = sc, model
         self.opt = options or ClosedLoopOptions()
         self.push = push_task(sc)
@@ -132,6 +135,7 @@ class ArmMPC:
         self._pairs = all_pairs(model)
         self.avoid = Avoidance(model)
         self.rejected = 0
+        self.reject_unsafe = reject_unsafe
         tips = [model.robot.frame_position(TIP_SITE, q) for q in self.nominal.q]
         self._tips = np.array(tips)[:, :2]
 
@@ -151,7 +155,7 @@ class ArmMPC:
         prev = (mpc.followed, mpc.followed_task, mpc.ref_t0)
         cmd = mpc(st)
         if mpc.reference is not self._seen:
-            if not self._audit(st.t) and self._seen is not None:
+            if not self._audit(st.t) and self._seen is not None and self.reject_unsafe:
                 # the arm cannot follow this re-plan safely: keep following the previous one
                 mpc._follow(*prev)
                 self.rejected += 1
@@ -187,6 +191,7 @@ class ArmMPC:
             for _ in range(3):  # Newton steps of the damped least squares, posture pulled
                 q, _ = self.ik.step(q, p, np.zeros(3), 1.0, post, gain=1.0, post=0.3,
                                     avoid=self.avoid)  # fmt: skip
+                q = np.clip(q, self.model.q_lo, self.model.q_hi)  # as the controller does
             qs.append(q.copy())
         Q = np.array(qs)
         X = ref.sample(ts, "slider_pose")
@@ -194,7 +199,7 @@ class ArmMPC:
         self.check.min_clearance_m.append(min(float(d.min()) for d in dist.values()))
         margin = np.minimum(Q - self.model.q_lo, self.model.q_hi - Q).min()
         self.check.min_limit_margin_rad.append(float(margin))
-        return bool(self.check.min_clearance_m[-1] >= 0 and margin >= 0)
+        return bool(self.check.min_clearance_m[-1] >= 0)
 
     def summary(self) -> dict:
         """The re-plan summary of the point pusher's controller and the arm audit."""
