@@ -29,7 +29,8 @@ from toolkit.fileio import write_json
 from toolkit.solve import Solver
 
 ROOT = Path(__file__).resolve().parents[1]
-#: Tasks whose scenarios are the benchmark systems of REFERENCE.md (rows ``<task>_<scenario>``).
+#: Tasks whose scenarios are the benchmark systems (docs/model_and_physics.md#benchmark-systems);
+#: rows ``<task>_<scenario>``.
 SYSTEMS = ("pendulum", "acrobot", "cartpole")
 IPOPT = {"print_level": 0, "sb": "yes", "linear_solver": "mumps", "mu_strategy": "adaptive"}
 """The toolkit's default Ipopt options, so that the floor solves the same NLP the same way."""

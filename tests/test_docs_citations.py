@@ -32,7 +32,7 @@ def test_every_cited_docs_page_and_section_exists():
     assert cited >= 2  # the pushing task cites the notes page
 
 
-@pytest.mark.parametrize("area", ["toolkit", "tasks/pushing", "tasks/reach"])
+@pytest.mark.parametrize("area", ["toolkit", "tasks", "scripts"])
 def test_the_code_cites_no_file_outside_the_repository(area):
     for src in sorted((ROOT / area).rglob("*.py")):
         assert "REFERENCE.md" not in src.read_text(encoding="utf-8"), src.relative_to(ROOT)

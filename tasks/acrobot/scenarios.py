@@ -1,4 +1,4 @@
-"""Acrobot scenarios: the benchmark setting of REFERENCE.md."""
+"""Acrobot scenarios: the benchmark setting of docs/model_and_physics.md#benchmark-systems."""
 
 from __future__ import annotations
 

@@ -9,7 +9,7 @@ import numpy as np
 from toolkit.errors import InfeasibleError, ProblemError
 
 START = (0.05, -0.55, 0.0)
-"""The slider's start pose in the table (= arm base) frame [m, m, rad] (REFERENCE.md)."""
+"""The slider's start in the base frame [m, m, rad] (docs/model_and_physics.md#arm-in-mujoco)."""
 REACH = (0.45, 0.65)
 """Accepted goal distances from the base axis [m]: joint-limit margin >= 0.5 rad there."""
 BEARING = (-np.pi / 2, np.pi / 6)
@@ -104,7 +104,8 @@ def check_reachable(sc: Scenario) -> None:
 
     The region is the annular sector REACH x BEARING about the base axis: with the tool
     vertical and its tip at the slider's mid-height the tip reaches 0.14-0.81 m, with a
-    joint-limit margin of 0.5 rad or more only from 0.45 m out (REFERENCE.md).
+    joint-limit margin of 0.5 rad or more only from 0.45 m out
+    (docs/model_and_physics.md#arm-in-mujoco).
     """
     gx, gy, _ = sc.absolute_goal()
     r, b = float(np.hypot(gx, gy)), float(np.arctan2(gy, gx))

@@ -15,7 +15,7 @@ from toolkit.errors import SimulationError
 from toolkit.sim.contacts import contact_force, contact_index, world_force
 
 KP, KD = 2500.0, 100.0
-"""Computed-torque gains [1/s^2], [1/s] (M-scaled PD; REFERENCE.md: stable at these)."""
+"""Computed-torque gains [1/s^2], [1/s] (M-scaled PD: docs/model_and_physics.md#arm-in-mujoco)."""
 
 
 @dataclass(frozen=True)

@@ -82,7 +82,7 @@ class BeltReplayReport:
 
 
 def wrap_angles(model: BeltModel, mj: mujoco.MjModel, data: mujoco.MjData) -> list[float]:
-    """Wrap angle [deg] of the belt on each pulley (REFERENCE.md definition).
+    """Wrap angle [deg] of the belt on each pulley (docs/model_and_physics.md#belt-in-mujoco).
 
     The angular span of belt vertices within r + r_v + WRAP_TOLERANCE of the pulley axis, below
     the flange's top: 360 deg minus the largest empty angular gap between them.

@@ -4,7 +4,8 @@
 F_MAX = 10.0
 #: Largest table and pulley contact force [N].
 F_CONTACT_MAX = 50.0
-#: Hand speed bound [m/s] (the soft connect lags beyond ~0.5 m/s, REFERENCE.md).
+#: Hand speed bound [m/s] (the soft connect lags beyond ~0.5 m/s:
+#: docs/model_and_physics.md#belt-in-mujoco).
 V_MAX = 0.3
 #: Hand acceleration bound per axis [m/s^2].
 A_MAX = 3.0

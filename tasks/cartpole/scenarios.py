@@ -1,4 +1,4 @@
-"""Cart-pole scenarios: the benchmark settings of REFERENCE.md."""
+"""Cart-pole scenarios: the benchmark settings of docs/model_and_physics.md#benchmark-systems."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Pendulum scenarios: the benchmark settings of REFERENCE.md."""
+"""Pendulum scenarios: the benchmark settings of docs/model_and_physics.md#benchmark-systems."""
 
 from __future__ import annotations
 

@@ -33,7 +33,6 @@ from tasks.pushing.model import TABLE_GEOM, PushingScene, load_model
 from tasks.pushing.outputs import plan_meta, report, write_estimate, write_playback
 from tasks.pushing.problem import check_feasible, solve_options
 from tasks.pushing.progress import ClosedLoopBar, homotopy_printer
-from tasks.pushing.provenance import command_line, versions
 from tasks.pushing.request import (
     ArgParser,
     RequestError,
@@ -53,6 +52,7 @@ from tasks.pushing.summary import print_summary, verdict
 from tasks.pushing.validate import Validation, run_validation
 from toolkit.errors import InfeasibleError, ToolkitError
 from toolkit.fileio import write_json
+from toolkit.provenance import command_line, versions
 
 CALIBRATION_FILE = Path("out/pushing/calibration.json")
 MAX_REPAIRS = 2

@@ -30,7 +30,7 @@ class FilterTuning:
     Attributes:
         per_metre: Variance growth of (x, y, θ) per metre of pusher travel
             [m²/m, m²/m, rad²/m]: the quasi-static model predicts MuJoCo to 0.6–4.5 mm /
-            0.6–2° along a 0.3 m push (docs: REFERENCE "Pushing in MuJoCo"), plus mismatch.
+            0.6–2° along a 0.3 m push (docs/model_and_physics.md#pushing-in-mujoco), plus mismatch.
         per_tick: Variance added at every step [m², m², rad²] (the slider at rest hardly moves).
         prior_sigma: Standard deviation of the start pose [m, m, rad].
     """
