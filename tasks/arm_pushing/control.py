@@ -58,17 +58,23 @@ class Avoidance:
 
     For every arm geom within ``active`` of an obstacle or the table, the joint velocity
     that opens its Coal distance d at the rate ``gain (active - d)``: along the gradient
-    -n^T J_w1 (n the normal from the geom to the obstacle, J_w1 MuJoCo's point Jacobian at
-    the geom's witness point); the contributions are summed.
+    g = -n^T J_w1 (n the normal from the geom to the obstacle, J_w1 MuJoCo's point Jacobian
+    at the geom's witness point), damped least squares g^T rate / (|g|^2 + damping^2); the
+    contributions are summed. The damping keeps a pair the joints can hardly move apart
+    (the base link beside a post: |g| ~ 1e-3 m/rad) from asking for tens of rad/s, which
+    the speed limit then scaled the whole command down by, the tip's motion with it (the
+    arm stalled 40-60 cm short of three random goals).
 
     Args:
         model: the model.
         active: distance below which a pair repels [m].
         gain: rate gain [1/s].
+        damping: damping of the least squares [m/rad].
     """
 
-    def __init__(self, model: ArmPushingModel, active: float = 0.05, gain: float = 20.0) -> None:
-        self.model, self.active, self.gain = model, active, gain
+    def __init__(self, model: ArmPushingModel, active: float = 0.05, gain: float = 20.0,
+                 damping: float = 0.1) -> None:  # fmt: skip
+        self.model, self.active, self.gain, self.damping = model, active, gain, damping
         self.m = model.robot.mj_model
         self.d = mujoco.MjData(self.m)
         self.bodies = {b.name: b for b in arm_bodies(model)}
@@ -98,7 +104,7 @@ class Avoidance:
                 continue
             mujoco.mj_jac(self.m, self.d, self._jp, None, r.point1, self.body_of[name])
             g = -r.normal @ self._jp
-            out += g * self.gain * (self.active - r.distance) / (g @ g + 1e-9)
+            out += g * self.gain * (self.active - r.distance) / (g @ g + self.damping**2)
         return out
 
 
@@ -164,10 +170,10 @@ class ArmMPC:
         p = np.r_[cmd.position, self.model.tip_height]
         post = self.posture(cmd.position)
         dt = self.opt.control_period
-        _, qdot = self.ik.step(self.q_ref, p, np.r_[cmd.velocity, 0.0], dt, post,
-                               avoid=self.avoid)  # fmt: skip
         # a jump of the tip command (a late plan, a fallback) must not become a torque spike
-        qdot *= min(1.0, float(np.min(SPEED_SHARE * self.model.v_max / (np.abs(qdot) + 1e-12))))
+        lim = SPEED_SHARE * self.model.v_max
+        _, qdot = self.ik.step(self.q_ref, p, np.r_[cmd.velocity, 0.0], dt, post,
+                               avoid=self.avoid, qdot_max=lim)  # fmt: skip
         q_next = np.clip(self.q_ref + dt * qdot, self.model.q_lo, self.model.q_hi)
         q_cmd = self.q_ref
         self.q_ref = q_next
@@ -185,12 +191,21 @@ class ArmMPC:
             return True
         q, qs = self.q_ref.copy(), []
         xy = ref.sample(ts, "pusher_xy")
+        gain = self.avoid.gain
         for k in range(len(ts)):
             p = np.r_[xy[k], self.model.tip_height]
             post = self.posture(xy[k])
-            for _ in range(3):  # Newton steps of the damped least squares, posture pulled
-                q, _ = self.ik.step(q, p, np.zeros(3), 1.0, post, gain=1.0, post=0.3,
-                                    avoid=self.avoid)  # fmt: skip
+            h = (ts[k] - ts[k - 1]) / 3 if k else 0.0
+            # as the controller over the interval: posture pulled at 1/s, obstacles pushed
+            # away at ``gain``/s (at most to the end of their repulsion), tip by Newton steps
+            share = min(1.0, h * gain) / gain
+
+            def avoid(x, s=share):
+                return s * self.avoid(x)
+
+            for _ in range(3):
+                q, _ = self.ik.step(q, p, np.zeros(3), 1.0, post, gain=1.0, post=min(1.0, h),
+                                    avoid=avoid)  # fmt: skip
                 q = np.clip(q, self.model.q_lo, self.model.q_hi)  # as the controller does
             qs.append(q.copy())
         Q = np.array(qs)

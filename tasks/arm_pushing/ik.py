@@ -74,13 +74,15 @@ class ToolIK:
         return np.array(out)
 
     def step(self, q, p, v, dt: float, q_post, gain: float = 20.0, post: float = 1.0,
-             avoid=None):  # fmt: skip
+             avoid=None, qdot_max=None):  # fmt: skip
         """One differential-IK step: joint velocity [rad/s] moving the tip along v [m/s].
 
         Damped least squares on the 5 task rows (tip position and tool axis) with a
         feedback ``gain`` [1/s] on their error and a null-space pull towards ``q_post``
         plus ``avoid(q)`` (a joint velocity [rad/s], e.g. away from obstacles), also
-        projected into the null space so that the tip is not disturbed.
+        projected into the null space so that the tip is not disturbed. With ``qdot_max``
+        (7,) [rad/s] the null-space part is shortened first so that the sum keeps within
+        it, and only then the whole (the tip's motion is kept over the posture's).
 
         Returns:
             (q_next [rad], qdot [rad/s]).
@@ -94,5 +96,20 @@ class ToolIK:
         if avoid is not None:
             pull = pull + avoid(q)
         null = (np.eye(7) - Jp @ J) @ pull
-        qdot = Jp @ rate + null
+        task = Jp @ rate
+        if qdot_max is not None:
+            null = null * null_share(task, null, np.asarray(qdot_max, dtype=float))
+            qdot = task + null
+            qdot = qdot * min(1.0, float(np.min(qdot_max / (np.abs(qdot) + 1e-12))))
+        else:
+            qdot = task + null
         return q + dt * qdot, qdot
+
+
+def null_share(task: np.ndarray, null: np.ndarray, limit: np.ndarray) -> float:
+    """Largest a in [0, 1] with |task + a null| <= limit in every joint where |task| <= limit."""
+    a = 1.0
+    for t, n, m in zip(task, null, limit, strict=True):
+        if abs(n) > 1e-12 and abs(t) <= m:
+            a = min(a, (np.sign(n) * m - t) / n)
+    return float(max(a, 0.0))
