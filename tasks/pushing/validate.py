@@ -12,7 +12,7 @@ from tasks.pushing.model import SliderParams
 from tasks.pushing.reference import PushReference, pusher_reference
 from tasks.pushing.replay import replay
 from tasks.pushing.scenarios import Scenario
-from tasks.pushing.sim import Rollout
+from tasks.pushing.sim import Rollout, mismatched_scene
 from toolkit.geometry.audit import ClearanceReport, PoseTrack, audit_tracks
 from toolkit.geometry.shapes import box, rot_z
 from toolkit.plan import Plan
@@ -117,7 +117,10 @@ def run_validation(
 ) -> Validation:
     """Audit the plan, replay it open loop and run it in closed loop in MuJoCo.
 
-    A plan that fails its :func:`audit` is not run in MuJoCo.
+    A plan that fails its :func:`audit` is not run in MuJoCo. Both runs happen in the same
+    physics: with ``options.friction_scale`` or ``mass_scale`` other than 1 the open-loop
+    replay, like the closed loop, runs MuJoCo's slider with the scaled friction and mass
+    (its report then says so in ``friction_scale`` and ``mass_scale``).
 
     Args:
         plan: A plan of the scenario.
@@ -125,7 +128,8 @@ def run_validation(
         model: Its scene (:func:`tasks.pushing.model.load_model`).
         open_loop: Run the open-loop replay.
         closed_loop: Run the closed loop (re-planning at 10 Hz).
-        options: Closed-loop settings (default :class:`ClosedLoopOptions`).
+        options: Closed-loop settings (default :class:`ClosedLoopOptions`); its friction and
+            mass scales apply to both runs.
         log: Called with a line of progress before each MuJoCo run.
         progress: Called during the closed loop with (simulated time [s], its end [s],
             re-plan summary) at every control tick.
@@ -145,7 +149,11 @@ def run_validation(
     if open_loop:
         if log is not None:
             log("open loop: replaying the plan in MuJoCo ...")
-        out.open_loop, out.report["sim"] = replay(model, ref)
+        opt = options or ClosedLoopOptions()
+        scene = mismatched_scene(model, opt.friction_scale, opt.mass_scale)
+        out.open_loop, out.report["sim"] = replay(scene, ref)
+        out.report["sim"].update(friction_scale=float(opt.friction_scale),
+                                 mass_scale=float(opt.mass_scale))  # fmt: skip
     if closed_loop:
         if log is not None:
             log("closed loop: re-planning in MuJoCo ...")

@@ -14,6 +14,7 @@ from tasks.pushing.replay import replay
 from tasks.pushing.scenarios import scenario
 from tasks.pushing.sim import mismatched_scene
 from tasks.pushing.solve import plan
+from tasks.pushing.validate import run_validation
 from toolkit.errors import ModelError, ProblemError
 
 NOISE = (0.002, float(np.radians(1.0)))  # 2 mm per axis, 1 deg
@@ -134,3 +135,16 @@ def test_a_mismatched_scene_scales_friction_and_mass_and_keeps_the_planner_numbe
         ClosedLoopOptions(friction_scale=float("nan"))
     with pytest.raises(ProblemError, match="estimator"):
         ClosedLoopOptions(estimator="particle")
+
+
+def test_the_open_loop_replay_runs_in_the_same_mismatched_physics_as_the_closed_loop(corridor):
+    task, model, p = corridor
+    opts = ClosedLoopOptions(friction_scale=0.5, mass_scale=1.5)
+    val = run_validation(p, task, model, open_loop=True, closed_loop=False, options=opts)
+    rep = val.report["sim"]
+    assert rep["friction_scale"] == 0.5 and rep["mass_scale"] == 1.5
+    ref = pusher_reference(p, task, model.params)
+    _, same = replay(mismatched_scene(model, 0.5, 1.5), ref)
+    _, nominal = replay(model, ref)
+    assert rep["final_position_error_m"] == pytest.approx(same["final_position_error_m"])
+    assert abs(rep["final_position_error_m"] - nominal["final_position_error_m"]) > 1e-3
