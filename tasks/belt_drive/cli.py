@@ -18,7 +18,7 @@ from tasks.belt_drive.problem import plan as make_plan
 from tasks.belt_drive.routing import spread_routing_path
 from tasks.belt_drive.scenarios import NOMINAL, SCENARIOS, Scenario, belt_span, layout
 from tasks.belt_drive.seat import seat_forces
-from tasks.belt_drive.tuning import TOL
+from tasks.belt_drive.tuning import MAX_ITER, TOL
 from tasks.belt_drive.validate import keypoint_agreement, plan_belt, replay_path, sim_entry
 from toolkit.errors import InfeasibleError, ProblemError, ToolkitError
 from toolkit.fileio import write_json
@@ -51,7 +51,7 @@ def parse(argv: list[str] | None = None) -> argparse.Namespace:
     guess = "initial guess: from the layout's geometry, or traced in MuJoCo"
     ap.add_argument("--guess", default="geometry", choices=sorted(GUESSES), help=guess)
     ap.add_argument("--out", default=None, help="output folder (default out/belt_drive/LAYOUT)")
-    ap.add_argument("--max-iter", type=int, default=400, help="Ipopt iterations per δ step")
+    ap.add_argument("--max-iter", type=int, default=MAX_ITER, help="Ipopt iterations per δ step")
     ap.add_argument(
         "--fallback-scripted",
         action="store_true",

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 
 import casadi as ca
@@ -24,6 +25,7 @@ from tasks.belt_drive.tuning import (
     F_MAX,
     GAP_SCALE,
     HAND_Z_MAX,
+    MAX_ITER,
     STRAND_MARGIN,
     TOL,
     V_KEY,
@@ -38,7 +40,7 @@ from toolkit.solve import SolveOptions
 from toolkit.task import TaskProblem
 
 
-def solve_options(max_iter: int = 400) -> SolveOptions:
+def solve_options(max_iter: int = MAX_ITER) -> SolveOptions:
     """The options the belt plan is solved with (δ 1e-2 → DELTA_MIN, dual warm starts)."""
     return SolveOptions(
         homotopy=Homotopy(delta0=1e-2, factor=0.1, delta_min=DELTA_MIN, tol=TOL),
@@ -49,6 +51,18 @@ def solve_options(max_iter: int = 400) -> SolveOptions:
     )
 
 
+def one_blas_thread() -> None:
+    """Run Ipopt's linear algebra on one thread unless the environment says otherwise.
+
+    casadi's OpenBLAS reads OPENBLAS_NUM_THREADS when the Ipopt plugin first loads, so this
+    acts before the process's first Ipopt solver. On the shared 2-core machine the threaded
+    BLAS made the nominal layout's first 30 iterations 2.4 s instead of 7.1 s (under load).
+    """
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+
+#: Ipopt iterations per homotopy step of phase "seat" at most (it starts from a solved release).
+SEAT_MAX_ITER = 400
 #: Name of the last phase: the hands released, the tensioner seats the belt.
 SEAT = "seat"
 #: Duration of phase "seat" [s].
@@ -303,7 +317,7 @@ def build(
     free_durations: bool = True,
     seat: bool = False,
     check: bool = True,
-    max_iter: int = 400,
+    max_iter: int = MAX_ITER,
     guess: str = "geometry",
 ) -> TaskProblem:
     """Build the two-phase routing problem for a scenario.
@@ -352,6 +366,7 @@ def build(
             carried over pulley 2 (with ``check``).
     """
     check_model(scenario, model)
+    one_blas_thread()
     if guess not in GUESSES:
         raise ProblemError(f"belt_drive: unknown guess {guess!r}; choose from {sorted(GUESSES)}")
     if check:
@@ -375,7 +390,7 @@ def build(
 def plan(
     scenario: Scenario,
     model: BeltModel,
-    max_iter: int = 400,
+    max_iter: int = MAX_ITER,
     guess: str = "geometry",
     seat: bool = False,
 ) -> Plan:
@@ -384,7 +399,7 @@ def plan(
     Args:
         scenario: The scenario.
         model: ``load_model(scenario)``.
-        max_iter: Ipopt iterations per homotopy step.
+        max_iter: Ipopt iterations per homotopy step (phase "seat": SEAT_MAX_ITER at most).
         guess: How the initial guess is made (``"geometry"`` or ``"mujoco_trace"``).
         seat: Then solve phase "seat" from the release (:func:`tasks.belt_drive.seat.
             solve_seat`: the hands let go, the tensioner seats the belt) and join the two: the
@@ -402,7 +417,7 @@ def plan(
     if seat and result.success:
         from tasks.belt_drive.seat import solve_seat  # it builds on this module
 
-        result = solve_seat(model, result, max_iter=max_iter)
+        result = solve_seat(model, result, max_iter=min(max_iter, SEAT_MAX_ITER))
     result.meta.update(
         task="belt_drive",
         guess=guess,

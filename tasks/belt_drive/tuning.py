@@ -45,3 +45,7 @@ TOL = 1e-6
 #: off-axis, r1 != 2 r2 layouts), but the off-axis plan stopped there left the belt off pulley
 #: 2 in MuJoCo (wrap 325 / 0 deg) where the 1e-8 one routes it (250 / 245 deg).
 DELTA_MIN = 1e-8
+#: Ipopt iterations per homotopy step of the routing. From the geometric guess the first step
+#: (δ = 1e-2) takes 190-700 iterations; at 400, 6 of the 10 benchmark layouts stopped there
+#: (``scripts/benchmark_belt.py --layouts 10 --seed 0``), one of them solving in 670 at 1500.
+MAX_ITER = 1500
