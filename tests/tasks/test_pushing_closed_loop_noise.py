@@ -15,24 +15,11 @@ from tasks.pushing.scenarios import scenario
 from tasks.pushing.sim import mismatched_scene
 from tasks.pushing.solve import plan
 from tasks.pushing.validate import run_validation
+from toolkit.control.mpc import SolveTimeClock
 from toolkit.errors import ModelError, ProblemError
 
 NOISE = (0.002, float(np.radians(1.0)))  # 2 mm per axis, 1 deg
 REAL_CELL = ClosedLoopOptions(time_budget_s=None, pose_noise=NOISE, latency=0.1, seed=0)
-
-
-class FakeClock:
-    """Each re-plan appears to take ``wall`` seconds of wall time (two readings per solve)."""
-
-    def __init__(self, wall: float):
-        self.wall, self.start, self.started = wall, 0.0, False
-
-    def __call__(self) -> float:
-        self.started = not self.started
-        if self.started:
-            self.start += 100.0
-            return self.start
-        return self.start + self.wall
 
 
 @pytest.fixture(scope="module")
@@ -66,7 +53,7 @@ def test_noisy_late_poses_and_lower_friction_still_land_the_corridor_push(corrid
 @pytest.mark.slow
 def test_re_plans_that_all_miss_their_deadline_are_used_late_and_no_command_is_late(corridor):
     task, model, p = corridor
-    opts = replace(REAL_CELL, time_budget_s=10.0, clock=FakeClock(10.025), replan_period=0.5)
+    opts = replace(REAL_CELL, time_budget_s=10.0, clock=SolveTimeClock(10.025), replan_period=0.5)
     rollout, rep, ctrl = run_closed_loop(task, model, p, opts)
     assert rep["deadline_misses"] == rep["replans"] >= 15
     solved = [r for r in ctrl.rh.records if r.status == "solved"]
@@ -82,7 +69,7 @@ def test_re_plans_that_all_miss_their_deadline_are_used_late_and_no_command_is_l
 @pytest.mark.slow
 def test_dropped_late_re_plans_leave_a_command_every_tick_and_keep_out_of_obstacles(corridor):
     task, model, p = corridor
-    opts = replace(REAL_CELL, time_budget_s=10.0, clock=FakeClock(20.0), late_policy="drop",
+    opts = replace(REAL_CELL, time_budget_s=10.0, clock=SolveTimeClock(20.0), late_policy="drop",
                    replan_period=0.5)  # fmt: skip
     rollout, rep, _ = run_closed_loop(task, model, p, opts)
     assert rep["deadline_misses"] == rep["fallbacks"] == rep["replans"] >= 15

@@ -4,26 +4,12 @@ tick it would have been ready, or dropped, and the counts say so."""
 import numpy as np
 import pytest
 
-from toolkit.control.mpc import HorizonRequest, RecedingHorizon
+from toolkit.control.mpc import HorizonRequest, RecedingHorizon, SolveTimeClock
 from toolkit.errors import ProblemError
 from toolkit.solve import Solver
 
 T_END, BUDGET = 3.3, 5.0
 STATE = {"q": np.zeros(2), "v": np.zeros(2)}
-
-
-class FakeClock:
-    """Each solve appears to take ``wall`` seconds (two readings per solve)."""
-
-    def __init__(self, wall: float):
-        self.wall, self.start, self.started = wall, 0.0, False
-
-    def __call__(self) -> float:
-        self.started = not self.started
-        if self.started:
-            self.start += 100.0
-            return self.start
-        return self.start + self.wall
 
 
 @pytest.fixture(scope="module")
@@ -37,7 +23,7 @@ def horizon(cartpole, nominal, wall, **kw):
     def builder(t, state):
         return HorizonRequest("shrink", lambda: cartpole.swing_up(N=20, dt=T_END / 20), state)
 
-    rh = RecedingHorizon(builder, time_budget_s=BUDGET, clock=FakeClock(wall), **kw)
+    rh = RecedingHorizon(builder, time_budget_s=BUDGET, clock=SolveTimeClock(wall), **kw)
     rh.set_plan(nominal, 0.0)
     return rh
 
@@ -84,3 +70,11 @@ def test_a_negative_late_window_and_an_unknown_policy_are_refused():
         RecedingHorizon(lambda t, s: None, late_policy="wait")
     with pytest.raises(ProblemError, match="late_window_s"):
         RecedingHorizon(lambda t, s: None, late_window_s=-1.0)
+
+
+def test_the_solve_time_clock_reads_wall_seconds_apart_per_solve_and_refuses_a_bad_wall():
+    clock = SolveTimeClock(0.25)
+    readings = [clock() for _ in range(6)]
+    assert np.allclose(np.diff(readings)[::2], 0.25) and np.all(np.diff(readings) > 0)
+    with pytest.raises(ProblemError, match="wall"):
+        SolveTimeClock(-1.0)

@@ -3,7 +3,13 @@
 from toolkit.control.feedback import LinearFeedback
 from toolkit.control.filter import KalmanFilter
 from toolkit.control.measurement import Measurement, PoseMeasurement
-from toolkit.control.mpc import HorizonRequest, RecedingHorizon, ReplanRecord, plan_controls
+from toolkit.control.mpc import (
+    HorizonRequest,
+    RecedingHorizon,
+    ReplanRecord,
+    SolveTimeClock,
+    plan_controls,
+)
 
 __all__ = [
     "HorizonRequest",
@@ -13,5 +19,6 @@ __all__ = [
     "PoseMeasurement",
     "RecedingHorizon",
     "ReplanRecord",
+    "SolveTimeClock",
     "plan_controls",
 ]

@@ -340,6 +340,31 @@ class RecedingHorizon:
         }
 
 
+class SolveTimeClock:
+    """A wall clock under which every solve of :class:`RecedingHorizon` takes ``wall`` seconds.
+
+    Pass it as ``clock`` to make a run with a time budget deterministic (e.g. to test what
+    happens when every re-plan misses its deadline): the horizon reads the clock twice per
+    solve, before and after, and this clock answers ``wall`` seconds apart.
+
+    Args:
+        wall: the apparent wall time of each solve [s].
+    """
+
+    def __init__(self, wall: float):
+        if not (np.isfinite(wall) and wall >= 0):
+            raise ProblemError(f"wall must be a finite number >= 0, got {wall}")
+        self.wall, self.start, self.started = float(wall), 0.0, False
+
+    def __call__(self) -> float:
+        """The time [s]: alternately a new start and that start plus ``wall``."""
+        self.started = not self.started
+        if self.started:
+            self.start += 100.0 + self.wall
+            return self.start
+        return self.start + self.wall
+
+
 def plan_controls(plan: Plan, tau: float, names: list[str] | None = None) -> dict:
     """Piecewise-constant controls of a plan at time tau [s] from its start.
 
