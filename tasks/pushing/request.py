@@ -4,33 +4,16 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
-from pathlib import Path
 
 import numpy as np
 
 from tasks.pushing.geometry import as_row
 from tasks.pushing.model import TABLE_GEOM, PushingScene
 from tasks.pushing.scenarios import Scenario
-from toolkit.errors import ToolkitError
+from toolkit.cli import ArgParser, RequestError, check_out  # noqa: F401 (the runners import them here)
 
 MIN_N = 2
 """Fewest grid intervals per phase the runner accepts (the plan and its figures need 2)."""
-
-
-class RequestError(ToolkitError):
-    """A command line that cannot be run; ``where`` names the argument or file."""
-
-    def __init__(self, what: str, where: str) -> None:
-        super().__init__(f"{what} ({where})")
-        self.what, self.where = what, where
-
-
-class ArgParser(argparse.ArgumentParser):
-    """An ArgumentParser whose errors raise :class:`RequestError` (one line, no usage dump)."""
-
-    def error(self, message: str):  # noqa: D102 - argparse's hook
-        raise RequestError(message, "command line; see --help")
 
 
 def _finite(flag: str, names: tuple[str, ...], values) -> None:
@@ -187,21 +170,6 @@ def variant_name(args: argparse.Namespace, defaults: dict) -> str:
     if cond["seed"] != CONDITIONS["seed"]:
         parts.append(f"seed_{cond['seed']}")
     return "-".join([args.scenario, *parts])
-
-
-def check_out(out: Path) -> None:
-    """Create the output folder and check it can be written, before any solve.
-
-    Raises:
-        RequestError: Naming --out and the folder.
-    """
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        probe = out / f".write-test-{os.getpid()}"
-        probe.write_bytes(b"")
-        probe.unlink()
-    except OSError as exc:
-        raise RequestError(f"cannot write to {out}: {exc.strerror or exc}", "--out") from exc
 
 
 def check_on_table(task: Scenario, scene: PushingScene) -> None:

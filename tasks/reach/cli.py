@@ -14,6 +14,7 @@ from tasks.reach.outputs import make_report, write_outputs
 from tasks.reach.scenarios import FORMULATIONS, SCENARIOS
 from tasks.reach.solve import plan
 from tasks.reach.validate import evaluate
+from toolkit.cli import ArgParser, check_out
 from toolkit.errors import ToolkitError
 from toolkit.provenance import command_line, versions
 
@@ -25,22 +26,13 @@ DESCRIPTION = (
 DEFAULT_FORMULATION = "signed_distance"
 
 
-class BadRequest(ToolkitError):
-    """A command line that cannot be run (printed as one ``error:`` line, exit 2)."""
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str):  # one line instead of argparse's usage dump
-        raise BadRequest(f"{message} (command line; see --help)")
-
-
 def parse(argv: list[str] | None = None) -> argparse.Namespace:
     """Arguments: --formulation, --scenario, --out, --debug.
 
     The default folder is out/reach/<scenario> under the working directory, with
     "-<formulation>" appended for a formulation other than the default.
     """
-    ap = _Parser(description=DESCRIPTION)
+    ap = ArgParser(description=DESCRIPTION)
     ap.add_argument("--formulation", choices=FORMULATIONS, default=DEFAULT_FORMULATION)
     ap.add_argument("--scenario", choices=list(SCENARIOS), default="two_boxes")
     ap.add_argument("--out", type=Path, help="output folder (default out/reach/<variant>)")
@@ -52,17 +44,6 @@ def parse(argv: list[str] | None = None) -> argparse.Namespace:
             name += f"-{args.formulation}"
         args.out = Path("out") / "reach" / name
     return args
-
-
-def check_out(out: Path) -> None:
-    """Create the output folder and check it can be written (BadRequest naming --out)."""
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        probe = out / f".write-test-{os.getpid()}"
-        probe.write_bytes(b"")
-        probe.unlink()
-    except OSError as exc:
-        raise BadRequest(f"cannot write to {out}: {exc.strerror or exc} (--out)") from exc
 
 
 def _progress(e: dict) -> None:
