@@ -82,7 +82,7 @@ def targets(res: dict) -> dict:
     rnd = res["random"]
     within = sum(_ok(r.get("closed_loop"), 0.02, np.radians(5)) for r in rnd)
     times = [r["replan_time_median_s"] for r in [cor] if r]
-    lo = res["link_obstacle"]
+    lo = res["link_obstacle"] or {"without_link_clearance": {}, "with_link_clearance": {}}
     return {
         "corridor_closed_loop_1cm_3deg": _ok(cor, 0.01, np.radians(3))
         and cor.get("max_joint_limit_violation_rad", 1) == 0
@@ -109,14 +109,18 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=Path("out/arm_pushing"))
     ap.add_argument("--no-budget", action="store_true",
                     help="random goals without a re-plan time budget")  # fmt: skip
+    ap.add_argument("--random-only", action="store_true",
+                    help="only the random goals (no corridor, no link obstacle)")  # fmt: skip
     args = ap.parse_args(argv)
     res = {"note": "wall times on a shared, loaded machine (2 cores, several jobs)",
-           "random_time_budget_s": None if args.no_budget else BUDGET}  # fmt: skip
-    print("corridor ...", flush=True)
-    res["corridor"] = one(SCENARIOS["corridor"], budgets=(BUDGET, None))
-    print(res["corridor"], flush=True)
-    print("link obstacle ...", flush=True)
-    res["link_obstacle"] = link_obstacle()
+           "random_time_budget_s": None if args.no_budget else BUDGET,
+           "corridor": {}, "link_obstacle": {}}  # fmt: skip
+    if not args.random_only:
+        print("corridor ...", flush=True)
+        res["corridor"] = one(SCENARIOS["corridor"], budgets=(BUDGET, None))
+        print(res["corridor"], flush=True)
+        print("link obstacle ...", flush=True)
+        res["link_obstacle"] = link_obstacle()
     res["random"] = []
     for sc in random_scenarios(args.n, args.seed):
         res["random"].append(one(sc, budgets=(None,) if args.no_budget else (BUDGET,)))

@@ -24,6 +24,9 @@ from tasks.arm_pushing.outputs import make_report, write_outputs
 from tasks.arm_pushing.scenarios import SCENARIOS, check_reachable
 from tasks.arm_pushing.solve import plan as plan_push
 from tasks.arm_pushing.validate import run_validation
+from tasks.pushing.cli import print_conditions
+from tasks.pushing.closed_loop import ClosedLoopOptions
+from tasks.pushing.request import add_condition_flags, check_conditions, conditions
 from toolkit.errors import ToolkitError
 
 OBSTACLE_HEIGHT = 0.1
@@ -55,6 +58,7 @@ def parse(argv=None) -> argparse.Namespace:
     ap.add_argument("--closed-loop", action="store_true")
     ap.add_argument("--out", type=Path)
     ap.add_argument("--no-html", action="store_true")
+    add_condition_flags(ap)
     ap.add_argument("--debug", action="store_true")
     return ap.parse_args(argv)
 
@@ -86,6 +90,7 @@ def scenario_of(args):
 
 def run(args) -> int:
     """Plan, validate, write the outputs; return the exit code."""
+    check_conditions(args)
     sc = scenario_of(args)
     check_reachable(sc)
     out = args.out or Path("out") / "arm_pushing" / sc.name
@@ -97,7 +102,8 @@ def run(args) -> int:
           f"iterations, {st.get('rounds')} rounds)")  # fmt: skip
     both = not (args.open_loop or args.closed_loop)
     val = run_validation(plan, sc, model, open_loop=both or args.open_loop,
-                         closed_loop=both or args.closed_loop, log=print)  # fmt: skip
+                         closed_loop=both or args.closed_loop,
+                         options=ClosedLoopOptions(**conditions(args)), log=print)  # fmt: skip
     report = make_report(sc, model, plan, val.report)
     roll = val.closed_loop if val.closed_loop is not None else val.open_loop
     label = "closed loop" if val.closed_loop is not None else "open loop"
@@ -110,6 +116,7 @@ def run(args) -> int:
             print(f"  {key}: {r['final_position_error_m'] * 100:.2f} cm / "
                   f"{np.degrees(r['final_heading_error_rad']):.2f} deg, arm collisions "
                   f"{r['arm_collisions']}, torque ratio {r['max_torque_ratio']:.2f}")  # fmt: skip
+    print_conditions(report.get("closed_loop"))
     print(f"wrote {out}/")
     return verdict(report)
 

@@ -9,19 +9,30 @@ import numpy as np
 
 from tasks.arm_pushing.clearance import all_pairs, arm_bodies, distances, objects
 from tasks.arm_pushing.ik import ToolIK
-from tasks.arm_pushing.model import TIP_SITE, ArmPushingModel
+from tasks.arm_pushing.model import TIP_SITE, TOOL_GEOMS, ArmPushingModel
 from tasks.arm_pushing.path import joint_path
 from tasks.arm_pushing.problem import push_task
 from tasks.arm_pushing.scenarios import Scenario
 from tasks.arm_pushing.sim import ArmCommand
 from tasks.pushing.closed_loop import ClosedLoopOptions, PushMPC
+from tasks.pushing.geometry import footprint_distance, square
 from tasks.pushing.model import PUSHER_GEOM
+from tasks.pushing.scenarios import Scenario as PushScenario
 from tasks.pushing.sim import SimState
 from toolkit.geometry.distance import distance_request, query
 from toolkit.plan import Plan
 
 SPEED_SHARE = 0.25
 """Share of the joint speed limits the closed loop's joint references may use [-]."""
+LINK_NEAR = 0.03
+"""An obstacle an arm link passes this near [m] on the nominal joint path is grown for the
+slider in the re-plans (:func:`replan_task`)."""
+SLACK = 0.01
+"""How much nearer than on the nominal plan a re-plan may bring the slider to such an
+obstacle [m]."""
+GUARD = 0.005
+"""Smallest first-order distance of an arm geom to an obstacle or the table a joint step of
+the closed loop may end at [m] (half the plan's margin: the guard leaves the plan alone)."""
 
 
 class OpenLoop:
@@ -86,14 +97,21 @@ class Avoidance:
                         else rod for n in self.bodies}  # fmt: skip
         self.req = distance_request(1e-8)
         self._jp = np.zeros((3, self.m.nv))
+        self._cache: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
-    def __call__(self, q) -> np.ndarray:
-        """Joint velocity [rad/s] away from the obstacles near the arm at q."""
-        out = np.zeros(7)
+    def rows(self, q) -> tuple[np.ndarray, np.ndarray]:
+        """Distances d (k,) [m] and their gradients G (k, 7) [m/rad] of the near pairs at q.
+
+        The pairs within ``active``; d + G dq is their first-order distance after a joint
+        step dq (the last q's rows are kept: the controller asks twice per tick).
+        """
+        q = np.asarray(q, dtype=float)
+        if self._cache is not None and np.array_equal(self._cache[0], q):
+            return self._cache[1], self._cache[2]
         self.d.qpos[:] = q
         mujoco.mj_kinematics(self.m, self.d)
         mujoco.mj_comPos(self.m, self.d)  # mj_jac reads cdof
-        poses = {}
+        poses, dist, grad = {}, [], []
         for name, ob in self.pairs:
             if name not in poses:
                 poses[name] = self.bodies[name].pose_numeric(q)
@@ -103,9 +121,64 @@ class Avoidance:
             if r.distance >= self.active:
                 continue
             mujoco.mj_jac(self.m, self.d, self._jp, None, r.point1, self.body_of[name])
-            g = -r.normal @ self._jp
-            out += g * self.gain * (self.active - r.distance) / (g @ g + self.damping**2)
+            dist.append(r.distance)
+            grad.append(-r.normal @ self._jp)
+        d, G = np.array(dist), np.array(grad).reshape(-1, 7)
+        self._cache = (q.copy(), d, G)
+        return d, G
+
+    def __call__(self, q) -> np.ndarray:
+        """Joint velocity [rad/s] away from the obstacles near the arm at q."""
+        d, G = self.rows(q)
+        out = np.zeros(7)
+        for dk, g in zip(d, G, strict=True):
+            out += g * self.gain * (self.active - dk) / (g @ g + self.damping**2)
         return out
+
+    def guard(self, q, dq, clearance: float = GUARD) -> np.ndarray:
+        """A joint step dq [rad] changed least so that no near pair ends within ``clearance``.
+
+        A hard constraint on the step (it takes precedence over the tool tip): the rows
+        ``d + G dq >= clearance`` of :meth:`rows` that dq would violate are met by the
+        smallest change of dq (least squares on the violated rows, twice, as meeting some
+        may violate others).
+        """
+        d, G = self.rows(q)
+        dq = np.asarray(dq, dtype=float).copy()
+        for _ in range(2):
+            short = clearance - (d + G @ dq)
+            bad = short > 1e-9
+            if not np.any(bad):
+                break
+            A = G[bad]
+            dq += A.T @ np.linalg.solve(A @ A.T + 1e-9 * np.eye(len(A)), short[bad])
+        return dq
+
+
+def replan_task(sc: Scenario, model: ArmPushingModel, nominal: Plan) -> PushScenario:
+    """The slider-level task of the re-plans: obstacles the arm passes near grown for the slider.
+
+    The slider-level re-plans know nothing of the arm; left alone they drift the slider (and
+    the tip with it) towards a tall post the forearm passes above, where no posture with the
+    tool vertical clears it. So every obstacle some arm link (the tool excepted) comes within
+    :data:`LINK_NEAR` of along the nominal joint path is grown, for the slider, by what keeps
+    the slider at least its nominal distance from it less :data:`SLACK`: re-plans stay where
+    the nominal joint path cleared it.
+    """
+    path = joint_path(nominal, sc, model)
+    pairs = [p for p in all_pairs(model) if p.other in model.obstacle_names()
+             and p.body not in TOOL_GEOMS and p.body != PUSHER_GEOM]  # fmt: skip
+    near = {p.other for p, d in distances(model, path.q, path.x, pairs).items()
+            if d.min() < LINK_NEAR}  # fmt: skip
+    par, rows = model.params, []
+    for i, (x, y, h, _) in enumerate(sc.absolute_obstacles()):
+        name = f"obstacle_{i}"
+        if name in near:
+            ob = square(x, y, h, name)
+            gap = min(footprint_distance(xk, par.half_x, par.half_y, ob) for xk in path.x)
+            h += max(0.0, gap - SLACK - sc.slider_margin)
+        rows.append(square(x, y, h, name))
+    return push_task(sc, obstacles=tuple(rows))
 
 
 class ArmMPC:
@@ -131,7 +204,7 @@ class ArmMPC:
                  reject_unsafe: bool = False) -> None:  # fmt: skip
         self.sc, self.model = sc, model
         self.opt = options or ClosedLoopOptions()
-        self.push = push_task(sc)
+        self.push = replan_task(sc, model, nominal)
         self.mpc = PushMPC(self.push, model.params, nominal, self.opt)
         self.nominal = OpenLoop(nominal, sc, model)
         self.ik = ToolIK(model)
@@ -174,6 +247,7 @@ class ArmMPC:
         lim = SPEED_SHARE * self.model.v_max
         _, qdot = self.ik.step(self.q_ref, p, np.r_[cmd.velocity, 0.0], dt, post,
                                avoid=self.avoid, qdot_max=lim)  # fmt: skip
+        qdot = self.avoid.guard(self.q_ref, dt * qdot) / dt  # clearance before the tip
         q_next = np.clip(self.q_ref + dt * qdot, self.model.q_lo, self.model.q_hi)
         q_cmd = self.q_ref
         self.q_ref = q_next
@@ -204,9 +278,10 @@ class ArmMPC:
                 return s * self.avoid(x)
 
             for _ in range(3):
-                q, _ = self.ik.step(q, p, np.zeros(3), 1.0, post, gain=1.0, post=min(1.0, h),
-                                    avoid=avoid)  # fmt: skip
-                q = np.clip(q, self.model.q_lo, self.model.q_hi)  # as the controller does
+                q1, _ = self.ik.step(q, p, np.zeros(3), 1.0, post, gain=1.0, post=min(1.0, h),
+                                     avoid=avoid)  # fmt: skip
+                q1 = q + self.avoid.guard(q, q1 - q)
+                q = np.clip(q1, self.model.q_lo, self.model.q_hi)  # as the controller does
             qs.append(q.copy())
         Q = np.array(qs)
         X = ref.sample(ts, "slider_pose")

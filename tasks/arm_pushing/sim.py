@@ -2,16 +2,25 @@
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import mujoco
 import numpy as np
 
 from tasks.arm_pushing.model import OBSTACLE_PREFIX, TIP_SITE, TOOL_GEOMS, ArmPushingModel
-from tasks.pushing.model import PUSHER_GEOM, SLIDER_GEOM, SLIDER_JOINTS, TABLE_GEOM
+from tasks.pushing.model import (
+    PUSHER_GEOM,
+    PUSHER_PAIR,
+    SLIDER_BODY,
+    SLIDER_GEOM,
+    SLIDER_JOINTS,
+    SUPPORT_PREFIX,
+    TABLE_GEOM,
+)
 from tasks.pushing.sim import SimState
-from toolkit.errors import SimulationError
+from toolkit.errors import ModelError, SimulationError
 from toolkit.sim.contacts import contact_force, contact_index, world_force
 
 KP, KD = 2500.0, 100.0
@@ -236,3 +245,47 @@ def obstacle_geom_names(model: ArmPushingModel) -> list[str]:
 def tool_geom_names() -> tuple[str, ...]:
     """MuJoCo names of the tool's geoms."""
     return TOOL_GEOMS
+
+
+def mismatched(model: ArmPushingModel, friction_scale: float = 1.0,
+               mass_scale: float = 1.0) -> ArmPushingModel:  # fmt: skip
+    """A copy whose MuJoCo slider has other friction and mass than the planner assumes.
+
+    As :func:`tasks.pushing.sim.mismatched_scene`: the slider-table friction (support geoms
+    and table, MuJoCo mixes them by the maximum) and the tip-slider pair's are scaled by
+    ``friction_scale``, the mass and inertia of every body of the slider's subtree by
+    ``mass_scale``. Only ``model.model`` differs (the planner's numbers stay). Scales of 1
+    return ``model`` itself.
+
+    Raises:
+        ModelError: On a scale that is not a finite number > 0.
+    """
+    for name, v in (("friction_scale", friction_scale), ("mass_scale", mass_scale)):
+        if not (np.isfinite(v) and v > 0):
+            raise ModelError(f"{name} must be a finite number > 0, got {v}")
+    if friction_scale == 1.0 and mass_scale == 1.0:
+        return model
+    m = copy.copy(model.model)
+    root = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, SLIDER_BODY)
+    sub = [b for b in range(m.nbody) if _in_subtree(m, b, root)]
+    names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or "" for g in range(m.ngeom)]
+    sup = [g for g in range(m.ngeom)
+           if int(m.geom_bodyid[g]) in sub and names[g].startswith(SUPPORT_PREFIX)]  # fmt: skip
+    table = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, TABLE_GEOM)
+    pair = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_PAIR, PUSHER_PAIR)
+    if root < 0 or table < 0 or pair < 0 or not sup:
+        raise ModelError("arm-pushing scene lacks the slider, its supports, the table or the pair")
+    m.geom_friction[[*sup, table], 0] *= friction_scale
+    m.pair_friction[pair, :2] *= friction_scale
+    m.body_mass[sub] *= mass_scale
+    m.body_inertia[sub] *= mass_scale
+    mujoco.mj_setConst(m, mujoco.MjData(m))  # subtree masses
+    return replace(model, model=m)
+
+
+def _in_subtree(m: mujoco.MjModel, b: int, root: int) -> bool:
+    while b > 0:
+        if b == root:
+            return True
+        b = int(m.body_parentid[b])
+    return False

@@ -13,7 +13,7 @@ from tasks.arm_pushing.model import ArmPushingModel
 from tasks.arm_pushing.path import joint_path
 from tasks.arm_pushing.problem import push_task
 from tasks.arm_pushing.scenarios import Scenario
-from tasks.arm_pushing.sim import ArmRollout, ArmSim
+from tasks.arm_pushing.sim import ArmRollout, ArmSim, mismatched
 from tasks.pushing.closed_loop import ClosedLoopOptions
 from tasks.pushing.reference import PushReference, pusher_reference
 from tasks.pushing.replay import replay_report
@@ -95,11 +95,19 @@ def run_open_loop(plan: Plan, sc: Scenario, model: ArmPushingModel):
 
 def run_closed_loop(plan: Plan, sc: Scenario, model: ArmPushingModel,
                     options: ClosedLoopOptions | None = None):  # fmt: skip
-    """The push re-planned at 10 Hz from MuJoCo's state (see :class:`ArmMPC`)."""
+    """The push re-planned at 10 Hz from MuJoCo's state (see :class:`ArmMPC`).
+
+    The conditions of ``options`` apply as in the point pusher's closed loop: the
+    controller sees the slider through the camera model (noise, latency) and a filter,
+    and MuJoCo's slider has ``friction_scale`` and ``mass_scale`` times the planner's
+    friction and mass (:func:`tasks.arm_pushing.sim.mismatched`). The report adds the point
+    pusher's condition fields (pose_noise, latency_s, friction_scale, mass_scale, seed,
+    late_policy, time_budget_s) and the estimate's errors.
+    """
     opt = options or ClosedLoopOptions()
     ref = pusher_reference(plan, push_task(sc), model.params)
     ctrl = ArmMPC(sc, model, plan, opt)
-    sim = ArmSim(model)
+    sim = ArmSim(mismatched(model, opt.friction_scale, opt.mass_scale))
     sim.reset(sc.start, joint_path(plan, sc, model).q[0])
     roll = sim.rollout(ctrl, ref.duration + opt.settle_s, control_period=opt.control_period)
     rep = replay_report(ref, roll)
@@ -107,6 +115,16 @@ def run_closed_loop(plan: Plan, sc: Scenario, model: ArmPushingModel,
     rep.update(ctrl.summary())
     rep["control_rate_hz"] = 1.0 / opt.replan_period
     rep["horizon_intervals"] = opt.N
+    rep.update(
+        pose_noise=[float(v) for v in opt.pose_noise],
+        latency_s=float(opt.latency),
+        friction_scale=float(opt.friction_scale),
+        mass_scale=float(opt.mass_scale),
+        seed=opt.seed,
+        late_policy=opt.late_policy,
+        time_budget_s=opt.time_budget_s,
+    )
+    rep.update(ctrl.mpc.estimator.report())
     return roll, rep, ctrl
 
 

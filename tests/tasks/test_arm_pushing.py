@@ -106,10 +106,15 @@ def test_goals_outside_the_reach_or_inside_an_obstacle_are_refused_with_the_reas
         ap.build(ap.scenario("corridor", goal=(0.5, 0.62, 0.0)), corridor_model)
 
 
-def test_a_short_push_plans_in_joint_space_and_runs_in_mujoco_open_and_closed_loop():
+@pytest.fixture(scope="module")
+def short_push():
     sc = replace(ap.SCENARIOS["free"], name="short", goal=(0.12, 0.04, 0.0), duration=3.0, N=15)
     m = ap.load_model(sc)
-    plan = ap.plan(sc, m)
+    return sc, m, ap.plan(sc, m)
+
+
+def test_a_short_push_plans_in_joint_space_and_runs_in_mujoco_open_and_closed_loop(short_push):
+    sc, m, plan = short_push
     assert plan.success, plan.status
     x, q = plan.x("x"), plan.x("q")
     assert np.abs(x[-1, :3] - sc.absolute_goal()).max() < 1e-6
@@ -126,6 +131,35 @@ def test_a_short_push_plans_in_joint_space_and_runs_in_mujoco_open_and_closed_lo
     assert cl["final_position_error_m"] < 0.01 and cl["final_heading_error_rad"] < np.radians(3)
     assert cl["arm_collisions"] == 0 and cl["max_torque_ratio"] < 1.0
     assert cl["replans"] > 5 and cl["replans_arm_unsafe"] == 0
+
+
+def test_a_noisy_late_mismatched_short_push_stays_near_target_and_reports_the_conditions(
+    short_push,
+):
+    from tasks.arm_pushing.cli import parse
+    from tasks.pushing.request import conditions
+
+    sc, m, plan = short_push
+    args = parse(["--pose-noise", "0.002", "0.02", "--latency", "0.05", "--friction-scale",
+                  "0.8", "--mass-scale", "1.2", "--seed", "3"])  # fmt: skip
+    opt = replace(ClosedLoopOptions(**conditions(args)), time_budget_s=None)
+    _, cl, ctrl = run_closed_loop(plan, sc, m, opt)
+    assert cl["pose_noise"] == [0.002, 0.02] and cl["latency_s"] == 0.05 and cl["seed"] == 3
+    assert cl["friction_scale"] == 0.8 and cl["mass_scale"] == 1.2
+    assert cl["estimator"] == "ekf" and cl["measurement_rms_error_m"] > 0.001
+    # the filter beats the raw camera, and the push still ends near its goal
+    assert cl["estimate_rms_error_m"] < cl["measurement_rms_error_m"]
+    assert cl["final_position_error_m"] < 0.02 and cl["final_heading_error_rad"] < np.radians(5)
+    assert cl["arm_collisions"] == 0 and cl["max_torque_ratio"] < 1.0
+    # MuJoCo's slider was the mismatched one, the planner kept its own numbers
+    assert ctrl.mpc.params.mass == pytest.approx(m.params.mass)
+    from tasks.arm_pushing.sim import mismatched
+    from tasks.pushing.model import read_slider_params
+
+    real = read_slider_params(mismatched(m, 0.8, 1.2).model)
+    assert real.mass == pytest.approx(1.2 * m.params.mass)
+    assert real.mu_ground == pytest.approx(0.8 * m.params.mu_ground)
+    assert real.mu_pusher == pytest.approx(0.8 * m.params.mu_pusher)
 
 
 @pytest.mark.slow
