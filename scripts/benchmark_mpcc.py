@@ -84,13 +84,17 @@ def solve_once(tp, options: SolveOptions) -> dict:
     if tp.signals is not None:
         kw["signals"] = tp.signals
     plan = solver.solve(**kw)
-    st = plan.stats
+    return _row(plan.status, plan.stats, time.perf_counter() - t0, build_s)
+
+
+def _row(status: str, st: dict, solve_s: float, build_s: float) -> dict:
+    """One table row from a solve's status and statistics and its times [s]."""
     return {
-        "status": plan.status,
+        "status": status,
         "cost": st["objective"],
         "iterations": st["iterations"],
         "steps": st["homotopy_steps"],
-        "solve_s": time.perf_counter() - t0,
+        "solve_s": solve_s,
         "build_s": build_s,
         "residual": st["max_complementarity_residual"],
     }
@@ -179,17 +183,8 @@ def _estimate(reformulation, delta0, factor) -> dict:
     build_s = time.perf_counter() - t0
     t0 = time.perf_counter()
     res = estimator.estimate(exps, guess)
-    st = res.plan.stats
-    return {
-        "status": res.status,
-        "cost": st["objective"],
-        "iterations": st["iterations"],
-        "steps": st["homotopy_steps"],
-        "solve_s": time.perf_counter() - t0,
-        "build_s": build_s,
-        "residual": st["max_complementarity_residual"],
-        "nrmse": float(np.mean(res.nrmse)),
-    }
+    row = _row(res.status, res.plan.stats, time.perf_counter() - t0, build_s)
+    return {**row, "nrmse": float(np.mean(res.nrmse))}
 
 
 def best_key(rows: dict, rel: float = 1e-3) -> str | None:
