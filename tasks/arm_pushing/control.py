@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 
+import casadi as ca
 import mujoco
 import numpy as np
 
@@ -16,7 +17,7 @@ from tasks.arm_pushing.scenarios import Scenario
 from tasks.arm_pushing.sim import ArmCommand
 from tasks.pushing.closed_loop import ClosedLoopOptions, PushMPC
 from tasks.pushing.geometry import footprint_distance, square
-from tasks.pushing.model import PUSHER_GEOM
+from tasks.pushing.model import PUSHER_GEOM, TABLE_GEOM
 from tasks.pushing.scenarios import Scenario as PushScenario
 from tasks.pushing.sim import SimState
 from toolkit.geometry.distance import distance_request, query
@@ -98,6 +99,11 @@ class Avoidance:
         self.req = distance_request(1e-8)
         self._jp = np.zeros((3, self.m.nv))
         self._cache: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._poses, self._names = _all_poses([self.bodies[n] for n in dict.fromkeys(
+            n for n, _ in self.pairs)])  # fmt: skip
+        # broad phase: bounding spheres of the arm geoms; the table by its top plane (z = 0)
+        self._sphere = {n: _bounding_sphere(self.bodies[n].shape) for n in self._names}
+        self._radius = {id(ob): _bounding_sphere(ob.shape)[1] for _, ob in self.pairs}
 
     def rows(self, q) -> tuple[np.ndarray, np.ndarray]:
         """Distances d (k,) [m] and their gradients G (k, 7) [m/rad] of the near pairs at q.
@@ -111,11 +117,20 @@ class Avoidance:
         self.d.qpos[:] = q
         mujoco.mj_kinematics(self.m, self.d)
         mujoco.mj_comPos(self.m, self.d)  # mj_jac reads cdof
-        poses, dist, grad = {}, [], []
+        out = np.asarray(self._poses(q))  # (3, 4 K): p, R of each body
+        poses = {n: (out[:, 4 * i], out[:, 4 * i + 1 : 4 * i + 4])
+                 for i, n in enumerate(self._names)}  # fmt: skip
+        dist, grad = [], []
         for name, ob in self.pairs:
-            if name not in poses:
-                poses[name] = self.bodies[name].pose_numeric(q)
             P, R = poses[name]
+            c, rad = self._sphere[name]
+            w = P + R @ c
+            if ob.name == TABLE_GEOM:
+                gap = w[2] - rad
+            else:
+                gap = np.linalg.norm(w - ob.position) - rad - self._radius[id(ob)]
+            if gap >= self.active:
+                continue
             r = query(self.bodies[name].shape, P, R, ob.shape, ob.position, ob.rotation,
                       self.req)  # fmt: skip
             if r.distance >= self.active:
@@ -153,6 +168,24 @@ class Avoidance:
             A = G[bad]
             dq += A.T @ np.linalg.solve(A @ A.T + 1e-9 * np.eye(len(A)), short[bad])
         return dq
+
+
+def _all_poses(bodies) -> tuple[ca.Function, list[str]]:
+    """One casadi Function q -> [p R] of every body side by side (3, 4 K), and their names."""
+    q = ca.SX.sym("q", 7)
+    cols = []
+    for b in bodies:
+        p, R = b.pose_function()(q)
+        cols += [p, R]
+    return ca.Function("arm_poses", [q], [ca.horzcat(*cols)], {"cse": True}), [
+        b.name for b in bodies
+    ]
+
+
+def _bounding_sphere(shape) -> tuple[np.ndarray, float]:
+    """Centre (in the shape's frame) [m] and radius [m] of a Coal shape's bounding sphere."""
+    shape.computeLocalAABB()
+    return np.asarray(shape.aabb_center, dtype=float), float(shape.aabb_radius)
 
 
 def replan_task(sc: Scenario, model: ArmPushingModel, nominal: Plan) -> PushScenario:

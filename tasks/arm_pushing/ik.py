@@ -45,6 +45,9 @@ class ToolIK:
         self.ubx = model.q_hi - limit_margin
         self._task = ca.Function("tool_task", [q], [ca.vertcat(tip, axis)])
         self._jac = ca.Function("tool_task_jac", [q], [ca.jacobian(ca.vertcat(tip, axis), q)])
+        task = ca.vertcat(tip, axis)
+        self._both = ca.Function("tool_task_and_jac", [q], [task, ca.jacobian(task, q)],
+                                 {"cse": True})  # fmt: skip
 
     def solve(self, p, q_ref=HOME, q_init=None) -> np.ndarray:
         """Joint angles [rad] putting the tip at p [m] with the tool vertical.
@@ -88,21 +91,22 @@ class ToolIK:
             (q_next [rad], qdot [rad/s]).
         """
         q = np.asarray(q, dtype=float)
-        e = np.r_[p, 0.0, 0.0] - np.array(self._task(q)).ravel()
-        J = np.array(self._jac(q))
+        task, J = self._both(q)
+        e = np.r_[p, 0.0, 0.0] - np.array(task).ravel()
+        J = np.array(J)
         rate = np.r_[v, 0.0, 0.0] + gain * e
         Jp = J.T @ np.linalg.inv(J @ J.T + 1e-6 * np.eye(5))
         pull = post * (np.asarray(q_post) - q)
         if avoid is not None:
             pull = pull + avoid(q)
         null = (np.eye(7) - Jp @ J) @ pull
-        task = Jp @ rate
+        move = Jp @ rate
         if qdot_max is not None:
-            null = null * null_share(task, null, np.asarray(qdot_max, dtype=float))
-            qdot = task + null
+            null = null * null_share(move, null, np.asarray(qdot_max, dtype=float))
+            qdot = move + null
             qdot = qdot * min(1.0, float(np.min(qdot_max / (np.abs(qdot) + 1e-12))))
         else:
-            qdot = task + null
+            qdot = move + null
         return q + dt * qdot, qdot
 
 

@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 import numpy as np
 
 from tasks.arm_pushing.clearance import MARGIN, all_pairs, distances, linearise
 from tasks.arm_pushing.model import ArmPushingModel
-from tasks.arm_pushing.problem import build_parts, planned_torques
+from tasks.arm_pushing.problem import build_parts, planned_torques, push_task
 from tasks.arm_pushing.scenarios import Scenario
+from tasks.pushing.reference import pusher_reference
 from toolkit.plan import Plan
 from toolkit.solve import Solver
 
@@ -105,6 +107,44 @@ def _repair(sc: Scenario, model: ArmPushingModel, solver: Solver, out: Plan, pai
     return out, margin
 
 
+def slider_clearance(plan_: Plan, sc: Scenario, model: ArmPushingModel) -> float | None:
+    """Smallest slider-obstacle Coal distance [m] 10x finer than the grid (None: no obstacle)."""
+    from tasks.pushing.validate import clearance
+
+    push = push_task(sc)
+    return clearance(pusher_reference(plan_, push, model.params), push, model.params)
+
+
+def _repair_slider(sc: Scenario, model: ArmPushingModel, out: Plan, pairs, done: list,
+                   torque_rows: bool) -> Plan:  # fmt: skip
+    """Re-solve with the slider's margin grown by the depth of its corner cut between nodes.
+
+    As :func:`_repair` for the slider's obstacle rows (a margin of the slider-level problem:
+    rebuilt, warm from the plan), at most :data:`MAX_REPAIRS` times; a plan whose slider
+    still cuts a corner gets the status "unsafe_between_nodes".
+    """
+    margin = out.stats.get("margin_m", sc.margin)
+    for _ in range(MAX_REPAIRS):
+        gap = slider_clearance(out, sc, model) if out.success else None
+        if gap is None or gap >= 0:
+            return out
+        sc = replace(sc, slider_margin=sc.slider_margin - gap + REPAIR_EXTRA)
+        task, _ = build_parts(sc, model, pairs, guess=trajectories(out), torque_rows=torque_rows)
+        sig = (linearise(model, pairs, out.x("q"), out.x("x"), sc.screen_distance)
+               if pairs else None)  # fmt: skip
+        out = Solver(task.problem, task.solve_options).solve(
+            guess=task.guess, signals=sig, constants={MARGIN: margin} if pairs else None
+        )
+        out.stats.update(margin_m=margin, slider_margin_m=sc.slider_margin)
+        done.append(out)
+        if out.success and pairs and node_clearance(model, out, pairs) < margin - TOLERANCE:
+            out.status = "clearance_not_met"
+    gap = slider_clearance(out, sc, model) if out.success else None
+    if gap is not None and gap < 0:
+        out.status = "unsafe_between_nodes"
+    return out
+
+
 def plan(scenario: Scenario, model: ArmPushingModel, pairs: list | None = None) -> Plan:
     """Build and solve a push (the recommended way; runners and benchmarks use it).
 
@@ -163,6 +203,9 @@ def plan(scenario: Scenario, model: ArmPushingModel, pairs: list | None = None) 
     if out.success and clear < scenario.margin - TOLERANCE:
         out.status = "clearance_not_met"
     out, margin = _repair(scenario, model, solver, out, pairs, done)
+    out = _repair_slider(scenario, model, out, pairs, done, torque_rows)
+    if out.success and pairs:
+        clear = node_clearance(model, out, pairs)
     for key in ("solve_time_s", "iterations"):
         out.stats[key] = float(sum(p.stats.get(key, 0) for p in done))
     out.stats["build_time_s"] = builds

@@ -14,6 +14,7 @@ from tasks.arm_pushing.path import joint_path
 from tasks.arm_pushing.problem import push_task
 from tasks.arm_pushing.scenarios import Scenario
 from tasks.arm_pushing.sim import ArmRollout, ArmSim, mismatched
+from tasks.arm_pushing.solve import slider_clearance
 from tasks.pushing.closed_loop import ClosedLoopOptions
 from tasks.pushing.reference import PushReference, pusher_reference
 from tasks.pushing.replay import replay_report
@@ -40,21 +41,15 @@ def audit(plan: Plan, sc: Scenario, model: ArmPushingModel) -> dict:
     path = joint_path(plan, sc, model)
     clr = clearance_audit(model, path.t, path.q, path.x)
     out["clearance"] = clr
-    slider = _slider_clearance(plan, sc, model)
+    slider = slider_clearance(plan, sc, model)
     out["slider_clearance_m"] = slider
     worst = min(clr["min_clearance_m"], np.inf if slider is None else slider)
     if worst < 0:
+        who = clr["worst_pair"] if worst == clr["min_clearance_m"] else "the slider"
         out.update(passed=False, status="unsafe_between_nodes",
-                   reason=f"{clr['worst_pair']} at {worst * 1e3:.1f} mm (Coal audit)")  # fmt: skip
+                   reason=f"{who} at {worst * 1e3:.1f} mm of an object (Coal audit)")  # fmt: skip
     out["min_clearance_m"] = float(worst)
     return out
-
-
-def _slider_clearance(plan: Plan, sc: Scenario, model: ArmPushingModel) -> float | None:
-    from tasks.pushing.validate import clearance
-
-    push = push_task(sc)
-    return clearance(pusher_reference(plan, push, model.params), push, model.params)
 
 
 def arm_report(rollout: ArmRollout, model: ArmPushingModel) -> dict:
