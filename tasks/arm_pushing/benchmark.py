@@ -40,6 +40,7 @@ def one(sc, closed: bool = True, budgets=(BUDGET,)) -> dict:
         t0 = time.perf_counter()
         p = plan_push(sc, model)
         row.update(status=p.status, plan_time_s=time.perf_counter() - t0,
+                   plan_cpu_s=p.stats.get("total_cpu_s"),
                    iterations=p.stats.get("iterations"), rounds=p.stats.get("rounds"))  # fmt: skip
         if not p.success:
             return row
@@ -90,6 +91,7 @@ def targets(res: dict) -> dict:
         "random_within_2cm_5deg": f"{within} / {len(rnd)} (target >= 18 / 20)",
         "random_target_met": within >= 18 and len(rnd) >= 20,
         "nominal_corridor_plan_s": res["corridor"].get("plan_time_s"),
+        "nominal_corridor_plan_cpu_s": res["corridor"].get("plan_cpu_s"),
         "nominal_under_5s": (res["corridor"].get("plan_time_s") or 99) < 5.0,
         "replan_median_s": times[0] if times else None,
         "replan_median_under_100ms": bool(times and times[0] <= 0.1),

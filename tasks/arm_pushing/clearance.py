@@ -66,7 +66,44 @@ def all_pairs(model: ArmPushingModel, constrained: bool = True) -> list[Clearanc
             if (b, o) not in skip]  # fmt: skip
 
 
-def distances(model: ArmPushingModel, q_path, x_path, pairs=None) -> dict:
+EXACT_BELOW = 0.05
+"""Checks of clearance against margins measure with Coal only distances their bounding
+spheres cannot put above this [m] (:func:`distances` ``cutoff``)."""
+
+
+def bounding_sphere(shape) -> tuple[np.ndarray, float]:
+    """Centre (in the shape's frame) [m] and radius [m] of a Coal shape's bounding sphere."""
+    shape.computeLocalAABB()
+    return np.asarray(shape.aabb_center, dtype=float), float(shape.aabb_radius)
+
+
+def geom_poses(model: ArmPushingModel, names, q_path) -> dict:
+    """World poses of arm geoms along a path: name -> (P (K, 3), R (K, 3, 3)).
+
+    One casadi Function for every arm geom (built once per model), mapped over the K
+    configurations.
+    """
+    fn = model.__dict__.get("_geom_poses")
+    bodies = arm_bodies(model)
+    if fn is None:
+        q = ca.SX.sym("q", 7)
+        cols = []
+        for b in bodies:
+            p, R = b.pose_function()(q)
+            cols.append(ca.vertcat(p, ca.reshape(R, 9, 1)))
+        fn = ca.Function("arm_geom_poses", [q], [ca.vertcat(*cols)], {"cse": True})
+        model.__dict__["_geom_poses"] = fn
+    Q = np.asarray(q_path, dtype=float)
+    K = len(Q)
+    out = np.asarray(fn.map(K)(Q.T)).reshape(len(bodies), 12, K)
+    index = {b.name: i for i, b in enumerate(bodies)}
+    return {n: (out[index[n], :3].T,
+                out[index[n], 3:].reshape(3, 3, K, order="F").transpose(2, 0, 1))
+            for n in names}  # fmt: skip
+
+
+def distances(model: ArmPushingModel, q_path, x_path, pairs=None,
+              cutoff: float | None = None) -> dict:  # fmt: skip
     """Coal signed distances [m] of every (or the given) pair at each configuration.
 
     Args:
@@ -75,6 +112,9 @@ def distances(model: ArmPushingModel, q_path, x_path, pairs=None) -> dict:
         x_path: slider poses (K, >= 3) [m, m, rad].
         pairs: ClearancePairs (None: all arm geoms against all objects and the slider, minus
             :data:`EXCLUDED`).
+        cutoff: distances known from bounding spheres (the table: from its top plane) to
+            be at least this [m] are not measured; a lower bound above it is returned
+            (None: every distance is Coal's).
 
     Returns:
         ClearancePair -> (K,) distances.
@@ -83,20 +123,29 @@ def distances(model: ArmPushingModel, q_path, x_path, pairs=None) -> dict:
     objs = objects(model)
     if pairs is None:
         pairs = all_pairs(model)
-    Q = np.asarray(q_path, dtype=float)
-    K = len(Q)
-    poses = {}
-    for name in {p.body for p in pairs}:
-        P, R = bodies[name].pose_function().map(K)(Q.T)
-        poses[name] = (np.asarray(P).T, np.asarray(R).reshape(3, K, 3).transpose(1, 0, 2))
+    K = len(q_path)
+    poses = geom_poses(model, sorted({p.body for p in pairs}), q_path)
     sl = model.slider_shape()
+    r_sl = bounding_sphere(sl)[1]
     req = distance_request(1e-8)
     out = {}
     for pr in pairs:
         P, R = poses[pr.body]
         shape = bodies[pr.body].shape
-        d = np.empty(K)
+        c, r = bounding_sphere(shape)
+        W = P + np.einsum("kij,j->ki", R, c)  # bounding sphere centres (K, 3)
+        if pr.other == SLIDER:
+            xy = np.asarray(x_path, dtype=float)[:, :2]
+            lower = np.linalg.norm(W - np.c_[xy, np.full(K, model.slider_z)], axis=1) - r - r_sl
+        elif pr.other == TABLE_GEOM:
+            lower = W[:, 2] - r
+        else:
+            ob = objs[pr.other]
+            lower = np.linalg.norm(W - ob.position, axis=1) - r - bounding_sphere(ob.shape)[1]
+        d = lower.copy()
         for k in range(K):
+            if cutoff is not None and lower[k] >= cutoff:
+                continue
             if pr.other == SLIDER:
                 p2, R2 = slider_pose(model, x_path[k])
                 d[k] = query(shape, P[k], R[k], sl, p2, R2, req).distance
@@ -109,7 +158,7 @@ def distances(model: ArmPushingModel, q_path, x_path, pairs=None) -> dict:
 
 def screen_pairs(model: ArmPushingModel, sc, q_path, x_path) -> list[ClearancePair]:
     """The pairs that come within ``sc.screen_distance`` [m] anywhere along a path."""
-    dist = distances(model, q_path, x_path)
+    dist = distances(model, q_path, x_path, cutoff=sc.screen_distance)
     return sorted((p for p, d in dist.items() if d.min() < sc.screen_distance),
                   key=lambda p: (p.body, p.other))  # fmt: skip
 

@@ -8,7 +8,7 @@ import casadi as ca
 import mujoco
 import numpy as np
 
-from tasks.arm_pushing.clearance import all_pairs, arm_bodies, distances, objects
+from tasks.arm_pushing.clearance import EXACT_BELOW, all_pairs, arm_bodies, distances, objects
 from tasks.arm_pushing.ik import ToolIK
 from tasks.arm_pushing.model import TIP_SITE, TOOL_GEOMS, ArmPushingModel
 from tasks.arm_pushing.path import joint_path
@@ -201,7 +201,7 @@ def replan_task(sc: Scenario, model: ArmPushingModel, nominal: Plan) -> PushScen
     path = joint_path(nominal, sc, model)
     pairs = [p for p in all_pairs(model) if p.other in model.obstacle_names()
              and p.body not in TOOL_GEOMS and p.body != PUSHER_GEOM]  # fmt: skip
-    near = {p.other for p, d in distances(model, path.q, path.x, pairs).items()
+    near = {p.other for p, d in distances(model, path.q, path.x, pairs, LINK_NEAR).items()
             if d.min() < LINK_NEAR}  # fmt: skip
     par, rows = model.params, []
     for i, (x, y, h, _) in enumerate(sc.absolute_obstacles()):
@@ -318,7 +318,7 @@ class ArmMPC:
             qs.append(q.copy())
         Q = np.array(qs)
         X = ref.sample(ts, "slider_pose")
-        dist = distances(self.model, Q, X, self._pairs)
+        dist = distances(self.model, Q, X, self._pairs, cutoff=EXACT_BELOW)
         self.check.min_clearance_m.append(min(float(d.min()) for d in dist.values()))
         margin = np.minimum(Q - self.model.q_lo, self.model.q_hi - Q).min()
         self.check.min_limit_margin_rad.append(float(margin))

@@ -31,6 +31,7 @@ def make_report(sc: Scenario, model: ArmPushingModel, plan: Plan, checks: dict) 
         "solve_time_s": st.get("solve_time_s"),
         "build_time_s": st.get("build_time_s"),
         "total_time_s": st.get("total_time_s"),
+        "total_cpu_s": st.get("total_cpu_s"),
         "iterations": st.get("iterations"),
         "rounds": st.get("rounds"),
         "max_complementarity_residual": st.get("max_complementarity_residual"),

@@ -7,7 +7,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from tasks.arm_pushing.clearance import MARGIN, all_pairs, distances, linearise
+from tasks.arm_pushing.clearance import EXACT_BELOW, MARGIN, all_pairs, distances, linearise
 from tasks.arm_pushing.model import ArmPushingModel
 from tasks.arm_pushing.problem import build_parts, planned_torques, push_task
 from tasks.arm_pushing.scenarios import Scenario
@@ -28,10 +28,10 @@ REPAIR_EXTRA = 0.002
 
 
 def node_clearance(model: ArmPushingModel, plan_: Plan, pairs) -> float:
-    """Smallest Coal distance [m] of the constrained pairs at the plan's nodes."""
+    """Smallest Coal distance [m] of the constrained pairs at the nodes (bound > EXACT_BELOW)."""
     if not pairs:
         return float("inf")
-    dist = distances(model, plan_.x("q"), plan_.x("x"), pairs)
+    dist = distances(model, plan_.x("q"), plan_.x("x"), pairs, cutoff=EXACT_BELOW)
     return float(min(d[1:].min() for d in dist.values()))
 
 
@@ -51,7 +51,7 @@ def between_nodes(plan_: Plan, model: ArmPushingModel, pairs) -> float:
     ts = np.linspace(t[0], t[-1], 10 * (len(t) - 1) + 1)
     Q = np.column_stack([np.interp(ts, t, q[:, j]) for j in range(q.shape[1])])
     X = np.column_stack([np.interp(ts, t, x[:, j]) for j in range(3)])
-    return float(min(d.min() for d in distances(model, Q, X, pairs).values()))
+    return float(min(d.min() for d in distances(model, Q, X, pairs, EXACT_BELOW).values()))
 
 
 def _inactive(sig: np.ndarray) -> np.ndarray:
@@ -73,7 +73,7 @@ def _new_pairs(sc: Scenario, model: ArmPushingModel, plan_: Plan, pairs) -> list
     if not sc.link_clearance:
         return []
     rest = [p for p in all_pairs(model) if p not in pairs]
-    dist = distances(model, plan_.x("q"), plan_.x("x"), rest)
+    dist = distances(model, plan_.x("q"), plan_.x("x"), rest, cutoff=sc.margin + 0.005)
     return [p for p, d in dist.items() if d[1:].min() < sc.margin + 0.005]
 
 
@@ -158,7 +158,8 @@ def plan(scenario: Scenario, model: ArmPushingModel, pairs: list | None = None) 
     until Coal's distances at the nodes are within :data:`TOLERANCE` of the margin; then
     corner cuts between nodes are repaired (:func:`_repair`). ``plan.stats`` gain ``rounds``,
     ``node_clearance_m`` (Coal at the nodes, constrained pairs), ``total_time_s`` (build and
-    all solves), and sum ``solve_time_s`` and ``iterations`` over the rounds; a plan that
+    all solves, wall) and ``total_cpu_s`` (its CPU time: on a loaded machine the fairer
+    figure), and sum ``solve_time_s`` and ``iterations`` over the rounds; a plan that
     still violates the margin at a node after :data:`MAX_ROUNDS` solves gets the status
     "clearance_not_met" (not solved).
 
@@ -171,7 +172,7 @@ def plan(scenario: Scenario, model: ArmPushingModel, pairs: list | None = None) 
         from tasks.arm_pushing.sequence import plan_sequence
 
         return plan_sequence(scenario, model)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     torque_rows = False
     task, pairs = build_parts(scenario, model, pairs, torque_rows=torque_rows)
     solver = Solver(task.problem, task.solve_options)
@@ -215,4 +216,5 @@ def plan(scenario: Scenario, model: ArmPushingModel, pairs: list | None = None) 
     out.stats["max_planned_torque_ratio"] = torque_ratio(out, scenario, model)
     out.stats["node_clearance_m"] = clear if np.isfinite(clear) else None
     out.stats["total_time_s"] = time.perf_counter() - t0
+    out.stats["total_cpu_s"] = time.process_time() - c0
     return out
