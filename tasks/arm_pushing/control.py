@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import casadi as ca
 import mujoco
@@ -219,22 +219,22 @@ class ArmMPC:
 
     The slider-level push is re-planned by the point pusher's receding-horizon controller
     (:class:`tasks.pushing.PushMPC`: warm starts, time budget, fallback) from MuJoCo's slider
-    pose and tip position; the arm tracks the tip path through differential IK (tool
+    pose and tip position, with the obstacles the arm passes near grown for the slider
+    (:func:`replan_task`); the arm tracks the tip path through differential IK (tool
     vertical, null space pulled towards the nominal joint plan's posture at the same tip
-    position, :meth:`posture`, and away from obstacles the
-    arm comes near, :class:`Avoidance`) under computed torque, with
-    the measured contact force as feed-forward. Each new slider-level plan is mapped to
-    joint space along its nodes and audited (joint limits, Coal clearances of every arm
-    geom; the joint references are clipped to the limits, as the controller's are); the
-    results are in :attr:`check`. With ``reject_unsafe`` a re-plan whose joint path would
-    touch an object is not followed: the previous plan is kept (counted in
-    ``replans_rejected_for_the_arm``); off by default: on random goals the audit flagged
-    most re-plans of some pushes and the loop then ran nearly open loop (44 cm off).
+    position, :meth:`posture`, and away from obstacles the arm comes near,
+    :class:`Avoidance`) under computed torque, with the measured contact force as
+    feed-forward. The arm's limits and clearances hold in every re-plan by construction:
+    each joint step is guarded (:meth:`Avoidance.guard`: no arm geom ends within
+    :data:`GUARD` of an obstacle or the table, to first order, before the tip follows its
+    command) and clipped to the joint limits. Each new slider-level plan is also mapped to
+    joint space along its nodes as the controller would follow it and audited (joint
+    limits, Coal clearances of every arm geom, the slider included); the results are in
+    :attr:`check` and the summary.
     """
 
     def __init__(self, sc: Scenario, model: ArmPushingModel, nominal: Plan,
-                 options: ClosedLoopOptions | None = None,
-                 reject_unsafe: bool = False) -> None:  # fmt: skip
+                 options: ClosedLoopOptions | None = None) -> None:  # fmt: skip
         self.sc, self.model = sc, model
         self.opt = options or ClosedLoopOptions()
         self.push = replan_task(sc, model, nominal)
@@ -246,8 +246,6 @@ class ArmMPC:
         self._seen = None
         self._pairs = all_pairs(model)
         self.avoid = Avoidance(model)
-        self.rejected = 0
-        self.reject_unsafe = reject_unsafe
         tips = [model.robot.frame_position(TIP_SITE, q) for q in self.nominal.q]
         self._tips = np.array(tips)[:, :2]
 
@@ -263,16 +261,10 @@ class ArmMPC:
 
     def __call__(self, st: SimState) -> ArmCommand:
         """Re-plan when due (inside PushMPC), then the joint command of the tip command."""
-        mpc = self.mpc
-        prev = (mpc.followed, mpc.followed_task, mpc.ref_t0)
-        cmd = mpc(st)
-        if mpc.reference is not self._seen:
-            if not self._audit(st.t) and self._seen is not None and self.reject_unsafe:
-                # the arm cannot follow this re-plan safely: keep following the previous one
-                mpc._follow(*prev)
-                self.rejected += 1
-                cmd = mpc.ol(replace(st, t=st.t - mpc.ref_t0))
-            self._seen = mpc.reference
+        cmd = self.mpc(st)
+        if self.mpc.reference is not self._seen:
+            self._audit(st.t)
+            self._seen = self.mpc.reference
         p = np.r_[cmd.position, self.model.tip_height]
         post = self.posture(cmd.position)
         dt = self.opt.control_period
@@ -333,5 +325,4 @@ class ArmMPC:
         out["replans_arm_checked"] = len(c.min_clearance_m)
         out["replans_arm_unsafe"] = int(sum(d < 0 for d in c.min_clearance_m)
                                         + sum(m < 0 for m in c.min_limit_margin_rad))  # fmt: skip
-        out["replans_rejected_for_the_arm"] = self.rejected
         return out
