@@ -213,3 +213,27 @@ def test_the_runner_refuses_an_unreachable_goal_and_a_bad_obstacle_with_one_line
     assert main(["--obstacle", "0.1", "0.1", "-1", "--out", str(tmp_path)]) == 2
     assert "HALF_SIZE > 0" in capsys.readouterr().err
     assert not any(tmp_path.iterdir())  # nothing written for a refused request
+
+
+def test_the_runner_refuses_bad_condition_flags_with_one_line_naming_the_flag(tmp_path, capsys):
+    from tasks.arm_pushing.cli import main
+
+    for flags, flag in ((["--latency", "-1"], "--latency"),
+                        (["--pose-noise", "0.001", "nan"], "--pose-noise"),
+                        (["--friction-scale", "0"], "--friction-scale")):  # fmt: skip
+        assert main([*flags, "--out", str(tmp_path)]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("error: ") and flag in err[0]
+    assert not any(tmp_path.iterdir())
+
+
+@pytest.mark.slow
+def test_the_link_obstacle_closed_loop_keeps_the_forearm_clear_of_the_post_and_ends_on_target():
+    sc = ap.SCENARIOS["link_obstacle"]
+    m = ap.load_model(sc)
+    plan = ap.plan(sc, m)
+    assert plan.success and audit(plan, sc, m)["passed"]
+    _, cl, _ = run_closed_loop(plan, sc, m, ClosedLoopOptions(time_budget_s=None))
+    assert cl["arm_collisions"] == 0 and cl["min_link_clearance_m"] > 0
+    assert cl["replans_arm_unsafe"] == 0 and cl["replan_arm_min_clearance_m"] > 0
+    assert cl["final_position_error_m"] < 0.01 and cl["final_heading_error_rad"] < np.radians(3)
