@@ -45,7 +45,7 @@ def nominal(cartpole):
     return solver, plan
 
 
-def run_closed_loop(cartpole, f, nominal_plan, every=3, options=None):
+def run_closed_loop(cartpole, f, nominal_plan, every=3, options=None, **horizon):
     def shrinking_problem(N=50):
         return cartpole.swing_up(N=N, dt=T_END / N, horizon_constant=True)
 
@@ -57,7 +57,7 @@ def run_closed_loop(cartpole, f, nominal_plan, every=3, options=None):
             constants={"H": max(T_END - t, 0.3)},
         )
 
-    rh = RecedingHorizon(builder, options=options, control_names=["u"])
+    rh = RecedingHorizon(builder, options=options, control_names=["u"], **horizon)
     rh.set_plan(nominal_plan, 0.0)
 
     def policy(t, x, k):
@@ -111,7 +111,32 @@ def test_controls_are_held_piecewise_constant_between_nodes(nominal):
     assert plan_controls(plan, t[-1] + 1.0)["u"][0] == u[-1]
 
 
+def test_warm_starts_from_the_previous_solution_start_where_it_ended(
+    cartpole, real_system, nominal, monkeypatch
+):
+    _, plan = nominal
+    starts, results = [], []
+    real_solve = Solver.solve
+
+    def spy(self, guess=None, **kw):
+        starts.append((guess, self.signature))
+        results.append(real_solve(self, guess=guess, **kw))
+        return results[-1]
+
+    monkeypatch.setattr(Solver, "solve", spy)
+    x_cl, rh = run_closed_loop(cartpole, real_system, plan, warm_start="previous")
+    assert upright_error(x_cl) < 0.1, x_cl
+    assert rh.summary()["fallbacks"] == 0
+    # the first re-plan (another grid than the nominal's) is interpolated, then each one
+    # starts from the solution of the one before, as it is
+    assert isinstance(starts[0][0], dict) and len(starts) >= 5
+    for (guess, sig), before in zip(starts[1:], results[:-1], strict=True):
+        assert guess is before and guess.signature == sig
+
+
 def test_a_non_positive_budget_and_a_missing_plan_are_refused():
+    with pytest.raises(ProblemError, match="warm_start"):
+        RecedingHorizon(lambda t, s: None, warm_start="extrapolated")
     with pytest.raises(ProblemError, match="time_budget_s"):
         RecedingHorizon(lambda t, s: None, time_budget_s=0.0)
     with pytest.raises(ProblemError, match="no plan"):
