@@ -1,7 +1,9 @@
 """Benchmark of the arm push: the corridor, seeded random goals, the link-obstacle comparison.
 
 Usage: python scripts/benchmark_arm_pushing.py [--n 20] [--seed 0] [--out out/arm_pushing]
-Writes OUT/benchmark.json with every figure and the targets of issue #17, met or missed.
+    [--no-budget] [--random-only] [--formulations]
+Writes OUT/benchmark.json with every figure and the targets of issue #17, met or missed
+(--formulations: OUT/formulations.json, the signed-distance and polytope plans compared).
 """
 
 from __future__ import annotations
@@ -25,7 +27,8 @@ BUDGET = ClosedLoopOptions().time_budget_s
 KEYS = ("final_position_error_m", "final_heading_error_rad", "arm_collisions",
         "min_link_clearance_m", "max_joint_limit_violation_rad", "max_torque_ratio",
         "replans", "replan_time_median_s", "replan_time_max_s", "fallbacks",
-        "replans_arm_unsafe", "max_penetration_m")  # fmt: skip
+        "replans_arm_unsafe", "max_penetration_m", "replan_cpu_time_median_s",
+        "replan_cpu_time_max_s", "deadline_misses")  # fmt: skip
 
 
 def one(sc, closed: bool = True, budgets=(BUDGET,)) -> dict:
@@ -72,6 +75,34 @@ def link_obstacle() -> dict:
     return out
 
 
+def formulations(names=("corridor", "link_obstacle")) -> dict:
+    """Coal's linearised signed distance against polytope (KKT) separation, per scenario.
+
+    The signed-distance plan as :func:`tasks.arm_pushing.solve.plan` makes it; the polytope
+    plan with KKT rows for the same arm-obstacle pairs (:mod:`tasks.arm_pushing.polytope`),
+    one solve from the same straight-line guess. Wall and CPU times (build and solve).
+    """
+    from tasks.arm_pushing.clearance import ClearancePair
+    from tasks.arm_pushing.polytope import plan_polytope
+
+    out = {}
+    for name in names:
+        sc = SCENARIOS[name]
+        model = load_model(sc)
+        sd = plan_push(sc, model)
+        pairs = [ClearancePair(*s.split("|")) for s in sd.stats["clearance_pairs"]]
+        pairs = [p for p in pairs if p.other in model.obstacle_names()]
+        row = {"pairs": [f"{p.body}|{p.other}" for p in pairs]}
+        for label, p in (("signed_distance", sd), ("polytope", plan_polytope(sc, model, pairs))):
+            st = p.stats
+            row[label] = {"status": p.status, "wall_s": st.get("total_time_s"),
+                          "cpu_s": st.get("total_cpu_s"), "iterations": st.get("iterations"),
+                          "node_clearance_m": st.get("node_clearance_m")}  # fmt: skip
+        print(name, row, flush=True)
+        out[name] = row
+    return out
+
+
 def _ok(cl: dict | None, pos: float, head: float) -> bool:
     return bool(cl and cl["final_position_error_m"] <= pos and cl["final_heading_error_rad"]
                 <= head and cl["arm_collisions"] == 0)  # fmt: skip
@@ -113,7 +144,12 @@ def main(argv=None) -> int:
                     help="random goals without a re-plan time budget")  # fmt: skip
     ap.add_argument("--random-only", action="store_true",
                     help="only the random goals (no corridor, no link obstacle)")  # fmt: skip
+    ap.add_argument("--formulations", action="store_true",
+                    help="only: signed distance against polytope rows (minutes)")  # fmt: skip
     args = ap.parse_args(argv)
+    if args.formulations:
+        write_json(args.out / "formulations.json", formulations())
+        return 0
     res = {"note": "wall times on a shared, loaded machine (2 cores, several jobs)",
            "random_time_budget_s": None if args.no_budget else BUDGET,
            "corridor": {}, "link_obstacle": {}}  # fmt: skip

@@ -319,6 +319,8 @@ class ArmMPC:
     def summary(self) -> dict:
         """The re-plan summary of the point pusher's controller and the arm audit."""
         out = self.mpc.summary()
+        cpu = [r.cpu_time_s for r in self.mpc.rh.records]
+        out["replan_cpu_time_max_s"] = float(max(cpu, default=0.0))
         c = self.check
         out["replan_arm_min_clearance_m"] = min(c.min_clearance_m, default=None)
         out["replan_arm_min_limit_margin_rad"] = min(c.min_limit_margin_rad, default=None)

@@ -237,3 +237,35 @@ def test_the_link_obstacle_closed_loop_keeps_the_forearm_clear_of_the_post_and_e
     assert cl["arm_collisions"] == 0 and cl["min_link_clearance_m"] > 0
     assert cl["replans_arm_unsafe"] == 0 and cl["replan_arm_min_clearance_m"] > 0
     assert cl["final_position_error_m"] < 0.01 and cl["final_heading_error_rad"] < np.radians(3)
+
+
+def test_the_polytopes_of_the_arm_geoms_give_coals_distance_exactly_or_a_lower_bound(
+    corridor_model,
+):
+    from tasks.arm_pushing.clearance import arm_bodies
+    from tasks.arm_pushing.polytope import _SIGNS, geom_polytope
+    from toolkit.geometry.distance import distance_request, query
+    from toolkit.geometry.polytope import kkt_point
+
+    m = corridor_model
+    ob = m.obstacles[0]
+    V2 = (_SIGNS * np.asarray(ob.shape.halfSide)) @ ob.rotation.T
+    rng = np.random.default_rng(1)
+    req, exact, bounded = distance_request(1e-8), 0, 0
+    for _ in range(4):
+        q = rng.uniform(m.q_lo, m.q_hi)
+        for b in arm_bodies(m):
+            P, R = b.pose_numeric(q)
+            d = query(b.shape, P, R, ob.shape, ob.position, ob.rotation, req).distance
+            local, radius = geom_polytope(b.shape)
+            if d <= 1e-3:
+                continue  # the QP distance is 0 in overlap
+            kkt = kkt_point(local @ R.T + P - ob.position, V2)
+            d_poly = float(np.sqrt(kkt["dsq"][0])) - radius
+            if type(b.shape).__name__ in ("Sphere", "Capsule", "Box"):
+                assert d_poly == pytest.approx(d, abs=1e-6)
+                exact += 1
+            else:  # a link's mesh by its bounding box: never farther than the mesh
+                assert d_poly <= d + 1e-9
+                bounded += 1
+    assert exact > 10 and bounded > 10
