@@ -126,6 +126,26 @@ class ClosedLoopOptions:
             if not (np.isfinite(v) and v > 0):
                 raise ProblemError(f"{name} must be a finite number > 0, got {v}")
 
+    def report(self) -> dict:
+        """The settings a closed-loop report records (JSON-ready).
+
+        Returns:
+            control_rate_hz, horizon_intervals, pose_noise [m, rad], latency_s,
+            friction_scale, mass_scale, seed, late_policy, time_budget_s, warm_start.
+        """
+        return {
+            "control_rate_hz": 1.0 / self.replan_period,
+            "horizon_intervals": self.N,
+            "pose_noise": [float(v) for v in self.pose_noise],
+            "latency_s": float(self.latency),
+            "friction_scale": float(self.friction_scale),
+            "mass_scale": float(self.mass_scale),
+            "seed": self.seed,
+            "late_policy": self.late_policy,
+            "time_budget_s": self.time_budget_s,
+            "warm_start": self.warm_start,
+        }
+
 
 def contact_coordinate(state_pose, pusher_xy, face_name: str, params: SliderParams) -> float:
     """Contact coordinate s [m] along a face of a round pusher centred at ``pusher_xy``.
@@ -376,16 +396,6 @@ def run_closed_loop(
     report = replay_report(ref, rollout)
     report.update(ctrl.summary())
     report["late_commands"] = rollout.late_commands
-    report["control_rate_hz"] = 1.0 / opt.replan_period
-    report["horizon_intervals"] = opt.N
-    report.update(
-        pose_noise=[float(v) for v in opt.pose_noise],
-        latency_s=float(opt.latency),
-        friction_scale=float(opt.friction_scale),
-        mass_scale=float(opt.mass_scale),
-        seed=opt.seed,
-        late_policy=opt.late_policy,
-        time_budget_s=opt.time_budget_s,
-    )
+    report.update(opt.report())
     report.update(ctrl.estimator.report())
     return rollout, report, ctrl

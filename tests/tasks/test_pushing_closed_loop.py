@@ -77,6 +77,7 @@ def test_warm_starting_from_the_previous_solution_beats_interpolating_it(
     assert sum(prev) < 0.8 * sum(interp)
     assert np.median(prev) < np.median(interp)
     assert shifted["final_position_error_m"] <= 0.01  # both land; one costs less
+    assert closed["warm_start"] == "previous" and shifted["warm_start"] == "shifted"
     with pytest.raises(ProblemError, match="warm_start"):
         ClosedLoopOptions(warm_start="extrapolated")
 
