@@ -57,8 +57,10 @@ def one(scen) -> dict:
     row |= {
         "status": plan.status,
         "solve_time_s": st.get("solve_time_s"),
+        "build_time_s": st.get("build_time_s"),
         "iterations": st.get("iterations"),
         "max_complementarity_residual": st.get("max_complementarity_residual"),
+        "iterations_per_s": (st.get("iterations") or 0) / max(st.get("solve_time_s") or 0, 1e-9),
     }
     ok = plan.success and st["max_complementarity_residual"] <= 1e-6
     if not ok:
