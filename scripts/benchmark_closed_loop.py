@@ -24,6 +24,7 @@ import numpy as np
 from tasks import pushing as ps
 from tasks.pushing.summary import HEADING_TOL_DEG as HEAD_TOL_DEG
 from tasks.pushing.summary import POSITION_TOL as POS_TOL
+from toolkit.control.mpc import WARM_STARTS
 from toolkit.fileio import write_json
 
 SCENARIOS = ("straight", "slipping", "corridor", "min_time", "mode_sequence")
@@ -119,8 +120,8 @@ CORRIDOR_TOL = (0.015, 4.0)
 CONDITIONS_FILE = Path("out/benchmark_closed_loop_conditions.json")
 
 
-def _closed_loop_row(task, scene, plan, cond: dict, seed: int, budget) -> dict:
-    opts = replace(ps.ClosedLoopOptions(), seed=seed, **cond)
+def _closed_loop_row(task, scene, plan, cond: dict, seed: int, budget, warm_start) -> dict:
+    opts = replace(ps.ClosedLoopOptions(), seed=seed, warm_start=warm_start, **cond)
     if budget != "default":
         opts = replace(opts, time_budget_s=budget)
     t0 = time.perf_counter()
@@ -128,7 +129,8 @@ def _closed_loop_row(task, scene, plan, cond: dict, seed: int, budget) -> dict:
     head = float(np.degrees(cl["final_heading_error_rad"]))
     keys = ("final_position_error_m", "max_penetration_m", "replans", "deadline_misses",
             "late_plans_used", "fallbacks", "late_commands", "commands", "replan_time_median_s",
-            "replan_time_max_s", "replan_cpu_time_median_s", "estimate_rms_error_m",
+            "replan_time_max_s", "replan_cpu_time_median_s", "replan_iterations_median",
+            "replan_iterations_total", "estimate_rms_error_m",
             "measurement_rms_error_m", "estimate_rms_heading_error_rad",
             "measurement_rms_heading_error_rad")  # fmt: skip
     out = {"task": task.name, **{k: cl[k] for k in keys}, "final_heading_error_deg": head}
@@ -193,12 +195,14 @@ def _table(summary: list[dict]) -> str:
 
 
 def run_conditions(random_goals: int = RANDOM_GOALS, seed: int = 0, out: Path = CONDITIONS_FILE,
-                   conditions: dict | None = None, budget="default") -> dict:  # fmt: skip
+                   conditions: dict | None = None, budget="default",
+                   warm_start: str = "shifted") -> dict:  # fmt: skip
     """The corridor and random goals in closed loop under each condition; one table.
 
     Nominal plans are made once per task; every closed loop uses the default controller
     (0.14 s wall budget per re-plan, late plans used from the tick they would be ready), or
-    ``budget`` [s] (None: no budget, deterministic: no deadline can be missed).
+    ``budget`` [s] (None: no budget, deterministic: no deadline can be missed), with the
+    re-plans warm started as ``warm_start`` says (:class:`ps.ClosedLoopOptions`).
     """
     tasks = [ps.scenario("corridor"), *ps.random_tasks(random_goals, seed=0)] if random_goals \
         else [ps.scenario("corridor")]  # fmt: skip
@@ -207,6 +211,7 @@ def run_conditions(random_goals: int = RANDOM_GOALS, seed: int = 0, out: Path = 
         scene = ps.load_model(task)
         nominal.append((task, scene, ps.plan(task, scene)))
     result = {"conditions": {}, "summary": [], "seed": seed, "time_budget_s": budget,
+              "warm_start": warm_start,
               "machine_note": "wall times depend on the machine's load (the budget is wall "
               "clock)"}  # fmt: skip
     conditions = conditions or CONDITIONS
@@ -218,12 +223,13 @@ def run_conditions(random_goals: int = RANDOM_GOALS, seed: int = 0, out: Path = 
             if not plan.success:
                 rows.append({"task": task.name, "status": plan.status})
                 continue
-            rows.append(_closed_loop_row(task, scene, plan, cond, seed, budget))
+            rows.append(_closed_loop_row(task, scene, plan, cond, seed, budget, warm_start))
             r = rows[-1]
             print(f"  {name:28s} {r['task']:14s} {100 * r['final_position_error_m']:6.2f} cm "
                   f"{r['final_heading_error_deg']:6.2f} deg pen {r['max_penetration_m']:.4f} | "
                   f"{r['deadline_misses']}/{r['replans']} misses, median "
-                  f"{1e3 * r['replan_time_median_s']:.0f} ms", flush=True)  # fmt: skip
+                  f"{1e3 * r['replan_time_median_s']:.0f} ms, {r['replan_iterations_total']} "
+                  f"iterations", flush=True)  # fmt: skip
         ok = [r for r in rows if "replans" in r]
         result["conditions"][name] = rows
         result["summary"].append(_aggregate(name, ok))
@@ -247,12 +253,20 @@ if __name__ == "__main__":
         action="store_true",
         help="no wall-time budget (deterministic; the algorithm, not the machine)",
     )
+    ap.add_argument(
+        "--warm-start",
+        choices=WARM_STARTS,
+        default="shifted",
+        help="how re-plans are warm started (ClosedLoopOptions.warm_start)",
+    )
     ap.add_argument("--out", type=Path, default=CONDITIONS_FILE)
     args = ap.parse_args()
     if args.conditions:
         conds = {k: CONDITIONS[k] for k in args.only} if args.only else None
         budget = None if args.untimed else "default"
-        print(run_conditions(args.random_goals, args.seed, args.out, conds, budget)["table"])
+        res = run_conditions(args.random_goals, args.seed, args.out, conds, budget,
+                             args.warm_start)  # fmt: skip
+        print(res["table"])
     else:
         result = run(args.random_goals)
         print(json.dumps({k: v for k, v in result.items() if k not in ("scenarios", "random")}))

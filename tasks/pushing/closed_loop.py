@@ -85,11 +85,11 @@ class ClosedLoopOptions:
         late_window_s: with "next_period", how far past the budget a re-plan may run [s]
             (Ipopt's wall limit grows by it; a solve cut off yields no plan at all).
         clock: wall clock measuring the re-plans against the budget (tests force misses).
-        warm_start: how a re-plan is warm started from the last one (see
-            :class:`toolkit.control.mpc.RecedingHorizon`): "previous" (its solution as it is,
-            on the shrinking horizon's nodes; the default: on the corridor push a median 13
-            Ipopt iterations per re-plan instead of 18, every re-plan converged, 0.20 cm
-            instead of 0.42 cm from the goal) or "shifted" (interpolated to the new time).
+        warm_start: how a re-plan is warm started from the last one: "shifted"
+            (interpolated to the new time, the default) or "previous" (its solution as it
+            is: on the clean corridor push a median 13 Ipopt iterations per re-plan instead
+            of 18, but no fewer under noise, and one noisy random push ended 12.7 cm off;
+            see :class:`toolkit.control.mpc.RecedingHorizon`).
     """
 
     N: int = 30
@@ -112,7 +112,7 @@ class ClosedLoopOptions:
     late_policy: str = "next_period"
     late_window_s: float = 0.1
     clock: Callable[[], float] | None = None
-    warm_start: str = "previous"
+    warm_start: str = "shifted"
 
     def __post_init__(self) -> None:
         if self.estimator not in ESTIMATORS:

@@ -45,8 +45,8 @@ def nominal(cartpole):
     return solver, plan
 
 
-def run_closed_loop(cartpole, f, nominal_plan, every=3, options=None, **horizon):
-    def shrinking_problem(N=50):
+def run_closed_loop(cartpole, f, nominal_plan, every=3, options=None, N=50):
+    def shrinking_problem():
         return cartpole.swing_up(N=N, dt=T_END / N, horizon_constant=True)
 
     def builder(t, state):
@@ -57,7 +57,7 @@ def run_closed_loop(cartpole, f, nominal_plan, every=3, options=None, **horizon)
             constants={"H": max(T_END - t, 0.3)},
         )
 
-    rh = RecedingHorizon(builder, options=options, control_names=["u"], **horizon)
+    rh = RecedingHorizon(builder, options=options, control_names=["u"])
     rh.set_plan(nominal_plan, 0.0)
 
     def policy(t, x, k):
@@ -111,27 +111,30 @@ def test_controls_are_held_piecewise_constant_between_nodes(nominal):
     assert plan_controls(plan, t[-1] + 1.0)["u"][0] == u[-1]
 
 
-def test_warm_starts_from_the_previous_solution_start_where_it_ended(
-    cartpole, real_system, nominal, monkeypatch
-):
+def test_a_re_plan_warm_starts_from_the_previous_solution_as_it_is_or_shifted(cartpole, nominal):
     _, plan = nominal
-    starts, results = [], []
-    real_solve = Solver.solve
+    N = 20
 
-    def spy(self, guess=None, **kw):
-        starts.append((guess, self.signature))
-        results.append(real_solve(self, guess=guess, **kw))
-        return results[-1]
+    def builder(t, state):
+        prob = lambda: cartpole.swing_up(N=N, dt=T_END / N, horizon_constant=True)  # noqa: E731
+        return HorizonRequest("shrink", prob, state, constants={"H": T_END - t})
 
-    monkeypatch.setattr(Solver, "solve", spy)
-    x_cl, rh = run_closed_loop(cartpole, real_system, plan, warm_start="previous")
-    assert upright_error(x_cl) < 0.1, x_cl
-    assert rh.summary()["fallbacks"] == 0
-    # the first re-plan (another grid than the nominal's) is interpolated, then each one
-    # starts from the solution of the one before, as it is
-    assert isinstance(starts[0][0], dict) and len(starts) >= 5
-    for (guess, sig), before in zip(starts[1:], results[:-1], strict=True):
-        assert guess is before and guess.signature == sig
+    state = {"q": np.zeros(2), "v": np.zeros(2)}
+    rh = RecedingHorizon(builder, warm_start="previous")
+    rh.set_plan(plan, 0.0)
+    first = rh.replan(0.0, state)  # from the nominal's grid: interpolated
+    assert first.status == "solved"
+    solved, solver = rh.warm[0], rh.solvers["shrink"]
+    assert rh._shifted_guess(solver, builder(0.03, state), 0.03) is solved
+    second = rh.replan(0.03, state)
+    assert second.status == "solved" and second.iterations < first.iterations
+    # after a failed solve the last success is older than the last solve: shifted
+    rh._last_solve_t = 0.06
+    guess = rh._shifted_guess(solver, builder(0.09, state), 0.09)
+    assert isinstance(guess, dict) and guess["q"].shape == (N + 1, 2)
+    shifted = RecedingHorizon(builder)  # the default interpolates
+    shifted.set_plan(solved, 0.0, key="shrink")
+    assert isinstance(shifted._shifted_guess(solver, builder(0.03, state), 0.03), dict)
 
 
 def test_a_non_positive_budget_and_a_missing_plan_are_refused():

@@ -123,16 +123,19 @@ class RecedingHorizon:
             the re-plan period, with ``late_policy="next_period"``): Ipopt's per-step wall
             limit grows by it, so a slow solve can finish late instead of being cut off.
         warm_start: "shifted" (the last iterate interpolated onto the new grid at the new
-            time, its multipliers as they were) or "previous" (the last iterate of the same
-            problem structure as it is, primal and multipliers, with the measured initial
-            state: for a shrinking horizon with a fixed end, whose nodes keep their share of
-            the remaining time, re-planned often against its dynamics: re-plans of the
-            corridor push then took a median 13 Ipopt iterations instead of 18 and all 96
-            converged, as interpolating destroys the complementarity of the pairs and its
-            agreement with the multipliers; a cart-pole swing-up re-planned every 0.1 s
-            lands either way, every 0.2 s it found another swing from the previous
-            solution and fell). A problem of another structure is always warm started
-            shifted.
+            time, its multipliers as they were) or "previous" (the solution of the solve
+            just before, of the same problem structure, as it is, primal and multipliers,
+            with the measured initial state; after a failed solve the last success is
+            shifted, a problem of another structure always). For a shrinking horizon with a
+            fixed end, whose nodes keep their share of the remaining time, "previous" keeps
+            the pairs complementary and the multipliers consistent where interpolating
+            breaks both: the clean corridor push re-planned in a median 13 Ipopt
+            iterations instead of 18 (1734 in all instead of 3472), every re-plan
+            converged. But it is no better under noise (noisy, late, less friction: 2524 vs
+            2582 iterations) and it can lead to another local solution: one random noisy
+            push ended 12.7 cm off where the shifted warm start ended 0.3 cm off; switching
+            between the two within a run (e.g. "previous" only while the shift is under
+            half an interval) cost more than either (3942 iterations).
     """
 
     def __init__(
@@ -150,6 +153,7 @@ class RecedingHorizon:
         if warm_start not in WARM_STARTS:
             raise ProblemError(f"warm_start must be one of {WARM_STARTS}, got {warm_start!r}")
         self.warm_start = warm_start
+        self._last_solve_t: float | None = None
         if time_budget_s is not None and not time_budget_s > 0:
             raise ProblemError(f"time_budget_s must be positive, got {time_budget_s}")
         if late_policy not in LATE_POLICIES:
@@ -211,6 +215,7 @@ class RecedingHorizon:
         req = self.builder(float(t), state)
         solver = self._solver(req)
         guess = req.guess if req.guess is not None else self._shifted_guess(solver, req, t)
+        self._last_solve_t = float(t)
         src = self.warm[0] if self.warm is not None else None
         delta_start, duals = req.delta_start, None
         if src is not None and req.guess is None:
@@ -292,8 +297,6 @@ class RecedingHorizon:
         if self.warm is None:
             return None
         prev, prev_t0, _ = self.warm
-        if self.warm_start == "previous" and prev.signature == solver.signature:
-            return prev
         tau0 = t - prev_t0
         pv = solver.tr.parameters(req.constants, req.signals)
         dur = solver.tr.durations(solver.tr.default_guess(), pv)
@@ -301,6 +304,12 @@ class RecedingHorizon:
             dur[name] = prev.durations.get(name, dur[name])
         total = sum(dur.values())
         n_total = sum(solver.tr.layout.grid.values())
+        if (
+            self.warm_start == "previous"
+            and prev.signature == solver.signature
+            and prev_t0 == self._last_solve_t
+        ):
+            return prev  # the solution of the solve just before, as it is
         t_new = tau0 + np.linspace(0.0, total, n_total + 1)
         t_prev_nodes, t_prev_int = prev.t(), prev.t_intervals()
         guess: dict = {"durations": dur}
@@ -342,10 +351,12 @@ class RecedingHorizon:
 
         Returns:
             replans, replan_time_median_s, replan_time_max_s, replan_cpu_time_median_s,
-            fallbacks, failed_solves,
+            replan_iterations_median and replan_iterations_total (Ipopt's, all homotopy
+            steps), fallbacks, failed_solves,
             deadline_misses, late_plans_used (followed from a later tick), late_plans_dropped.
         """
         times = [r.solve_time_s for r in self.records]
+        its = [r.iterations for r in self.records]
         late = [r for r in self.records if r.overrun_s > 0 and r.available_t is not None]
         return {
             "replans": len(self.records),
@@ -354,6 +365,8 @@ class RecedingHorizon:
             "replan_cpu_time_median_s": float(np.median([r.cpu_time_s for r in self.records]))
             if times
             else 0.0,
+            "replan_iterations_median": float(np.median(its)) if times else 0.0,
+            "replan_iterations_total": int(sum(its)),
             "fallbacks": sum(r.fallback for r in self.records),
             "failed_solves": sum(r.status != "solved" for r in self.records),
             "deadline_misses": sum(r.deadline_miss for r in self.records),
