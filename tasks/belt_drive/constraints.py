@@ -13,6 +13,7 @@ from tasks.belt_drive.tuning import (
     HAND_EXPONENT,
     HAND_MARGIN,
     HAND_Z_MAX,
+    HANG_SPACINGS,
     PULL_BACK,
     RELEASE_SPREAD,
     RELEASE_Z,
@@ -46,12 +47,20 @@ def chords(ph, model: BeltModel, var) -> None:
 
 
 def hands(ph, model: BeltModel, var) -> None:
-    """Hands: clear of both pulleys by HAND_MARGIN, above the table, speed-limited."""
+    """Hands: clear of both pulleys by HAND_MARGIN, above the table, speed-limited.
+
+    Over pulley 2 a hand keeps the belt hanging from it clear too: its obstacle reaches
+    HANG_SPACINGS belt spacings (and a vertex radius) above the flange, not only a hand radius.
+    The off-axis layout's plan carried hand a over pulley 2's axis 17 mm above the flange; the
+    belt next to the grasp lay on the flange in MuJoCo and stayed there, and the tensioner
+    then pulled the belt off pulley 2 (wrap 323 / 0 deg).
+    """
     infl = model.hand_radius + HAND_MARGIN
-    for pulley in model.pulleys:
+    hang = HAND_MARGIN + model.vertex_radius + HANG_SPACINGS * model.spacing
+    for q, pulley in enumerate(model.pulleys):
         for h in (var.hand_a, var.hand_b):
             # exponent 12 contains the pulley inflated by R + margin, rim included
-            a, c = pulley.flange_radius + infl, pulley.flange_top + infl
+            a, c = pulley.flange_radius + infl, pulley.flange_top + max(infl, hang * q)
             gh = rounded_cylinder_gap(h, pulley.center, a, c, model.table_z, n=HAND_EXPONENT)
             ph.constraint(gh, 0.0, np.inf)
     z = ca.vertcat(var.hand_a[2], var.hand_b[2]) - model.table_z

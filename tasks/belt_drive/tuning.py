@@ -13,6 +13,8 @@ A_MAX = 3.0
 V_KEY = 1.0
 #: Hands' clearance to the pulleys [m].
 HAND_MARGIN = 0.005
+#: A hand over pulley 2 keeps this many belt spacings (the belt hanging from it) above the flange.
+HANG_SPACINGS = 2
 #: Exponent of the hands' rounded-cylinder obstacles (12 contains the rim's inflation).
 HAND_EXPONENT = 12
 #: Highest hand position above the table [m].

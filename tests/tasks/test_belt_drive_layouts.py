@@ -11,12 +11,13 @@ import pytest
 import tasks.belt_drive as belt_drive
 import tasks.belt_drive.cli as cli
 from tasks.belt_drive.checks import carry_margin
-from tasks.belt_drive.constraints import chords
+from tasks.belt_drive.constraints import chords, hands
 from tasks.belt_drive.geometry import belt_pulley_gap
 from tasks.belt_drive.keypoints import KEYPOINT_STEP, grasp_offset, keypoint_belt, release_spread
 from tasks.belt_drive.path_guess import Frame, seat_extension, seated_keypoints
 from tasks.belt_drive.scenarios import belt_span, default_belt_length, layout
 from tasks.belt_drive.scene import compile_scene
+from tasks.belt_drive.tuning import HAND_MARGIN, HANG_SPACINGS
 from toolkit.errors import InfeasibleError, ProblemError
 
 OFF_AXIS = (0.17, 0.06, 0.05, 0.025)
@@ -205,18 +206,10 @@ def test_chord_rows_keep_the_long_sides_segment_midpoints_out_of_both_pulleys():
     assert with_keys(P)[2] < -0.5 * r  # segment 1 against pulley 1
 
 
-OFF_AXIS_OPEN = (
-    "issue 16 open: with the long side's chords kept out of the pulleys (needed for r1 != 2 r2: "
-    "without them that plan stretched the MuJoCo belt 11 %) the off-axis plan solves (711 "
-    "Ipopt iterations) but its replay leaves the belt off pulley 2 (wrap 325 / 0 deg); "
-    "without the chord rows it routed (250 / 245 deg)"
-)
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize(
     "numbers",
-    [pytest.param(OFF_AXIS, marks=pytest.mark.xfail(strict=True, reason=OFF_AXIS_OPEN)), UNEVEN],
+    [OFF_AXIS, UNEVEN],
     ids=["off_axis", "r1_not_2r2"],
 )
 def test_a_layout_that_is_not_built_in_plans_from_geometry_and_routes_the_belt(numbers):
@@ -243,3 +236,30 @@ def test_a_belt_too_short_to_carry_over_a_large_pulley_two_is_refused_before_any
     for numbers in (OFF_AXIS, UNEVEN):  # both route in MuJoCo (the slow test below)
         m = belt_drive.load_model(layout(*numbers))
         assert carry_margin(m, keypoint_belt(m)) > 0
+
+
+def test_a_hand_over_pulley_two_keeps_the_belt_hanging_from_it_above_the_flange():
+    model = belt_drive.load_model(layout(*OFF_AXIS))
+    rows = []
+
+    class Phase:
+        def constraint(self, expr, lb, ub):
+            rows.append(np.asarray(ca.DM(expr)).ravel())
+
+    def gaps(pulley, dz):  # hand a over the pulley's axis, dz above its flange; hand b away
+        p = np.r_[pulley.center, model.table_z + pulley.flange_top + dz]
+        rows.clear()
+        var = SimpleNamespace(hand_a=ca.DM(p), hand_b=ca.DM([9.0, 9.0, 0.1]),
+                              vel_a=ca.DM.zeros(3), vel_b=ca.DM.zeros(3))  # fmt: skip
+        hands(Phase(), model, var)
+        return float(rows[2 * model.pulleys.index(pulley)][0])  # hand a against that pulley
+
+    p1, p2 = model.pulleys
+    hang = HAND_MARGIN + model.vertex_radius + HANG_SPACINGS * model.spacing
+    clear = model.hand_radius + HAND_MARGIN
+    assert hang > clear + 0.01  # the belt hangs lower than the hand's own sphere reaches
+    # 17 mm over pulley 2 (the off-axis plan that left the belt on its flange): refused
+    assert gaps(p2, 0.017) < 0 and gaps(p2, hang + 0.002) > 0
+    assert gaps(p2, hang - 0.002) < 0
+    # pulley 1 keeps the hand's own clearance (the hands start at the belt round it)
+    assert gaps(p1, clear + 0.002) > 0 > gaps(p1, clear - 0.002)
