@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, replace
 
 import casadi as ca
@@ -47,12 +48,14 @@ def push_task(sc: Scenario, **changes) -> PushScenario:
     fields = dict(goal=sc.absolute_goal(), start=sc.start, obstacles=obs, v_max=sc.v_max,
                   margin=sc.slider_margin)  # fmt: skip
     fields.update(changes)
+    # the name ends up in casadi Function names: letters, digits, single underscores
+    name = "push_" + re.sub(r"_+", "_", re.sub(r"[^A-Za-z0-9]", "_", sc.name)).strip("_")
     if sc.sequence is not None:
         from tasks.pushing.scenarios import scenario as push_scenario
 
-        return replace(push_scenario(sc.sequence, **fields), name=sc.name)
+        return replace(push_scenario(sc.sequence, **fields), name=name)
     fields.update(faces=sc.faces, N=sc.N, duration=sc.duration)
-    return PushScenario(sc.name, **fields)
+    return PushScenario(name, **fields)
 
 
 def pusher_centre(model: ArmPushingModel, pose, s, face_name: str):

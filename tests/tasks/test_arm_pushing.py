@@ -269,3 +269,13 @@ def test_the_polytopes_of_the_arm_geoms_give_coals_distance_exactly_or_a_lower_b
                 assert d_poly <= d + 1e-9
                 bounded += 1
     assert exact > 10 and bounded > 10
+
+
+def test_a_variant_name_from_the_command_line_becomes_a_valid_casadi_function_name():
+    import re
+
+    sc = replace(ap.SCENARIOS["free"], name="free-goal_0.12_0.04_0-obstacles_1")
+    name = ap.push_task(sc).name
+    assert re.fullmatch(r"[A-Za-z][A-Za-z0-9]*(_[A-Za-z0-9]+)*", name), name
+    x = ca.SX.sym("x")
+    assert ca.Function(f"{name}_ipopt", [x], [x**2]).n_in() == 1  # casadi accepts it
