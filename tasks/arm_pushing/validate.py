@@ -96,8 +96,9 @@ def run_closed_loop(plan: Plan, sc: Scenario, model: ArmPushingModel,
     controller sees the slider through the camera model (noise, latency) and a filter,
     and MuJoCo's slider has ``friction_scale`` and ``mass_scale`` times the planner's
     friction and mass (:func:`tasks.arm_pushing.sim.mismatched`). The report adds the point
-    pusher's condition fields (pose_noise, latency_s, friction_scale, mass_scale, seed,
-    late_policy, time_budget_s) and the estimate's errors.
+    pusher's settings fields (:meth:`ClosedLoopOptions.report`: control_rate_hz,
+    horizon_intervals, pose_noise, latency_s, friction_scale, mass_scale, seed, late_policy,
+    time_budget_s, warm_start) and the estimate's errors.
     """
     opt = options or ClosedLoopOptions()
     ref = pusher_reference(plan, push_task(sc), model.params)
@@ -108,17 +109,7 @@ def run_closed_loop(plan: Plan, sc: Scenario, model: ArmPushingModel,
     rep = replay_report(ref, roll)
     rep.update(arm_report(roll, model))
     rep.update(ctrl.summary())
-    rep["control_rate_hz"] = 1.0 / opt.replan_period
-    rep["horizon_intervals"] = opt.N
-    rep.update(
-        pose_noise=[float(v) for v in opt.pose_noise],
-        latency_s=float(opt.latency),
-        friction_scale=float(opt.friction_scale),
-        mass_scale=float(opt.mass_scale),
-        seed=opt.seed,
-        late_policy=opt.late_policy,
-        time_budget_s=opt.time_budget_s,
-    )
+    rep.update(opt.report())  # the point pusher's settings fields, from the same options
     rep.update(ctrl.mpc.estimator.report())
     return roll, rep, ctrl
 
