@@ -29,7 +29,11 @@ SEAT_DT = 0.1
 #: 1e-2 Ipopt stalls in a bent, slack polygon (infeasible). Below ~2e-3 it reported local
 #: infeasibility on two of three routings (keypoint and midpoint contacts side by side on a
 #: pulley share its force in any proportion: degenerate pairs); products there were 3-5e-6.
-SEAT_DELTAS, SEAT_FACTOR = (1.0, 2e-3), 0.3
+#: Factor 0.5, not 0.3: with 0.3 the nominal seat went infeasible at δ = 8.1e-3 and never
+#: got below 9.4e-3 (residual 1.1e-5); with 0.5 it solves to 2e-3 (2.7e-6, 399 iterations),
+#: as do the r1 != 2 r2 (3.1e-6) and off-axis (4.0e-6) layouts. Down to 5e-4 the nominal and
+#: off-axis seats reach 6.7e-7 and 5.1e-7, the r1 != 2 r2 one is infeasible below 1.8e-3.
+SEAT_DELTAS, SEAT_FACTOR = (1.0, 2e-3), 0.5
 #: Complementarity residual of an accepted phase "seat" (the routing's is TOL).
 SEAT_TOL = 1e-5
 #: States that phase "seat" continues from the routing's last node.

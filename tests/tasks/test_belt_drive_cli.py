@@ -57,9 +57,10 @@ def test_runner_writes_plan_report_playback_and_plots_for_the_planned_nominal_ro
     assert lo <= nums["belt_length_m"] <= hi
     assert [p["name"] for p in rep["phases"]][:2] == ["over", "wrap"]
     assert all(p["subtask"] for p in rep["phases"])
-    assert len(rep["planned_contact_force_n"]) == 2 and rep["seat"]["status"]
-    if rep["seat"]["status"] == "solved":  # the seated belt: the tensioner's force on both
-        assert max(rep["contact_force_error"]) <= 0.20
+    # the seated belt: phase "seat" solved, the tensioner's force on both pulleys
+    assert len(rep["planned_contact_force_n"]) == 2 and rep["seat"]["status"] == "solved"
+    assert rep["planned_contact_force_source"] == "the end of phase seat"
+    assert max(rep["contact_force_error"]) <= 0.20
     plan = Plan.load(tmp_path / "plan.npz")
     # the saved plan is "solved" only with its phase "seat"; the routing is what was replayed
     assert plan.stats.get("routing", {}).get("status", plan.status) == "solved"
