@@ -196,7 +196,7 @@ def _table(summary: list[dict]) -> str:
 
 def run_conditions(random_goals: int = RANDOM_GOALS, seed: int = 0, out: Path = CONDITIONS_FILE,
                    conditions: dict | None = None, budget="default",
-                   warm_start: str = "shifted") -> dict:  # fmt: skip
+                   warm_start: str = "previous") -> dict:  # fmt: skip
     """The corridor and random goals in closed loop under each condition; one table.
 
     Nominal plans are made once per task; every closed loop uses the default controller
@@ -256,7 +256,7 @@ if __name__ == "__main__":
     ap.add_argument(
         "--warm-start",
         choices=WARM_STARTS,
-        default="shifted",
+        default="previous",
         help="how re-plans are warm started (ClosedLoopOptions.warm_start)",
     )
     ap.add_argument("--out", type=Path, default=CONDITIONS_FILE)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -135,3 +136,16 @@ def ipopt_options(options: SolveOptions, has_externals: bool, has_pairs: bool, w
         ip.setdefault("warm_start_mult_bound_push", 1e-6)
         ip.setdefault("mu_init", 1e-4)
     return ip
+
+
+def one_blas_thread() -> None:
+    """Run Ipopt's linear algebra on one thread unless the environment says otherwise.
+
+    casadi's OpenBLAS reads ``OPENBLAS_NUM_THREADS`` when the Ipopt plugin first loads, so
+    :class:`toolkit.solve.Solver` calls this before it builds its first Ipopt instance (an
+    Ipopt built earlier in the process keeps its threads). On the 2-core machines the
+    threaded BLAS fought for the cores: the belt drive's first 30 routing iterations took
+    7.1 s instead of 2.4 s under load; the small pushing re-plans did not change. Set
+    ``OPENBLAS_NUM_THREADS`` yourself to choose otherwise.
+    """
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")

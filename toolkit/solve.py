@@ -12,7 +12,7 @@ from toolkit.complementarity import residuals
 from toolkit.errors import ProblemError, SolverError, SolverOptionError
 from toolkit.guess import initial_point
 from toolkit.homotopy import STEP_OK, Best, HomotopyRun
-from toolkit.options import USABLE_LINEAR_SOLVERS, SolveOptions, ipopt_options
+from toolkit.options import USABLE_LINEAR_SOLVERS, SolveOptions, ipopt_options, one_blas_thread
 from toolkit.plan import Plan
 from toolkit.problem import Problem
 from toolkit.transcription import Transcription
@@ -60,6 +60,7 @@ class Solver:
             "expand": self.options.expand and not externals,
             "error_on_fail": False,
         }
+        one_blas_thread()
         try:
             solver = ca.nlpsol(f"{self.problem.name}_ipopt", "ipopt", self.tr.nlp, opts)
         except RuntimeError as exc:

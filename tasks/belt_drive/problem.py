@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 
 import casadi as ca
@@ -49,16 +48,6 @@ def solve_options(max_iter: int = MAX_ITER) -> SolveOptions:
         ipopt={"max_iter": max_iter, "print_level": 0, "mu_strategy": "monotone"},
         warm_start_duals=True,
     )
-
-
-def one_blas_thread() -> None:
-    """Run Ipopt's linear algebra on one thread unless the environment says otherwise.
-
-    casadi's OpenBLAS reads OPENBLAS_NUM_THREADS when the Ipopt plugin first loads, so this
-    acts before the process's first Ipopt solver. On the shared 2-core machine the threaded
-    BLAS made the nominal layout's first 30 iterations 2.4 s instead of 7.1 s (under load).
-    """
-    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 
 #: Ipopt iterations per homotopy step of phase "seat" at most (it starts from a solved release).
@@ -366,7 +355,6 @@ def build(
             carried over pulley 2 (with ``check``).
     """
     check_model(scenario, model)
-    one_blas_thread()
     if guess not in GUESSES:
         raise ProblemError(f"belt_drive: unknown guess {guess!r}; choose from {sorted(GUESSES)}")
     if check:

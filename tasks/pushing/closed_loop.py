@@ -85,11 +85,14 @@ class ClosedLoopOptions:
         late_window_s: with "next_period", how far past the budget a re-plan may run [s]
             (Ipopt's wall limit grows by it; a solve cut off yields no plan at all).
         clock: wall clock measuring the re-plans against the budget (tests force misses).
-        warm_start: how a re-plan is warm started from the last one: "shifted"
-            (interpolated to the new time, the default) or "previous" (its solution as it
-            is: on the clean corridor push a median 13 Ipopt iterations per re-plan instead
-            of 18, but no fewer under noise, and one noisy random push ended 12.7 cm off;
-            see :class:`toolkit.control.mpc.RecedingHorizon`).
+        warm_start: how a re-plan is warm started from the last one: "previous" (its
+            solution as it is; the default) or "shifted" (interpolated to the new time).
+            With the default budget on a lightly loaded 2-core machine the clean corridor
+            re-planned in a median 29-32 ms with no deadline miss ("shifted": 41 ms, 2
+            misses); under noise, latency and friction x0.8 / x1.2 over the corridor and 20
+            random goals 19/20 and 20/20 landed with 21 % and 15 % misses ("shifted": 19/20
+            with a penetrating run, 20/20, 21 % and 23 %). Untimed, one noisy random goal
+            (random_0_6, friction x0.8) ends 12.7 cm off from "previous" (0.3 cm shifted).
     """
 
     N: int = 30
@@ -112,7 +115,7 @@ class ClosedLoopOptions:
     late_policy: str = "next_period"
     late_window_s: float = 0.1
     clock: Callable[[], float] | None = None
-    warm_start: str = "shifted"
+    warm_start: str = "previous"
 
     def __post_init__(self) -> None:
         if self.estimator not in ESTIMATORS:

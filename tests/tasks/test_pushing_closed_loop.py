@@ -53,36 +53,29 @@ def test_closed_loop_beats_open_loop_on_the_rotating_corridor_push(corridor, cor
     assert np.degrees(closed["final_heading_error_rad"]) <= 3.0
     assert closed["max_penetration_m"] == 0.0
     assert closed["replans"] >= 80 and closed["control_rate_hz"] == 10.0
-    assert closed["fallbacks"] <= 2  # see the strict xfail below
+    assert closed["fallbacks"] == 0
     iters = [r.iterations for r in ctrl.rh.records if r.status == "solved"]
-    assert np.median(iters) < 60  # warm starts: a few tens of iterations per re-plan
+    assert np.median(iters) < 30  # warm starts: a median 13 Ipopt iterations per re-plan
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="two re-plans near the end of the corridor push (t = 8.5 and 8.6 s, short "
-    "horizons) end complementarity_not_reached after 500-870 iterations without a budget "
-    "from the shifted warm start (from the previous solution as it is they converge, see "
-    "below); the controller falls back on the plan being followed and still ends within 0.5 cm",
-)
 def test_without_a_budget_every_corridor_replan_converges(corridor_untimed):
     _, closed, ctrl = corridor_untimed
     assert closed["fallbacks"] == 0, [(r.t, r.status) for r in ctrl.rh.records if r.fallback]
+    assert all(r.status == "solved" for r in ctrl.rh.records)
 
 
-def test_on_the_clean_corridor_re_plans_from_the_previous_solution_cost_less(
+def test_re_plans_from_the_previous_solution_cost_less_than_from_it_interpolated(
     corridor, corridor_untimed
 ):
-    """Interpolating the last plan onto the new grid breaks its complementarity (measured:
-    3472 iterations in all instead of 1734, two re-plans near the end not converging)."""
+    """Interpolating the last plan onto the new grid breaks its complementarity (measured on
+    the clean corridor: 3472 iterations in all instead of 1734, two re-plans near the end
+    ending complementarity_not_reached)."""
     task, model, p = corridor
-    _, shifted, ctrl_s = corridor_untimed
-    _, closed, ctrl = run_closed_loop(task, model, p, replace(UNTIMED, warm_start="previous"))
+    _, closed, ctrl = corridor_untimed
+    _, shifted, _ = run_closed_loop(task, model, p, replace(UNTIMED, warm_start="shifted"))
     assert closed["replan_iterations_total"] < 0.8 * shifted["replan_iterations_total"]
     assert closed["replan_iterations_median"] < shifted["replan_iterations_median"]
-    assert closed["fallbacks"] == 0 and all(r.status == "solved" for r in ctrl.rh.records)
-    assert closed["final_position_error_m"] <= 0.01
-    assert np.degrees(closed["final_heading_error_rad"]) <= 3.0
+    assert shifted["final_position_error_m"] <= 0.01  # both land; one costs less
     assert closed["warm_start"] == "previous" and shifted["warm_start"] == "shifted"
     with pytest.raises(ProblemError, match="warm_start"):
         ClosedLoopOptions(warm_start="extrapolated")

@@ -1,10 +1,20 @@
 """Solve options: refused linear solvers and reformulations, the Ipopt option set of an NLP."""
 
+import os
+
 import pytest
 
 from toolkit.complementarity import Homotopy
 from toolkit.errors import SolverOptionError
-from toolkit.options import RELAXATION_DELTA0, RELAXATION_FACTOR, SolveOptions, ipopt_options
+from toolkit.options import (
+    RELAXATION_DELTA0,
+    RELAXATION_FACTOR,
+    SolveOptions,
+    ipopt_options,
+    one_blas_thread,
+)
+from toolkit.problem import Problem
+from toolkit.solve import Solver
 
 
 @pytest.mark.parametrize("ls", ["pardiso", "ma27", "superlu"])
@@ -40,3 +50,20 @@ def test_the_default_schedule_depends_on_the_reformulation_and_a_given_one_is_ke
     assert SolveOptions(homotopy=Homotopy(delta0=0.5)).homotopy.delta0 == 0.5
     with pytest.raises(SolverOptionError, match="homotopy"):
         SolveOptions(homotopy={"delta0": 0.5})
+
+
+def test_a_solver_runs_ipopts_blas_on_one_thread_unless_the_environment_says_otherwise(
+    monkeypatch,
+):
+    prob = Problem("blas")
+    x = prob.state("x", 1, initial=0.0)
+    u = prob.control("u", 1, lb=-1, ub=1)
+    ph = prob.phase("move", N=5, duration=1.0)
+    ph.ode(x, u)
+    ph.running_cost(u**2)
+    monkeypatch.delenv("OPENBLAS_NUM_THREADS", raising=False)
+    Solver(prob)
+    assert os.environ["OPENBLAS_NUM_THREADS"] == "1"
+    monkeypatch.setenv("OPENBLAS_NUM_THREADS", "2")
+    one_blas_thread()
+    assert os.environ["OPENBLAS_NUM_THREADS"] == "2"

@@ -130,12 +130,11 @@ class RecedingHorizon:
             fixed end, whose nodes keep their share of the remaining time, "previous" keeps
             the pairs complementary and the multipliers consistent where interpolating
             breaks both: the clean corridor push re-planned in a median 13 Ipopt
-            iterations instead of 18 (1734 in all instead of 3472), every re-plan
-            converged. But it is no better under noise (noisy, late, less friction: 2524 vs
-            2582 iterations) and it can lead to another local solution: one random noisy
-            push ended 12.7 cm off where the shifted warm start ended 0.3 cm off; switching
-            between the two within a run (e.g. "previous" only while the shift is under
-            half an interval) cost more than either (3942 iterations).
+            iterations instead of 18 (1734 in all instead of 3472) and every re-plan
+            converged; with noise it saves less and can lead to another local solution.
+            A fast system re-planned rarely may need the interpolation: a cart-pole
+            swing-up re-planned every 0.2 s found another swing from the previous solution
+            as it is and fell (every 0.1 s it lands either way).
     """
 
     def __init__(
