@@ -196,13 +196,14 @@ def _table(summary: list[dict]) -> str:
 
 def run_conditions(random_goals: int = RANDOM_GOALS, seed: int = 0, out: Path = CONDITIONS_FILE,
                    conditions: dict | None = None, budget="default",
-                   warm_start: str = "previous") -> dict:  # fmt: skip
+                   warm_start: str | None = None) -> dict:  # fmt: skip
     """The corridor and random goals in closed loop under each condition; one table.
 
     Nominal plans are made once per task; every closed loop uses the default controller
     (0.14 s wall budget per re-plan, late plans used from the tick they would be ready), or
     ``budget`` [s] (None: no budget, deterministic: no deadline can be missed), with the
-    re-plans warm started as ``warm_start`` says (:class:`ps.ClosedLoopOptions`).
+    re-plans warm started as ``warm_start`` says (:class:`ps.ClosedLoopOptions`; None: the
+    point pusher's choice).
     """
     tasks = [ps.scenario("corridor"), *ps.random_tasks(random_goals, seed=0)] if random_goals \
         else [ps.scenario("corridor")]  # fmt: skip
@@ -211,7 +212,7 @@ def run_conditions(random_goals: int = RANDOM_GOALS, seed: int = 0, out: Path = 
         scene = ps.load_model(task)
         nominal.append((task, scene, ps.plan(task, scene)))
     result = {"conditions": {}, "summary": [], "seed": seed, "time_budget_s": budget,
-              "warm_start": warm_start,
+              "warm_start": warm_start or "default",
               "machine_note": "wall times depend on the machine's load (the budget is wall "
               "clock)"}  # fmt: skip
     conditions = conditions or CONDITIONS
@@ -256,8 +257,8 @@ if __name__ == "__main__":
     ap.add_argument(
         "--warm-start",
         choices=WARM_STARTS,
-        default="previous",
-        help="how re-plans are warm started (ClosedLoopOptions.warm_start)",
+        default=None,
+        help="how re-plans are warm started (default: the point pusher's, previous)",
     )
     ap.add_argument("--out", type=Path, default=CONDITIONS_FILE)
     args = ap.parse_args()

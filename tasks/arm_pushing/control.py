@@ -23,6 +23,8 @@ from tasks.pushing.sim import SimState
 from toolkit.geometry.distance import distance_request, query
 from toolkit.plan import Plan
 
+WARM_START = "shifted"
+"""How the slider-level re-plans are warm started (``ClosedLoopOptions(warm_start=None)``)."""
 SPEED_SHARE = 0.25
 """Share of the joint speed limits the closed loop's joint references may use [-]."""
 LINK_NEAR = 0.03
@@ -236,7 +238,9 @@ class ArmMPC:
     def __init__(self, sc: Scenario, model: ArmPushingModel, nominal: Plan,
                  options: ClosedLoopOptions | None = None) -> None:  # fmt: skip
         self.sc, self.model = sc, model
-        self.opt = options or ClosedLoopOptions()
+        # the arm's measured choice (random goals 20/20 without a budget; from the previous
+        # solution as it is 18/20, one ending 49 cm off)
+        self.opt = (options or ClosedLoopOptions()).resolved(WARM_START)
         self.push = replan_task(sc, model, nominal)
         self.mpc = PushMPC(self.push, model.params, nominal, self.opt)
         self.nominal = OpenLoop(nominal, sc, model)

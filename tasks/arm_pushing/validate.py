@@ -109,7 +109,7 @@ def run_closed_loop(plan: Plan, sc: Scenario, model: ArmPushingModel,
     rep = replay_report(ref, roll)
     rep.update(arm_report(roll, model))
     rep.update(ctrl.summary())
-    rep.update(opt.report())  # the point pusher's settings fields, from the same options
+    rep.update(ctrl.opt.report())  # the point pusher's settings fields, as resolved
     rep.update(ctrl.mpc.estimator.report())
     return roll, rep, ctrl
 

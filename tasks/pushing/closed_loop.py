@@ -38,6 +38,9 @@ from toolkit.errors import ProblemError
 from toolkit.plan import Plan
 from toolkit.solve import SolveOptions
 
+WARM_START = "previous"
+"""The point pusher's warm start of re-plans (``ClosedLoopOptions(warm_start=None)``)."""
+
 
 def mpc_solve_options(reformulation: str = "penalty") -> SolveOptions:
     """Solve options for re-plans: warm duals, adaptive barrier, homotopy resumed per solve.
@@ -86,13 +89,14 @@ class ClosedLoopOptions:
             (Ipopt's wall limit grows by it; a solve cut off yields no plan at all).
         clock: wall clock measuring the re-plans against the budget (tests force misses).
         warm_start: how a re-plan is warm started from the last one: "previous" (its
-            solution as it is; the default) or "shifted" (interpolated to the new time).
-            With the default budget on a lightly loaded 2-core machine the clean corridor
-            re-planned in a median 29-32 ms with no deadline miss ("shifted": 41 ms, 2
+            solution as it is), "shifted" (interpolated to the new time) or None (the
+            task's choice: "previous" for the point pusher, :data:`WARM_START`). With the
+            default budget on a lightly loaded 2-core machine the clean corridor re-planned
+            in a median 29-32 ms with no deadline miss from "previous" ("shifted": 41 ms, 2
             misses); under noise, latency and friction x0.8 / x1.2 over the corridor and 20
             random goals 19/20 and 20/20 landed with 21 % and 15 % misses ("shifted": 19/20
             with a penetrating run, 20/20, 21 % and 23 %). Untimed, one noisy random goal
-            (random_0_6, friction x0.8) ends 12.7 cm off from "previous" (0.3 cm shifted).
+            (random_0_6) ends 12.7 / 14.9 cm off from "previous" (0.3 cm shifted).
     """
 
     N: int = 30
@@ -115,19 +119,23 @@ class ClosedLoopOptions:
     late_policy: str = "next_period"
     late_window_s: float = 0.1
     clock: Callable[[], float] | None = None
-    warm_start: str = "previous"
+    warm_start: str | None = None
 
     def __post_init__(self) -> None:
         if self.estimator not in ESTIMATORS:
             raise ProblemError(f"estimator must be one of {ESTIMATORS}, got {self.estimator!r}")
         if self.late_policy not in LATE_POLICIES:
             raise ProblemError(f"late_policy must be one of {LATE_POLICIES}")
-        if self.warm_start not in WARM_STARTS:
-            raise ProblemError(f"warm_start must be one of {WARM_STARTS}")
+        if self.warm_start is not None and self.warm_start not in WARM_STARTS:
+            raise ProblemError(f"warm_start must be one of {WARM_STARTS} or None")
         for name in ("friction_scale", "mass_scale"):
             v = getattr(self, name)
             if not (np.isfinite(v) and v > 0):
                 raise ProblemError(f"{name} must be a finite number > 0, got {v}")
+
+    def resolved(self, warm_start: str) -> ClosedLoopOptions:
+        """These options with the task's warm start where none was chosen."""
+        return self if self.warm_start is not None else replace(self, warm_start=warm_start)
 
     def report(self) -> dict:
         """The settings a closed-loop report records (JSON-ready).
@@ -188,7 +196,7 @@ class PushMPC:
     ):
         self.task, self.params = task, params
         self.on_tick = on_tick
-        self.opt = options or ClosedLoopOptions()
+        self.opt = (options or ClosedLoopOptions()).resolved(WARM_START)
         self.nominal_duration = nominal.duration
         self.stages = [self._stage_task(i) for i in range(len(task.faces))]
         self.stage = 0
@@ -399,6 +407,6 @@ def run_closed_loop(
     report = replay_report(ref, rollout)
     report.update(ctrl.summary())
     report["late_commands"] = rollout.late_commands
-    report.update(opt.report())
+    report.update(ctrl.opt.report())
     report.update(ctrl.estimator.report())
     return rollout, report, ctrl

@@ -146,6 +146,7 @@ def test_a_noisy_late_mismatched_short_push_stays_near_target_and_reports_the_co
     _, cl, ctrl = run_closed_loop(plan, sc, m, opt)
     assert cl["pose_noise"] == [0.002, 0.02] and cl["latency_s"] == 0.05 and cl["seed"] == 3
     assert cl["friction_scale"] == 0.8 and cl["mass_scale"] == 1.2
+    assert cl["warm_start"] == "shifted"  # the arm's choice when the options leave it open
     assert cl["estimator"] == "ekf" and cl["measurement_rms_error_m"] > 0.001
     # the filter beats the raw camera, and the push still ends near its goal
     assert cl["estimate_rms_error_m"] < cl["measurement_rms_error_m"]
