@@ -19,7 +19,7 @@ from tasks.pushing.model import (
     SUPPORT_PREFIX,
     TABLE_GEOM,
 )
-from tasks.pushing.sim import SimState
+from tasks.pushing.sim import SimState, scales_differ
 from toolkit.errors import ModelError, SimulationError
 from toolkit.sim.contacts import contact_force, contact_index, world_force
 
@@ -260,10 +260,7 @@ def mismatched(model: ArmPushingModel, friction_scale: float = 1.0,
     Raises:
         ModelError: On a scale that is not a finite number > 0.
     """
-    for name, v in (("friction_scale", friction_scale), ("mass_scale", mass_scale)):
-        if not (np.isfinite(v) and v > 0):
-            raise ModelError(f"{name} must be a finite number > 0, got {v}")
-    if friction_scale == 1.0 and mass_scale == 1.0:
+    if not scales_differ(friction_scale, mass_scale):
         return model
     m = copy.copy(model.model)
     root = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, SLIDER_BODY)

@@ -103,6 +103,18 @@ class Rollout:
     late_commands: int = 0
 
 
+def scales_differ(friction_scale: float, mass_scale: float) -> bool:
+    """Whether a friction or mass scale differs from 1 (each checked to be a number > 0).
+
+    Raises:
+        ModelError: On a scale that is not a finite number > 0.
+    """
+    for name, v in (("friction_scale", friction_scale), ("mass_scale", mass_scale)):
+        if not (np.isfinite(v) and v > 0):
+            raise ModelError(f"{name} must be a finite number > 0, got {v}")
+    return friction_scale != 1.0 or mass_scale != 1.0
+
+
 def mismatched_scene(
     scene: PushingScene, friction_scale: float = 1.0, mass_scale: float = 1.0
 ) -> PushingScene:
@@ -117,10 +129,7 @@ def mismatched_scene(
     Raises:
         ModelError: On a scale that is not a finite number > 0.
     """
-    for name, v in (("friction_scale", friction_scale), ("mass_scale", mass_scale)):
-        if not (np.isfinite(v) and v > 0):
-            raise ModelError(f"{name} must be a finite number > 0, got {v}")
-    if friction_scale == 1.0 and mass_scale == 1.0:
+    if not scales_differ(friction_scale, mass_scale):
         return scene
     p = scene.params
     out = PushingScene(scene.path, scene.obstacles, mu_pusher=p.mu_pusher * friction_scale,
