@@ -83,20 +83,20 @@ def geom_poses(model: ArmPushingModel, names, q_path) -> dict:
     One casadi Function for every arm geom (built once per model), mapped over the K
     configurations.
     """
-    fn = model.__dict__.get("_geom_poses")
-    bodies = arm_bodies(model)
-    if fn is None:
+    cached = model.__dict__.get("_geom_poses")
+    if cached is None:
+        bodies = arm_bodies(model)
         q = ca.SX.sym("q", 7)
         cols = []
         for b in bodies:
             p, R = b.pose_function()(q)
             cols.append(ca.vertcat(p, ca.reshape(R, 9, 1)))
         fn = ca.Function("arm_geom_poses", [q], [ca.vertcat(*cols)], {"cse": True})
-        model.__dict__["_geom_poses"] = fn
+        cached = model.__dict__["_geom_poses"] = (fn, {b.name: i for i, b in enumerate(bodies)})
+    fn, index = cached
     Q = np.asarray(q_path, dtype=float)
     K = len(Q)
-    out = np.asarray(fn.map(K)(Q.T)).reshape(len(bodies), 12, K)
-    index = {b.name: i for i, b in enumerate(bodies)}
+    out = np.asarray(fn(Q[0]) if K == 1 else fn.map(K)(Q.T)).reshape(len(index), 12, K)
     return {n: (out[index[n], :3].T,
                 out[index[n], 3:].reshape(3, 3, K, order="F").transpose(2, 0, 1))
             for n in names}  # fmt: skip

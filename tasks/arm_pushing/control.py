@@ -4,11 +4,18 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import casadi as ca
 import mujoco
 import numpy as np
 
-from tasks.arm_pushing.clearance import EXACT_BELOW, all_pairs, arm_bodies, distances, objects
+from tasks.arm_pushing.clearance import (
+    EXACT_BELOW,
+    all_pairs,
+    arm_bodies,
+    bounding_sphere,
+    distances,
+    geom_poses,
+    objects,
+)
 from tasks.arm_pushing.ik import ToolIK
 from tasks.arm_pushing.model import TIP_SITE, TOOL_GEOMS, ArmPushingModel
 from tasks.arm_pushing.path import joint_path
@@ -101,11 +108,10 @@ class Avoidance:
         self.req = distance_request(1e-8)
         self._jp = np.zeros((3, self.m.nv))
         self._cache: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
-        self._poses, self._names = _all_poses([self.bodies[n] for n in dict.fromkeys(
-            n for n, _ in self.pairs)])  # fmt: skip
+        self._names = list(dict.fromkeys(n for n, _ in self.pairs))
         # broad phase: bounding spheres of the arm geoms; the table by its top plane (z = 0)
-        self._sphere = {n: _bounding_sphere(self.bodies[n].shape) for n in self._names}
-        self._radius = {id(ob): _bounding_sphere(ob.shape)[1] for _, ob in self.pairs}
+        self._sphere = {n: bounding_sphere(self.bodies[n].shape) for n in self._names}
+        self._radius = {id(ob): bounding_sphere(ob.shape)[1] for _, ob in self.pairs}
 
     def rows(self, q) -> tuple[np.ndarray, np.ndarray]:
         """Distances d (k,) [m] and their gradients G (k, 7) [m/rad] of the near pairs at q.
@@ -119,9 +125,7 @@ class Avoidance:
         self.d.qpos[:] = q
         mujoco.mj_kinematics(self.m, self.d)
         mujoco.mj_comPos(self.m, self.d)  # mj_jac reads cdof
-        out = np.asarray(self._poses(q))  # (3, 4 K): p, R of each body
-        poses = {n: (out[:, 4 * i], out[:, 4 * i + 1 : 4 * i + 4])
-                 for i, n in enumerate(self._names)}  # fmt: skip
+        poses = {n: (P[0], R[0]) for n, (P, R) in geom_poses(self.model, self._names, [q]).items()}
         dist, grad = [], []
         for name, ob in self.pairs:
             P, R = poses[name]
@@ -170,24 +174,6 @@ class Avoidance:
             A = G[bad]
             dq += A.T @ np.linalg.solve(A @ A.T + 1e-9 * np.eye(len(A)), short[bad])
         return dq
-
-
-def _all_poses(bodies) -> tuple[ca.Function, list[str]]:
-    """One casadi Function q -> [p R] of every body side by side (3, 4 K), and their names."""
-    q = ca.SX.sym("q", 7)
-    cols = []
-    for b in bodies:
-        p, R = b.pose_function()(q)
-        cols += [p, R]
-    return ca.Function("arm_poses", [q], [ca.horzcat(*cols)], {"cse": True}), [
-        b.name for b in bodies
-    ]
-
-
-def _bounding_sphere(shape) -> tuple[np.ndarray, float]:
-    """Centre (in the shape's frame) [m] and radius [m] of a Coal shape's bounding sphere."""
-    shape.computeLocalAABB()
-    return np.asarray(shape.aabb_center, dtype=float), float(shape.aabb_radius)
 
 
 def replan_task(sc: Scenario, model: ArmPushingModel, nominal: Plan) -> PushScenario:

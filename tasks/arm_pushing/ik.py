@@ -43,9 +43,8 @@ class ToolIK:
         self.solver = ca.nlpsol("tool_ik", "ipopt", nlp, opts)
         self.lbx = model.q_lo + limit_margin
         self.ubx = model.q_hi - limit_margin
-        self._task = ca.Function("tool_task", [q], [ca.vertcat(tip, axis)])
-        self._jac = ca.Function("tool_task_jac", [q], [ca.jacobian(ca.vertcat(tip, axis), q)])
         task = ca.vertcat(tip, axis)
+        self._task = ca.Function("tool_task", [q], [task])
         self._both = ca.Function("tool_task_and_jac", [q], [task, ca.jacobian(task, q)],
                                  {"cse": True})  # fmt: skip
 

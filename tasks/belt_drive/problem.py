@@ -25,6 +25,7 @@ from tasks.belt_drive.tuning import (
     GAP_SCALE,
     HAND_Z_MAX,
     MAX_ITER,
+    SEAT_MAX_ITER,
     STRAND_MARGIN,
     TOL,
     V_KEY,
@@ -50,8 +51,6 @@ def solve_options(max_iter: int = MAX_ITER) -> SolveOptions:
     )
 
 
-#: Ipopt iterations per homotopy step of phase "seat" at most (it starts from a solved release).
-SEAT_MAX_ITER = 400
 #: Name of the last phase: the hands released, the tensioner seats the belt.
 SEAT = "seat"
 #: Duration of phase "seat" [s].

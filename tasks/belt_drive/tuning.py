@@ -51,3 +51,5 @@ DELTA_MIN = 1e-8
 #: (δ = 1e-2) takes 190-700 iterations; at 400, 6 of the 10 benchmark layouts stopped there
 #: (``scripts/benchmark_belt.py --layouts 10 --seed 0``), one of them solving in 670 at 1500.
 MAX_ITER = 1500
+#: Ipopt iterations per homotopy step of phase "seat" at most (it starts from a solved release).
+SEAT_MAX_ITER = 400

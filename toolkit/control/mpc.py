@@ -296,6 +296,12 @@ class RecedingHorizon:
         if self.warm is None:
             return None
         prev, prev_t0, _ = self.warm
+        if (
+            self.warm_start == "previous"
+            and prev.signature == solver.signature
+            and prev_t0 == self._last_solve_t
+        ):
+            return prev  # the solution of the solve just before, as it is
         tau0 = t - prev_t0
         pv = solver.tr.parameters(req.constants, req.signals)
         dur = solver.tr.durations(solver.tr.default_guess(), pv)
@@ -303,12 +309,6 @@ class RecedingHorizon:
             dur[name] = prev.durations.get(name, dur[name])
         total = sum(dur.values())
         n_total = sum(solver.tr.layout.grid.values())
-        if (
-            self.warm_start == "previous"
-            and prev.signature == solver.signature
-            and prev_t0 == self._last_solve_t
-        ):
-            return prev  # the solution of the solve just before, as it is
         t_new = tau0 + np.linspace(0.0, total, n_total + 1)
         t_prev_nodes, t_prev_int = prev.t(), prev.t_intervals()
         guess: dict = {"durations": dur}
