@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from tasks.belt_drive.model import BeltModel
+from tasks.belt_drive.tuning import CHORD_POINTS, HAND_MARGIN, PULL_BACK
 from toolkit.errors import ProblemError
 from toolkit.plan import Plan
 
@@ -97,16 +98,49 @@ def release_spread(model: BeltModel) -> float:
     return p2.flange_radius + model.hand_radius + RELEASE_REACH - model.vertex_radius
 
 
+def release_strand(r2: float, flange_radius: float, hand_radius: float, rv: float) -> float:
+    """Shortest grasped strand [m] whose two chords reach round pulley 2 from the hands.
+
+    At the release the hands stand beside pulley 2, clear of its flange by HAND_MARGIN and no
+    farther out than PULL_BACK beyond its axis, and the strand's middle keypoint lies on the
+    line of centres beyond the axis; the chords' CHORD_POINTS keep out of the core (inflated by
+    the vertex radius R = r2 + r_v). A point at share f of a chord, hand H to middle (m, 0),
+    is out of the core for ``m >= (sqrt(R^2 - ((1 - f) H_w)^2) - (1 - f) H_u) / f``; the strand
+    is twice the chord to the nearest such middle (never nearer than R).
+
+    Args:
+        r2: Radius of pulley 2 [m].
+        flange_radius: Its flange radius [m].
+        hand_radius: Radius of a hand [m].
+        rv: Belt vertex radius [m].
+    """
+    R = r2 + rv
+    rho = flange_radius + hand_radius + HAND_MARGIN
+    hu = min(PULL_BACK, rho)
+    hw = float(np.sqrt(rho**2 - hu**2))
+    m = R
+    for f in CHORD_POINTS:
+        a, b = (1 - f) * hu, (1 - f) * hw
+        if b < R:
+            m = max(m, (float(np.sqrt(R**2 - b**2)) - a) / f)
+    return 2.0 * float(np.hypot(m - hu, hw))
+
+
 def grasp_offset(model: BeltModel, step: int = KEYPOINT_STEP) -> int:
     """The grasp offset k whose strand (2k edges) reaches round pulley 2 from the hands.
 
     At the release the hands stand beside pulley 2's axis, clear of its flange, and the strand's
     middle lies against its far side: the two chords need 2 sqrt(w^2 + (r2 + r_v)^2) with
-    w = :func:`release_spread`; the smallest of GRASP_OFFSETS whose strand is that long and
-    that fits the belt.
+    w = :func:`release_spread`, and at least :func:`release_strand` (for a large pulley 2 the
+    chords must run round its core: r2 = 0.039 m needs 0.161 m, not 0.147); the smallest of
+    GRASP_OFFSETS whose strand is that long and that fits the belt.
     """
     p2, n = model.pulleys[1], model.n_vertices
-    need = 2.0 * float(np.hypot(release_spread(model), p2.radius + model.vertex_radius))
+    rv = model.vertex_radius
+    need = max(
+        2.0 * float(np.hypot(release_spread(model), p2.radius + rv)),
+        release_strand(p2.radius, p2.flange_radius, model.hand_radius, rv),
+    )
     fits = [k for k in GRASP_OFFSETS if 0 < k < n // 4]
     if not fits:
         raise ProblemError(f"no grasp offset of {GRASP_OFFSETS} fits {n} belt vertices")

@@ -158,10 +158,20 @@ MASS_PER_LENGTH = NOMINAL.belt_mass / NOMINAL.belt_length
 VERTEX_MULTIPLE = 10
 
 
-def default_belt_length(x2: float, y2: float, r1: float, r2: float) -> float:
-    """The belt a user would buy for a drive: taut with the tensioner at mid-travel [m]."""
+def mid_travel_belt_length(x2: float, y2: float, r1: float, r2: float) -> float:
+    """The belt that is taut round both pulleys with the tensioner at mid-travel [m]."""
     base = replace(NOMINAL, x2=x2, y2=y2, r1=r1, r2=r2)
     return base.open_length(0.5 * base.tensioner_travel)
+
+
+def default_belt_length(x2: float, y2: float, r1: float, r2: float) -> float:
+    """The belt a user would buy for a drive [m]: the mid-travel belt, or longer for the carry.
+
+    See :func:`tasks.belt_drive.sizing.default_belt_length`.
+    """
+    from tasks.belt_drive.sizing import default_belt_length as sized  # it builds on this module
+
+    return sized(x2, y2, r1, r2)
 
 
 def belt_span(scenario: Scenario) -> tuple[float, float]:

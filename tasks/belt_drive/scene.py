@@ -19,6 +19,8 @@ EDGE_SOLIMP = "0.99 0.999 0.0001"
 BELT_RGBA = 'rgba="0.1 0.1 0.1 1"'
 #: Mocap hand bodies of the scene, in mocap order (hand h holds ``grasp_vertices[h]``).
 HANDS = ("hand", "hand2")
+#: Radius of the mocap hand spheres [m].
+HAND_RADIUS = 0.008
 
 
 def _pulley_body(name: str, radius: float, lay: Scenario) -> str:
@@ -91,11 +93,11 @@ def _hands_and_belt(lay: Scenario) -> str:
     turn = float(np.arctan2(ay, ax))
     euler = f' euler="0 0 {turn:.9f}"' if turn else ""  # the nominal scene file has none
     return f"""  <body name="hand" mocap="true" pos="{hand0[0]:.6f} {hand0[1]:.6f} {hand0[2]:.6f}">
-    <geom name="hand" type="sphere" size="0.008" contype="0" conaffinity="0"
+    <geom name="hand" type="sphere" size="{HAND_RADIUS}" contype="0" conaffinity="0"
           rgba="0.1 0.4 0.9 0.6"/>
   </body>
   <body name="hand2" mocap="true" pos="{hand0[0]:.6f} {hand0[1]:.6f} {hand0[2] + 0.2:.6f}">
-    <geom name="hand2" type="sphere" size="0.008" contype="0" conaffinity="0"
+    <geom name="hand2" type="sphere" size="{HAND_RADIUS}" contype="0" conaffinity="0"
           rgba="0.1 0.8 0.3 0.6"/>
   </body>
   <flexcomp name="belt" type="circle" count="{lay.n_vertices + 1} 1 1"

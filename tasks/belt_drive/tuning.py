@@ -21,6 +21,10 @@ HAND_EXPONENT = 12
 HAND_Z_MAX = 0.3
 #: Clearance of the grasped strand over pulley 2 while it is carried over (model error) [m].
 STRAND_MARGIN = 0.015
+#: Belt [m] the default belt leaves the long side while the strand is carried over pulley 2
+#: (:func:`tasks.belt_drive.sizing.default_belt_length`; the benchmark's layouts routed from
+#: 8 mm, one at -4 mm did not).
+CARRY_ROOM = 0.01
 #: Height of the hands at release [m] (below pulley 2's flange).
 RELEASE_Z = 0.015
 #: Hands end at most this far beyond pulley 2's axis [m] (they pull the strand round it).

@@ -13,11 +13,23 @@ import tasks.belt_drive.cli as cli
 from tasks.belt_drive.checks import carry_margin
 from tasks.belt_drive.constraints import chords, hands
 from tasks.belt_drive.geometry import belt_pulley_gap
-from tasks.belt_drive.keypoints import KEYPOINT_STEP, grasp_offset, keypoint_belt, release_spread
+from tasks.belt_drive.keypoints import (
+    KEYPOINT_STEP,
+    grasp_offset,
+    keypoint_belt,
+    release_spread,
+    release_strand,
+)
 from tasks.belt_drive.path_guess import Frame, seat_extension, seated_keypoints
-from tasks.belt_drive.scenarios import belt_span, default_belt_length, layout
+from tasks.belt_drive.scenarios import (
+    belt_span,
+    default_belt_length,
+    layout,
+    mid_travel_belt_length,
+)
 from tasks.belt_drive.scene import compile_scene
-from tasks.belt_drive.tuning import HAND_MARGIN, HANG_SPACINGS
+from tasks.belt_drive.sizing import belt_carry_margin
+from tasks.belt_drive.tuning import CARRY_ROOM, CHORD_POINTS, HAND_MARGIN, HANG_SPACINGS, PULL_BACK
 from toolkit.errors import InfeasibleError, ProblemError
 
 OFF_AXIS = (0.17, 0.06, 0.05, 0.025)
@@ -166,7 +178,11 @@ def test_grasped_strand_is_the_shortest_that_reaches_round_pulley_two():
     model = belt_drive.load_model(layout(*UNEVEN))
     belt = keypoint_belt(model)
     k = belt.grasp_vertices[0]
-    need = 2 * math.hypot(release_spread(model), model.pulleys[1].radius + model.vertex_radius)
+    p2, rv = model.pulleys[1], model.vertex_radius
+    need = max(
+        2 * math.hypot(release_spread(model), p2.radius + rv),
+        release_strand(p2.radius, p2.flange_radius, model.hand_radius, rv),
+    )
     strand = belt.segment_length[belt.hand_b :].sum()
     assert strand >= need > strand * (k - 1) / k
     assert belt.grasp_vertices == (k, model.n_vertices - k)
@@ -225,17 +241,52 @@ def test_a_layout_that_is_not_built_in_plans_from_geometry_and_routes_the_belt(n
 
 
 def test_a_belt_too_short_to_carry_over_a_large_pulley_two_is_refused_before_any_solve():
-    big = layout(0.238, -0.029, 0.05, 0.049)  # benchmark layout 7 (seed 0): Ipopt infeasible
-    model = belt_drive.load_model(big)
+    big = (0.238, -0.029, 0.05, 0.049)  # benchmark layout 7 (seed 0): Ipopt infeasible
+    model = belt_drive.load_model(layout(*big, belt_length=mid_travel_belt_length(*big)))
     belt = keypoint_belt(model)
     margin = carry_margin(model, belt)
     assert margin < 0
     need = model.keypoints.belt_length - margin
     with pytest.raises(InfeasibleError, match=rf"more belt .* about {need:.3f} m"):
-        belt_drive.build(big, model)
+        belt_drive.build(model.scenario, model)
     for numbers in (OFF_AXIS, UNEVEN):  # both route in MuJoCo (the slow test below)
         m = belt_drive.load_model(layout(*numbers))
         assert carry_margin(m, keypoint_belt(m)) > 0
+
+
+def test_default_belt_of_a_large_pulley_two_is_long_enough_to_carry_and_the_tensioner_seats_it():
+    big = (0.238, -0.029, 0.05, 0.049)
+    scen = layout(*big)
+    lo, hi = belt_span(scen)
+    assert mid_travel_belt_length(*big) + 0.05 < scen.belt_length < hi
+    model = belt_drive.load_model(scen)
+    belt = keypoint_belt(model)
+    # the planner's own check (on the identified belt) agrees with the sizing within 1 mm
+    margin = carry_margin(model, belt)
+    assert margin == pytest.approx(belt_carry_margin(*big, scen.belt_length), abs=1e-3)
+    assert margin >= CARRY_ROOM - 1e-3
+    assert 0.5 * scen.tensioner_travel < seat_extension(model) < scen.tensioner_travel
+    for numbers in (OFF_AXIS, UNEVEN):  # a belt that can be carried stays the mid-travel one
+        assert default_belt_length(*numbers) == mid_travel_belt_length(*numbers)
+
+
+@pytest.mark.parametrize("r2", [0.025, 0.039, 0.049])
+def test_release_strand_is_the_shortest_whose_chords_clear_pulley_two_from_the_hands(r2):
+    model = belt_drive.load_model(layout(0.2, 0.0, 0.04, r2, belt_length=None))
+    p2, rv = model.pulleys[1], model.vertex_radius
+    rho = p2.flange_radius + model.hand_radius + HAND_MARGIN
+    hand = np.r_[p2.center + [PULL_BACK, math.sqrt(rho**2 - PULL_BACK**2)], model.table_z]
+
+    def worst_gap(strand):  # the middle on the line of centres, the chord half the strand
+        reach = math.sqrt((0.5 * strand) ** 2 - (hand[1] - p2.center[1]) ** 2)
+        mid = np.r_[hand[0] + reach, p2.center[1], model.table_z]
+        return min(float(belt_pulley_gap((1 - f) * hand + f * mid, model, p2))
+                   for f in CHORD_POINTS)  # fmt: skip
+
+    need = release_strand(p2.radius, p2.flange_radius, model.hand_radius, rv)
+    assert abs(worst_gap(need)) < 1e-4 and worst_gap(0.97 * need) < -5e-4
+    belt = keypoint_belt(model)
+    assert belt.segment_length[belt.hand_b :].sum() >= need
 
 
 def test_a_hand_over_pulley_two_keeps_the_belt_hanging_from_it_above_the_flange():
