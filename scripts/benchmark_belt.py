@@ -3,7 +3,8 @@
 Each layout (pulley 2 at 0.15-0.30 m from pulley 1, within +-30 deg of the x axis, radii
 0.02-0.05 m, the default belt) is planned and its hand path replayed in MuJoCo; a success is
 a solved plan (complementarity residual <= 1e-6) whose replay routes the belt (both pulleys,
-wrap >= 120 deg each, ratio within 10 % of r1 / r2). Several minutes per layout on 2 cores.
+wrap >= 120 deg each, ratio within 10 % of r1 / r2). 2-10 s per layout on the coarse grid,
+minutes on the fine one it falls back to (``tasks.belt_drive.tuning.DT_SCHEDULE``).
 
 Usage:
     python scripts/benchmark_belt.py [--layouts 10] [--seed 0] [--out FILE]
@@ -61,6 +62,8 @@ def one(scen) -> dict:
         "iterations": st.get("iterations"),
         "max_complementarity_residual": st.get("max_complementarity_residual"),
         "iterations_per_s": (st.get("iterations") or 0) / max(st.get("solve_time_s") or 0, 1e-9),
+        "dt_s": st.get("dt_s"),
+        "attempts": st.get("attempts"),
     }
     ok = plan.success and st["max_complementarity_residual"] <= 1e-6
     if not ok:
@@ -69,6 +72,11 @@ def one(scen) -> dict:
     row |= {k: sim[k] for k in ("on_both_pulleys", "wrap_angle_deg", "transmission_ratio",
                                 "expected_ratio", "success")}  # fmt: skip
     return row
+
+
+def _median(rows: list, key: str) -> float | None:
+    vals = [r[key] for r in rows if r.get(key) is not None]
+    return float(np.median(vals)) if vals else None
 
 
 def run(n: int = LAYOUTS, seed: int = 0, progress: bool = False) -> dict:
@@ -91,6 +99,8 @@ def run(n: int = LAYOUTS, seed: int = 0, progress: bool = False) -> dict:
         "under_2_s": sum((r.get("solve_time_s") or 1e9) < 2.0 for r in rows),
         "target": "9 of 10 routed, solve < 2 s each",
         "median_solve_time_s": float(np.median(times)) if times else None,
+        "median_build_time_s": _median(rows, "build_time_s"),
+        "median_iterations": _median(rows, "iterations"),
         "rows": rows,
     }
 

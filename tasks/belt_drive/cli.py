@@ -128,6 +128,8 @@ def _plan_report(plan: Plan, model: BeltModel, audit, accepted: bool) -> dict:
         build_time_s=st.get("build_time_s"),
         iterations=st.get("iterations"),
         homotopy_steps=st.get("homotopy_steps"),
+        grid_dt_s=st.get("dt_s"),
+        routing_attempts=st.get("attempts"),
         final_delta=st.get("final_delta"),
         objective=st.get("objective"),
         max_dynamics_defect=rst.get("max_dynamics_defect"),

@@ -19,6 +19,7 @@ from tasks.belt_drive.tuning import (
     A_MAX,
     DELTA_MIN,
     DT,
+    DT_SCHEDULE,
     DURATION_RANGE,
     F_CONTACT_MAX,
     F_MAX,
@@ -374,6 +375,27 @@ def build(
     return TaskProblem(prob, initial, _signals(prob, model), solve_options(max_iter))
 
 
+def _route(scenario: Scenario, model: BeltModel, max_iter: int, guess: str) -> Plan:
+    """The routing solved on the grids of DT_SCHEDULE in turn, until one solves to TOL.
+
+    The plan's statistics add up the attempts' times and iterations; ``stats["attempts"]``
+    lists each grid step with its status, iterations and times, ``stats["dt_s"]`` the step
+    of the returned plan.
+    """
+    attempts, result = [], None
+    for dt in DT_SCHEDULE:
+        result = build(scenario, model, dt=dt, max_iter=max_iter, guess=guess).solve()
+        st = result.stats
+        attempts.append({"dt_s": dt, "status": result.status} | {
+            k: st.get(k) for k in ("iterations", "solve_time_s", "build_time_s")})  # fmt: skip
+        if result.success and st["max_complementarity_residual"] <= TOL:
+            break
+    for key in ("iterations", "solve_time_s", "build_time_s"):
+        result.stats[key] = sum(a[key] or 0 for a in attempts)
+    result.stats.update(attempts=attempts, dt_s=attempts[-1]["dt_s"])
+    return result
+
+
 def plan(
     scenario: Scenario,
     model: BeltModel,
@@ -382,6 +404,9 @@ def plan(
     seat: bool = False,
 ) -> Plan:
     """Build and solve the routing (homotopy from the initial guess); metadata for replay.
+
+    The routing is solved on the coarse grid first and on the finer ones of DT_SCHEDULE only
+    if that does not solve (:func:`_route`).
 
     Args:
         scenario: The scenario.
@@ -398,9 +423,8 @@ def plan(
     Raises:
         InfeasibleError: The layout is out of the belt's reach (before any solve).
     """
-    task = build(scenario, model, max_iter=max_iter, guess=guess)
+    result = _route(scenario, model, max_iter, guess)
     belt = keypoint_belt(model)
-    result = task.solve()
     if seat and result.success:
         from tasks.belt_drive.seat import solve_seat  # it builds on this module
 

@@ -39,8 +39,15 @@ DURATIONS = (1.2, 0.8)
 V_GUESS = 0.2
 #: A free phase duration lies within these multiples of its guess.
 DURATION_RANGE = (0.75, 1.5)
-#: Grid step [s].
-DT = 0.04
+#: Grid steps [s] the routing is solved on, coarse first: the next one only if the routing
+#: on the previous one did not solve. On 0.2 s (6-9 + 4 intervals) the nominal routing takes
+#: 280 Ipopt iterations (1.7 s) instead of 837 (37.5 s) on 0.04 s and replays the same (wrap
+#: 254 / 255 deg, ratio 2.058); of the benchmark's 10 layouts (seed 0) 9 solve on it and route
+#: in MuJoCo, the 10th (x208_y102_r44_20) only on 0.04 s (infeasible on 0.24, 0.2, 0.16,
+#: 0.12, 0.1 s; on 0.08 s it solves but leaves the belt off pulley 2). docs/belt_solve.md.
+DT_SCHEDULE = (0.2, 0.04)
+#: Grid step of :func:`tasks.belt_drive.build` by default [s] (the schedule's first).
+DT = DT_SCHEDULE[0]
 #: Chord points (fractions) of the grasped strand kept out of pulley 2's core.
 CHORD_POINTS = (0.25, 0.5, 0.75)
 #: Cost weights: keypoint speed (per free keypoint) and belt tension (in keypoint weights).

@@ -44,6 +44,9 @@ def test_runner_writes_plan_report_playback_and_plots_for_the_planned_nominal_ro
     assert rep["status"] == "solved" and rep["accepted"]
     assert rep["max_complementarity_residual"] <= 1e-6 and rep["max_dynamics_defect"] <= 1e-6
     assert rep["min_clearance_m"] > 0 and rep["homotopy_steps"] >= 1 and rep["iterations"] > 0
+    # the routing's grid: solved on the coarse one, the attempts listed
+    assert rep["grid_dt_s"] == rep["routing_attempts"][-1]["dt_s"] == 0.2
+    assert rep["routing_attempts"][-1]["status"] == "solved"
     sim = rep["sim"]
     assert sim["path_source"] == "plan" and sim["success"] and sim["on_both_pulleys"]
     assert min(sim["wrap_angle_deg"]) >= 120

@@ -9,7 +9,7 @@ from tasks.belt_drive.geometry import audit_hands, belt_pulley_gap
 from tasks.belt_drive.keypoints import hand_path, keypoint_belt, keypoint_path
 from tasks.belt_drive.problem import check_reach, phase_durations
 from tasks.belt_drive.scenarios import NOMINAL, SCENARIOS
-from tasks.belt_drive.tuning import DURATION_RANGE
+from tasks.belt_drive.tuning import DT_SCHEDULE, DURATION_RANGE
 from toolkit.errors import InfeasibleError, ProblemError
 from toolkit.task import TaskProblem
 
@@ -108,6 +108,28 @@ def test_planned_hand_path_routes_the_belt_in_mujoco_and_it_transmits(nominal):
     assert abs(rep["transmission_ratio"] / (NOMINAL.r1 / NOMINAL.r2) - 1) <= 0.10
     assert rep["max_length_stretch"] <= 0.05
     assert rep["success"]
+
+
+def test_nominal_routing_solves_on_the_coarse_grid_first(nominal):
+    _, plan = nominal
+    assert plan.stats["dt_s"] == DT_SCHEDULE[0] and len(plan.stats["attempts"]) == 1
+    assert plan.stats["iterations"] == plan.stats["attempts"][0]["iterations"]
+    for ph in plan.phases:  # the grid of the coarse step (free durations: h = T / N)
+        assert plan.grid[ph] == max(4, round(_guesses()[ph] / DT_SCHEDULE[0]))
+
+
+def test_a_routing_that_does_not_solve_is_tried_on_the_finer_grids_and_the_attempts_add_up(
+    nominal,
+):
+    model, _ = nominal
+    plan = belt_drive.plan(NOMINAL, model, max_iter=3)
+    att = plan.stats["attempts"]
+    assert [a["dt_s"] for a in att] == list(DT_SCHEDULE) and plan.status != "solved"
+    assert all(a["status"] != "solved" for a in att)
+    assert plan.stats["iterations"] == sum(a["iterations"] for a in att) > 0
+    assert plan.stats["solve_time_s"] == pytest.approx(sum(a["solve_time_s"] for a in att))
+    assert plan.stats["dt_s"] == DT_SCHEDULE[-1]
+    assert plan.grid["over"] == max(4, round(_guesses()["over"] / DT_SCHEDULE[-1]))
 
 
 def test_build_gives_a_task_problem_and_refuses_a_model_of_another_scenario(nominal):
