@@ -120,8 +120,11 @@ CORRIDOR_TOL = (0.015, 4.0)
 CONDITIONS_FILE = Path("out/benchmark_closed_loop_conditions.json")
 
 
-def _closed_loop_row(task, scene, plan, cond: dict, seed: int, budget, warm_start) -> dict:
+def _closed_loop_row(task, scene, plan, cond: dict, seed: int, budget, warm_start,
+                     horizon: int | None = None) -> dict:  # fmt: skip
     opts = replace(ps.ClosedLoopOptions(), seed=seed, warm_start=warm_start, **cond)
+    if horizon is not None:
+        opts = replace(opts, N=horizon)
     if budget != "default":
         opts = replace(opts, time_budget_s=budget)
     t0 = time.perf_counter()
@@ -196,14 +199,14 @@ def _table(summary: list[dict]) -> str:
 
 def run_conditions(random_goals: int = RANDOM_GOALS, seed: int = 0, out: Path = CONDITIONS_FILE,
                    conditions: dict | None = None, budget="default",
-                   warm_start: str | None = None) -> dict:  # fmt: skip
+                   warm_start: str | None = None, horizon: int | None = None) -> dict:  # fmt: skip
     """The corridor and random goals in closed loop under each condition; one table.
 
     Nominal plans are made once per task; every closed loop uses the default controller
     (0.14 s wall budget per re-plan, late plans used from the tick they would be ready), or
     ``budget`` [s] (None: no budget, deterministic: no deadline can be missed), with the
     re-plans warm started as ``warm_start`` says (:class:`ps.ClosedLoopOptions`; None: the
-    point pusher's choice).
+    point pusher's choice) and ``horizon`` intervals per re-plan (None: the controller's).
     """
     tasks = [ps.scenario("corridor"), *ps.random_tasks(random_goals, seed=0)] if random_goals \
         else [ps.scenario("corridor")]  # fmt: skip
@@ -212,7 +215,7 @@ def run_conditions(random_goals: int = RANDOM_GOALS, seed: int = 0, out: Path = 
         scene = ps.load_model(task)
         nominal.append((task, scene, ps.plan(task, scene)))
     result = {"conditions": {}, "summary": [], "seed": seed, "time_budget_s": budget,
-              "warm_start": warm_start or "default",
+              "warm_start": warm_start or "default", "horizon": horizon or "default",
               "machine_note": "wall times depend on the machine's load (the budget is wall "
               "clock)"}  # fmt: skip
     conditions = conditions or CONDITIONS
@@ -224,7 +227,9 @@ def run_conditions(random_goals: int = RANDOM_GOALS, seed: int = 0, out: Path = 
             if not plan.success:
                 rows.append({"task": task.name, "status": plan.status})
                 continue
-            rows.append(_closed_loop_row(task, scene, plan, cond, seed, budget, warm_start))
+            rows.append(
+                _closed_loop_row(task, scene, plan, cond, seed, budget, warm_start, horizon)
+            )
             r = rows[-1]
             print(f"  {name:28s} {r['task']:14s} {100 * r['final_position_error_m']:6.2f} cm "
                   f"{r['final_heading_error_deg']:6.2f} deg pen {r['max_penetration_m']:.4f} | "
@@ -260,13 +265,20 @@ if __name__ == "__main__":
         default=None,
         help="how re-plans are warm started (default: the point pusher's, previous)",
     )
+    ap.add_argument(
+        "--horizon",
+        type=int,
+        default=None,
+        metavar="N",
+        help="grid intervals of every re-plan (default: the controller's)",
+    )
     ap.add_argument("--out", type=Path, default=CONDITIONS_FILE)
     args = ap.parse_args()
     if args.conditions:
         conds = {k: CONDITIONS[k] for k in args.only} if args.only else None
         budget = None if args.untimed else "default"
         res = run_conditions(args.random_goals, args.seed, args.out, conds, budget,
-                             args.warm_start)  # fmt: skip
+                             args.warm_start, args.horizon)  # fmt: skip
         print(res["table"])
     else:
         result = run(args.random_goals)

@@ -32,6 +32,9 @@ from toolkit.plan import Plan
 
 WARM_START = "shifted"
 """How the slider-level re-plans are warm started (``ClosedLoopOptions(warm_start=None)``)."""
+HORIZON_INTERVALS = 30
+"""Grid intervals of every slider-level re-plan (``ClosedLoopOptions(N=None)``; the arm's
+targets were measured so, without the point pusher's coarsening as the horizon shrinks)."""
 SPEED_SHARE = 0.25
 """Share of the joint speed limits the closed loop's joint references may use [-]."""
 LINK_NEAR = 0.03
@@ -226,7 +229,9 @@ class ArmMPC:
         self.sc, self.model = sc, model
         # the arm's measured choice (random goals 20/20 without a budget; from the previous
         # solution as it is 18/20, one ending 49 cm off)
-        self.opt = (options or ClosedLoopOptions()).resolved(WARM_START)
+        self.opt = (options or ClosedLoopOptions()).resolved(
+            WARM_START, HORIZON_INTERVALS, HORIZON_INTERVALS
+        )
         self.push = replan_task(sc, model, nominal)
         self.mpc = PushMPC(self.push, model.params, nominal, self.opt)
         self.nominal = OpenLoop(nominal, sc, model)

@@ -20,11 +20,20 @@ joints) and the simulated time.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
+from functools import partial
 
 import numpy as np
 
-from tasks.pushing.estimation import ESTIMATORS, FilterTuning, SliderEstimator
+from tasks.pushing.closed_loop_options import (
+    FEWEST_INTERVALS,
+    HORIZON_INTERVALS,
+    WARM_START,
+    ClosedLoopOptions,
+    interval_levels,
+    mpc_solve_options,
+)
+from tasks.pushing.estimation import SliderEstimator
 from tasks.pushing.geometry import face
 from tasks.pushing.model import PushingScene, SliderParams
 from tasks.pushing.problem import build_problem
@@ -32,131 +41,11 @@ from tasks.pushing.reference import pusher_reference
 from tasks.pushing.replay import OpenLoopController, replay_report
 from tasks.pushing.scenarios import Scenario
 from tasks.pushing.sim import PusherCommand, PushingSim, Rollout, SimState, mismatched_scene
-from toolkit.complementarity import Homotopy
-from toolkit.control.mpc import LATE_POLICIES, WARM_STARTS, HorizonRequest, RecedingHorizon
-from toolkit.errors import ProblemError
+from toolkit.control.mpc import HorizonRequest, RecedingHorizon
 from toolkit.plan import Plan
-from toolkit.solve import SolveOptions
 
-WARM_START = "previous"
-"""The point pusher's warm start of re-plans (``ClosedLoopOptions(warm_start=None)``)."""
-
-
-def mpc_solve_options(reformulation: str = "penalty") -> SolveOptions:
-    """Solve options for re-plans: warm duals, adaptive barrier, homotopy resumed per solve.
-
-    The penalty reformulation is the default: on the built-in scenarios and 20 random goals
-    it needed fewer fallbacks than the per-pair relaxation (see scripts/benchmark_closed_loop).
-    """
-    return SolveOptions(
-        reformulation=reformulation,
-        warm_start_duals=True,
-        ipopt={"mu_strategy": "adaptive", "max_iter": 200},
-        homotopy=Homotopy(),
-    )
-
-
-@dataclass
-class ClosedLoopOptions:
-    """Settings of the re-planning controller.
-
-    Attributes:
-        N: grid intervals of every re-planned horizon.
-        replan_period: time between re-plans [s] (0.1 s: 10 Hz).
-        min_horizon: below this remaining plan time [s] the controller stops re-planning and
-            finishes on the last plan.
-        time_budget_s: wall-time budget of one re-plan [s] (None: unlimited).
-        control_period: period of the pusher commands between re-plans [s].
-        press: extra pusher depth along the face normal while pushing [m].
-        settle_s: simulated time after the plan's end [s].
-        solve_options: options of the re-plan solves.
-        goal_weight: weights of the squared final (x, y, θ) errors [1/m², 1/m², 1/rad²] that
-            replace the goal constraint in re-plans (a re-plan from a perturbed state must stay
-            feasible); None keeps the hard goal.
-        pose_noise: standard deviations of the measured slider position (each axis) and
-            heading [m, rad].
-        latency: age of a measurement when it reaches the controller [s].
-        frame_period: time between camera frames [s] (None: one per control tick).
-        seed: seed of the measurement noise.
-        estimator: "auto" (Kalman filter when there is noise or latency, else the exact
-            pose), "ekf" or "none" (the latest measurement as it is).
-        filter_tuning: process noise of the filter (None: :class:`FilterTuning`).
-        friction_scale: MuJoCo's slider-table and pusher-slider friction over the planner's.
-        mass_scale: MuJoCo's slider mass (and inertia) over the planner's.
-        late_policy: a re-plan over budget: "next_period" (followed from the tick it would
-            have been ready, unless a newer plan is followed by then) or "drop".
-        late_window_s: with "next_period", how far past the budget a re-plan may run [s]
-            (Ipopt's wall limit grows by it; a solve cut off yields no plan at all).
-        clock: wall clock measuring the re-plans against the budget (tests force misses).
-        warm_start: how a re-plan is warm started from the last one: "previous" (its
-            solution as it is), "shifted" (interpolated to the new time) or None (the
-            task's choice: "previous" for the point pusher, :data:`WARM_START`). With the
-            default budget on a lightly loaded 2-core machine the clean corridor re-planned
-            in a median 29-37 ms with 0-2 deadline misses from "previous" ("shifted": 41 ms,
-            2 misses); under noise, latency and friction x0.8 / x1.2 over the corridor and 20
-            random goals at load ~2.6, 19/20 and 20/20 landed with 21 % and 15 % misses
-            ("shifted": 19/20 with a penetrating run, 20/20, 21 % and 23 %); idle, 20/20 and
-            20/20 with 6 % and 10 %. Untimed, one noisy random goal (random_0_6) ends
-            12.7 / 14.9 cm off from "previous" (0.3 cm shifted).
-    """
-
-    N: int = 30
-    replan_period: float = 0.1
-    min_horizon: float = 0.3
-    time_budget_s: float | None = 0.14
-    control_period: float = 0.01
-    press: float = 0.0005
-    settle_s: float = 0.3
-    solve_options: SolveOptions = field(default_factory=mpc_solve_options)
-    goal_weight: tuple[float, float, float] | None = (1e5, 1e5, 1e4)
-    pose_noise: tuple[float, float] = (0.0, 0.0)
-    latency: float = 0.0
-    frame_period: float | None = None
-    seed: int | None = 0
-    estimator: str = "auto"
-    filter_tuning: FilterTuning | None = None
-    friction_scale: float = 1.0
-    mass_scale: float = 1.0
-    late_policy: str = "next_period"
-    late_window_s: float = 0.1
-    clock: Callable[[], float] | None = None
-    warm_start: str | None = None
-
-    def __post_init__(self) -> None:
-        if self.estimator not in ESTIMATORS:
-            raise ProblemError(f"estimator must be one of {ESTIMATORS}, got {self.estimator!r}")
-        if self.late_policy not in LATE_POLICIES:
-            raise ProblemError(f"late_policy must be one of {LATE_POLICIES}")
-        if self.warm_start is not None and self.warm_start not in WARM_STARTS:
-            raise ProblemError(f"warm_start must be one of {WARM_STARTS} or None")
-        for name in ("friction_scale", "mass_scale"):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and v > 0):
-                raise ProblemError(f"{name} must be a finite number > 0, got {v}")
-
-    def resolved(self, warm_start: str) -> ClosedLoopOptions:
-        """These options with the task's warm start where none was chosen."""
-        return self if self.warm_start is not None else replace(self, warm_start=warm_start)
-
-    def report(self) -> dict:
-        """The settings a closed-loop report records (JSON-ready).
-
-        Returns:
-            control_rate_hz, horizon_intervals, pose_noise [m, rad], latency_s,
-            friction_scale, mass_scale, seed, late_policy, time_budget_s, warm_start.
-        """
-        return {
-            "control_rate_hz": 1.0 / self.replan_period,
-            "horizon_intervals": self.N,
-            "pose_noise": [float(v) for v in self.pose_noise],
-            "latency_s": float(self.latency),
-            "friction_scale": float(self.friction_scale),
-            "mass_scale": float(self.mass_scale),
-            "seed": self.seed,
-            "late_policy": self.late_policy,
-            "time_budget_s": self.time_budget_s,
-            "warm_start": self.warm_start,
-        }
+__all__ = ["ClosedLoopOptions", "PushMPC", "contact_coordinate", "mpc_solve_options",
+           "run_closed_loop", "FEWEST_INTERVALS", "HORIZON_INTERVALS", "WARM_START"]  # fmt: skip
 
 
 def contact_coordinate(state_pose, pusher_xy, face_name: str, params: SliderParams) -> float:
@@ -197,7 +86,9 @@ class PushMPC:
     ):
         self.task, self.params = task, params
         self.on_tick = on_tick
-        self.opt = (options or ClosedLoopOptions()).resolved(WARM_START)
+        self.opt = (options or ClosedLoopOptions()).resolved(
+            WARM_START, HORIZON_INTERVALS, FEWEST_INTERVALS
+        )
         self.nominal_duration = nominal.duration
         self.stages = [self._stage_task(i) for i in range(len(task.faces))]
         self.stage = 0
@@ -208,7 +99,8 @@ class PushMPC:
                                   late_policy=self.opt.late_policy, clock=self.opt.clock,
                                   late_window_s=window,
                                   warm_start=self.opt.warm_start)  # fmt: skip
-        self.rh.set_plan(nominal, 0.0, key=0)
+        self.rh.set_plan(nominal, 0.0, key=(0, None))
+        self.levels = interval_levels(self.opt.N, self.opt.fewest_intervals)
         o = self.opt
         self.estimator = SliderEstimator(params, task.start, o.pose_noise, o.latency, o.seed,
                                          o.estimator, o.frame_period, o.filter_tuning)  # fmt: skip
@@ -240,23 +132,42 @@ class PushMPC:
             t, N=self.opt.N, faces=t.faces[i:], duration_bounds=bounds, phase_turns=turns
         )
 
+    def intervals(self, t: float) -> int:
+        """Grid intervals of a re-plan at time t [s] (the current stage's).
+
+        A horizon of fixed end takes the fewest of :attr:`levels` whose interval is no
+        longer than ``coarsest_interval_s`` (``N`` while none is); others keep ``N``.
+        """
+        if not self.stages[self.stage].horizon_constant:
+            return self.opt.N
+        h = max(self.t_end - t, self.opt.min_horizon)
+        dt = self.opt.coarsest_interval_s
+        return next((n for n in self.levels if h / n <= dt * (1 + 1e-9)), self.opt.N)
+
     def _request(self, t: float, state: dict) -> HorizonRequest:
         constants = {}
         if self.stages[self.stage].horizon_constant:
             constants["H"] = max(self.t_end - t, self.opt.min_horizon)
         guess, delta = self._switch_guess or (None, None)
         self._switch_guess = None
+        n = self.intervals(t)
         return HorizonRequest(
-            key=self.stage,
-            problem=self._problem,
+            key=(self.stage, n),
+            problem=partial(self._problem, self.stage, n),
             initial=state,
             constants=constants,
             guess=guess,
             delta_start=delta,
         )
 
-    def _problem(self):
-        prob, _ = build_problem(self.stages[self.stage], self.params)
+    def _prepare(self) -> None:
+        """Build the Solver of every level of the first stage ahead of the timed re-plans."""
+        if self.stages[0].horizon_constant:
+            for n in self.levels:
+                self.rh.prepare((0, n), partial(self._problem, 0, n))
+
+    def _problem(self, stage: int, n: int):
+        prob, _ = build_problem(replace(self.stages[stage], N=n), self.params)
         if self.opt.goal_weight is not None:
             w = np.zeros(sum(e.numel() for e, _, _ in prob.terminal_constraints))
             w[:3] = self.opt.goal_weight
@@ -340,6 +251,7 @@ class PushMPC:
         if not self._primed:
             # one untimed solve on the re-planning grid before the loop starts
             self._primed = True
+            self._prepare()
             plan = self.rh.prime(t, self.measured_state(st))
             if plan.success:
                 self._follow(plan, self.stages[0], t)
@@ -351,13 +263,13 @@ class PushMPC:
             self.stage_heading0 = float(st.slider_pose[2])
             self._switch_guess = self._next_stage_guess()
             self._next_replan = t  # re-plan right away on the new face
-        if self.rh.adopt_late(t) and self.rh.plan_key == self.stage:
+        if self.rh.adopt_late(t) and self.rh.plan_key[0] == self.stage:
             self._follow(self.rh.plan, self.stages[self.stage], self.rh.plan_t0)
         end = self.t_end if last else self.phase_end
         if t >= self._next_replan - 1e-9 and end - t > self.opt.min_horizon:
             self._next_replan = t + self.opt.replan_period
             rec = self.rh.replan(t, self.measured_state(st))
-            if not rec.fallback and self.rh.plan_key == self.stage:
+            if not rec.fallback and self.rh.plan_key[0] == self.stage:
                 self._follow(self.rh.plan, self.stages[self.stage], t)
         return self.ol(replace(st, t=t - self.ref_t0))
 

@@ -41,6 +41,16 @@ def corridor_untimed(corridor):
     return run_closed_loop(task, model, p, UNTIMED)
 
 
+FIXED_GRID = replace(UNTIMED, fewest_intervals=30)
+"""Every re-plan on 30 intervals (no coarsening as the horizon shrinks)."""
+
+
+@pytest.fixture(scope="module")
+def corridor_fixed_grid(corridor):
+    task, model, p = corridor
+    return run_closed_loop(task, model, p, FIXED_GRID)
+
+
 def test_closed_loop_beats_open_loop_on_the_rotating_corridor_push(corridor, corridor_untimed):
     task, model, p = corridor
     _, open_loop = replay(model, pusher_reference(p, task, model.params))
@@ -65,20 +75,42 @@ def test_without_a_budget_every_corridor_replan_converges(corridor_untimed):
 
 
 def test_re_plans_from_the_previous_solution_cost_less_than_from_it_interpolated(
-    corridor, corridor_untimed
+    corridor, corridor_fixed_grid
 ):
     """Interpolating the last plan onto the new grid breaks its complementarity (measured on
-    the clean corridor: 3472 iterations in all instead of 1734, two re-plans near the end
-    ending complementarity_not_reached)."""
+    the clean corridor, 30 intervals throughout: 3472 iterations in all instead of 1734, two
+    re-plans near the end ending complementarity_not_reached)."""
     task, model, p = corridor
-    _, closed, ctrl = corridor_untimed
-    _, shifted, _ = run_closed_loop(task, model, p, replace(UNTIMED, warm_start="shifted"))
+    _, closed, ctrl = corridor_fixed_grid
+    _, shifted, _ = run_closed_loop(task, model, p, replace(FIXED_GRID, warm_start="shifted"))
     assert closed["replan_iterations_total"] < 0.8 * shifted["replan_iterations_total"]
     assert closed["replan_iterations_median"] < shifted["replan_iterations_median"]
     assert shifted["final_position_error_m"] <= 0.01  # both land; one costs less
     assert closed["warm_start"] == "previous" and shifted["warm_start"] == "shifted"
     with pytest.raises(ProblemError, match="warm_start"):
         ClosedLoopOptions(warm_start="extrapolated")
+
+
+def test_re_plans_coarsen_as_the_horizon_shrinks_and_cost_less_for_the_same_landing(
+    corridor_untimed, corridor_fixed_grid
+):
+    """Measured on the clean corridor: 1294 iterations in all instead of 1734, 0.19 cm."""
+    _, coarse, ctrl = corridor_untimed
+    _, fixed, _ = corridor_fixed_grid
+    assert coarse["horizon_intervals"] == 30 and coarse["fewest_intervals"] == 10
+    assert fixed["fewest_intervals"] == 30
+    # intervals of at most 0.2 s: 30 while the horizon is longer than 6 s, then fewer
+    assert [ctrl.intervals(ctrl.t_end - h) for h in (9.0, 6.0, 4.0, 3.0, 2.0, 0.5)] == [
+        30, 30, 20, 15, 10, 10
+    ]  # fmt: skip
+    assert set(ctrl.rh.solvers) == {(0, 10), (0, 15), (0, 20), (0, 30)}  # built before
+    assert coarse["replan_iterations_total"] < 0.9 * fixed["replan_iterations_total"]
+    assert coarse["final_position_error_m"] <= 0.01 and coarse["max_penetration_m"] == 0.0
+    assert fixed["final_position_error_m"] <= 0.01
+    with pytest.raises(ProblemError, match="fewest_intervals"):
+        ClosedLoopOptions(N=20, fewest_intervals=25)
+    with pytest.raises(ProblemError, match="coarsest_interval_s"):
+        ClosedLoopOptions(coarsest_interval_s=0.0)
 
 
 def test_failed_replans_fall_back_to_the_plan_being_followed_and_the_run_goes_on(corridor):

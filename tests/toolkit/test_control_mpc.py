@@ -137,6 +137,35 @@ def test_a_re_plan_warm_starts_from_the_previous_solution_as_it_is_or_shifted(ca
     assert isinstance(shifted._shifted_guess(solver, builder(0.03, state), 0.03), dict)
 
 
+def test_a_nearest_warm_start_moves_the_plan_in_time_with_rows_of_the_last_solution(
+    cartpole, nominal
+):
+    _, plan = nominal
+    N = 20
+
+    def builder(t, state):
+        prob = lambda: cartpole.swing_up(N=N, dt=T_END / N, horizon_constant=True)  # noqa: E731
+        return HorizonRequest("shrink", prob, state, constants={"H": T_END - t})
+
+    state = {"q": np.zeros(2), "v": np.zeros(2)}
+    rh = RecedingHorizon(builder, warm_start="nearest")
+    rh.set_plan(plan, 0.0)
+    assert rh.replan(0.0, state).status == "solved"
+    solved, solver = rh.warm[0], rh.solvers["shrink"]
+    t = 0.4
+    guess = rh._shifted_guess(solver, builder(t, state), t)
+    old_t, old_q = solved.t(), solved.x("q")
+    new_t = t + np.linspace(0.0, T_END - t, N + 1)
+    nearest = np.abs(new_t[:, None] - old_t[None, :]).argmin(axis=1)
+    np.testing.assert_array_equal(guess["q"][1:], old_q[nearest[1:]])  # whole old nodes
+    np.testing.assert_array_equal(guess["q"][0], state["q"])  # the measured start
+    assert nearest[1] > 1  # moved on in time (not the last solution as it is)
+    interp = RecedingHorizon(builder)
+    interp.set_plan(solved, 0.0, key="shrink")
+    shifted = interp._shifted_guess(solver, builder(t, state), t)
+    assert np.max(np.abs(shifted["q"][1:] - guess["q"][1:])) > 1e-3
+
+
 def test_a_non_positive_budget_and_a_missing_plan_are_refused():
     with pytest.raises(ProblemError, match="warm_start"):
         RecedingHorizon(lambda t, s: None, warm_start="extrapolated")

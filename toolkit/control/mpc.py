@@ -18,7 +18,7 @@ STEP_SHARE = 0.7
 """Share of a re-plan's time budget one homotopy step (one Ipopt call) may use."""
 LATE_POLICIES = ("drop", "next_period")
 """What :class:`RecedingHorizon` does with a solve that misses its deadline."""
-WARM_STARTS = ("shifted", "previous")
+WARM_STARTS = ("shifted", "previous", "nearest")
 """How :class:`RecedingHorizon` warm starts a re-plan from the last iterate."""
 
 
@@ -190,6 +190,15 @@ class RecedingHorizon:
             self.solvers[req.key] = Solver(req.problem(), opts)
         return self.solvers[req.key]
 
+    def prepare(self, key: Hashable, problem: Callable) -> None:
+        """Build the Solver of a problem structure now, outside the timed re-plans.
+
+        Args:
+            key: the structure's key (as a :class:`HorizonRequest` would name it).
+            problem: callable returning its Problem.
+        """
+        self._solver(HorizonRequest(key=key, problem=problem, initial={}))
+
     def set_plan(self, plan: Plan, t0: float = 0.0, key: Hashable | None = None) -> None:
         """Install a plan (e.g. the nominal one) to follow and to warm start from."""
         self.plan, self.plan_t0, self.plan_key = plan, float(t0), key
@@ -324,9 +333,7 @@ class RecedingHorizon:
                 continue  # same name, another size: a problem of another structure
             src_t = t_prev_nodes if kind == "state" else t_prev_int
             at = t_new if kind == "state" else t_new[1:]
-            guess[name] = np.column_stack(
-                [np.interp(at, src_t, vals[:, j]) for j in range(vals.shape[1])]
-            )
+            guess[name] = _resample(at, src_t, vals, self.warm_start == "nearest")
         for key, val in prev.arrays.items():
             if key.startswith("p/"):
                 guess[key[2:]] = val
@@ -397,6 +404,19 @@ class SolveTimeClock:
             self.start += 100.0 + self.wall
             return self.start
         return self.start + self.wall
+
+
+def _resample(at: np.ndarray, src_t: np.ndarray, vals: np.ndarray, nearest: bool) -> np.ndarray:
+    """Values of ``vals`` (rows at times ``src_t`` [s]) at the times ``at`` [s].
+
+    Linear interpolation, or with ``nearest`` the row of the nearest source time (every row
+    of the result is a row of ``vals``: a node's complementarity pairs stay complementary).
+    """
+    if nearest:
+        k = np.clip(np.searchsorted(src_t, at), 1, src_t.size - 1)
+        k -= (at - src_t[k - 1]) < (src_t[k] - at)
+        return vals[k].copy()
+    return np.column_stack([np.interp(at, src_t, vals[:, j]) for j in range(vals.shape[1])])
 
 
 def plan_controls(plan: Plan, tau: float, names: list[str] | None = None) -> dict:
