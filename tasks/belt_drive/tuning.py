@@ -54,9 +54,13 @@ CHORD_POINTS = (0.25, 0.5, 0.75)
 W_KEY_SPEED, W_TENSION = 10.0, 1e-3
 #: Complementarity residual and dynamics defect of an accepted plan.
 TOL = 1e-6
-#: Last δ of the homotopy. 1e-7 would meet TOL and save 45-664 Ipopt iterations (nominal,
-#: off-axis, r1 != 2 r2 layouts), but the off-axis plan stopped there left the belt off pulley
-#: 2 in MuJoCo (wrap 325 / 0 deg) where the 1e-8 one routes it (250 / 245 deg).
+#: Last δ of the homotopy. Stopping earlier saves iterations but the off-axis layout's replay
+#: flips with it: on the 0.2 s grid, stopped at 1e-4 it routes (ratio 2.03), at 1e-5 it is on
+#: both pulleys but turns pulley 2 at 0.17 / 2.0, at 1e-6 and 1e-7 the belt is off pulley 2,
+#: at 1e-8 it routes (wrap 239 / 245 deg, ratio 2.02). 1e-4 and 1e-6 route the benchmark's 10
+#: layouts (seed 0) with median solves of 1.8 and 2.4 s instead of 2.9 s (1e-4: products up
+#: to 1e-4, the spring law then holds to 1.4e-6 m only).
+#: On the 0.04 s grid 1e-7 had also left the off-axis belt off pulley 2 (wrap 325 / 0 deg).
 DELTA_MIN = 1e-8
 #: Ipopt iterations per homotopy step of the routing. From the geometric guess the first step
 #: (δ = 1e-2) takes 190-700 iterations; at 400, 6 of the 10 benchmark layouts stopped there
