@@ -70,7 +70,8 @@ def one(scen) -> dict:
         return row | {"success": False}
     sim = belt_drive.validate(plan, scen, model)
     row |= {k: sim[k] for k in ("on_both_pulleys", "wrap_angle_deg", "transmission_ratio",
-                                "expected_ratio", "success")}  # fmt: skip
+                                "expected_ratio", "stays_on", "wrap_angle_after_revolution_deg",
+                                "max_length_stretch", "notes", "success")}  # fmt: skip
     return row
 
 

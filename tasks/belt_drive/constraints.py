@@ -14,6 +14,7 @@ from tasks.belt_drive.tuning import (
     HAND_MARGIN,
     HAND_Z_MAX,
     HANG_SPACINGS,
+    MIDDLE_SAMPLES,
     PULL_BACK,
     RELEASE_SPREAD,
     RELEASE_Z,
@@ -76,13 +77,18 @@ def strand(ph, name: str, model: BeltModel, var) -> None:
         for f in CHORD_POINTS:
             pt = (1 - f) * end + f * pm
             ph.constraint(belt_pulley_gap(pt, model, pulley2), 0.0, np.inf)
+    # the middle at the node and on its straight way from the previous one (implicit Euler:
+    # pm_k = pm_{k-1} + step * v_k): on a coarse grid it would cut the flange's rim between nodes
+    i = var.belt.free.index(var.belt.middle)
+    step = ph.T / ph.N
+    pts = [pm] + [pm - f * step * var.v[3 * i : 3 * i + 3] for f in MIDDLE_SAMPLES]
     if name == "over":
         rv = model.vertex_radius
         a, c = pulley2.flange_radius + rv, pulley2.flange_top + rv
-        gap = rounded_cylinder_gap(pm, pulley2.center, a, c, model.table_z)
-        ph.constraint(gap, STRAND_MARGIN, np.inf)
+        gap = [rounded_cylinder_gap(p, pulley2.center, a, c, model.table_z) for p in pts]
+        ph.constraint(ca.vertcat(*gap), STRAND_MARGIN, np.inf)
     else:  # lowered beyond the flange: the strand's middle keeps out of it
-        ph.constraint(flange_gap(pm, model, pulley2), 0.0, np.inf)
+        ph.constraint(ca.vertcat(*[flange_gap(p, model, pulley2) for p in pts]), 0.0, np.inf)
     fr = Frame(model)
     ph.constraint(ca.dot(pm[:2] - fr.origin, fr.eu) - var.mid_x_min, 0.0, np.inf)
 

@@ -48,20 +48,23 @@ DURATION_RANGE = (0.75, 1.5)
 DT_SCHEDULE = (0.2, 0.04)
 #: Grid step of :func:`tasks.belt_drive.build` by default [s] (the schedule's first).
 DT = DT_SCHEDULE[0]
+#: Shares of each node-to-node step of the strand's middle, back from its end, where it keeps
+#: clear of pulley 2's flange too (on the 0.2 s grid it moves 4-5 cm per step).
+MIDDLE_SAMPLES = (0.25, 0.5, 0.75)
 #: Chord points (fractions) of the grasped strand kept out of pulley 2's core.
 CHORD_POINTS = (0.25, 0.5, 0.75)
 #: Cost weights: keypoint speed (per free keypoint) and belt tension (in keypoint weights).
 W_KEY_SPEED, W_TENSION = 10.0, 1e-3
 #: Complementarity residual and dynamics defect of an accepted plan.
 TOL = 1e-6
-#: Last δ of the homotopy. Stopping earlier saves iterations but the off-axis layout's replay
-#: flips with it: on the 0.2 s grid, stopped at 1e-4 it routes (ratio 2.03), at 1e-5 it is on
-#: both pulleys but turns pulley 2 at 0.17 / 2.0, at 1e-6 and 1e-7 the belt is off pulley 2,
-#: at 1e-8 it routes (wrap 239 / 245 deg, ratio 2.02). 1e-4 and 1e-6 route the benchmark's 10
-#: layouts (seed 0) with median solves of 1.8 and 2.4 s instead of 2.9 s (1e-4: products up
-#: to 1e-4, the spring law then holds to 1.4e-6 m only).
-#: On the 0.04 s grid 1e-7 had also left the off-axis belt off pulley 2 (wrap 325 / 0 deg).
-DELTA_MIN = 1e-8
+#: Last δ of the homotopy: products <= 1e-6 = TOL. Without MIDDLE_SAMPLES the off-axis
+#: layout's replay flipped with the last δ on the 0.2 s grid (1e-4 routed, 1e-5 turned pulley
+#: 2 at 0.17 / 2.0, 1e-6 and 1e-7 left the belt off pulley 2, 1e-8 routed: the strand's middle
+#: cut the flange between nodes); with them 1e-4 ... 1e-8 all route it alike (wrap 249-250 /
+#: 245-246 deg, ratio 2.057). 1e-6 instead of 1e-8: nominal 203 iterations instead of 280.
+#: 1e-4 meets the scaled residual too (3.7e-7) but its products reach 1e-4 (the spring law then
+#: holds to 1.4e-6 m only).
+DELTA_MIN = 1e-6
 #: Ipopt iterations per homotopy step of the routing. From the geometric guess the first step
 #: (δ = 1e-2) takes 190-700 iterations; at 400, 6 of the 10 benchmark layouts stopped there
 #: (``scripts/benchmark_belt.py --layouts 10 --seed 0``), one of them solving in 670 at 1500.

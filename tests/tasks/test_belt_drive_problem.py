@@ -5,11 +5,16 @@ import numpy as np
 import pytest
 
 import tasks.belt_drive as belt_drive
-from tasks.belt_drive.geometry import audit_hands, belt_pulley_gap
+from tasks.belt_drive.geometry import (
+    audit_hands,
+    belt_pulley_gap,
+    flange_gap,
+    rounded_cylinder_gap,
+)
 from tasks.belt_drive.keypoints import hand_path, keypoint_belt, keypoint_path
 from tasks.belt_drive.problem import check_reach, phase_durations
 from tasks.belt_drive.scenarios import NOMINAL, SCENARIOS
-from tasks.belt_drive.tuning import DT_SCHEDULE, DURATION_RANGE
+from tasks.belt_drive.tuning import DT_SCHEDULE, DURATION_RANGE, STRAND_MARGIN
 from toolkit.errors import InfeasibleError, ProblemError
 from toolkit.task import TaskProblem
 
@@ -43,6 +48,25 @@ def test_keypoint_plan_solves_with_complementarity_and_defect_below_1e6_and_clea
     assert above.any() and mid[above, 2].min() > top + lay.vertex_radius
     assert np.all(h[:, :, 2] >= lay.vertex_radius - 1e-6)
     assert plan.meta["grasp_vertices"] == [5, NOMINAL.n_vertices - 5]
+
+
+def test_strand_middle_clears_pulley_two_on_its_straight_way_between_the_coarse_nodes(nominal):
+    model, plan = nominal
+    p2, rv = model.pulleys[1], model.vertex_radius
+    mid = keypoint_path(keypoint_belt(model), plan)[:, -1]
+    n_over = plan.grid["over"]
+    worst_over, worst_wrap = np.inf, np.inf
+    for k in range(1, len(mid)):
+        for f in np.linspace(0.0, 1.0, 21):  # the segment the MIDDLE_SAMPLES rows sample
+            p = (1 - f) * mid[k] + f * mid[k - 1]
+            if k <= n_over:
+                a, c = p2.flange_radius + rv, p2.flange_top + rv
+                g = float(rounded_cylinder_gap(p, p2.center, a, c, model.table_z))
+                worst_over = min(worst_over, g)
+            else:
+                worst_wrap = min(worst_wrap, float(flange_gap(p, model, p2)))
+    # sampled at quarters of each step: between them the clearance dips by millimetres at most
+    assert worst_over > STRAND_MARGIN - 3e-3 and worst_wrap > -3e-3
 
 
 def test_keypoint_plan_is_a_quasi_static_equilibrium_of_its_springs_and_contacts(nominal):
