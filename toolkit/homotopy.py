@@ -135,8 +135,9 @@ class HomotopyRun:
         queue, extension = list(deltas), hom.extension() if self.pairs else []
         last_ok = None
         while queue:
-            if time_budget_s is not None and self.t_total > time_budget_s:
-                self.status = "time_limit"
+            last = self.log[-1]["time_s"] if self.log else 0.0
+            if time_budget_s is not None and self.t_total + last > time_budget_s:
+                self.status = "time_limit"  # a step like the last would end past the budget
                 break
             delta = queue.pop(0)
             sol, status, pv = self._call(delta, w0, lam_x, lam_g, lbx, ubx, lbg, len(deltas))

@@ -90,9 +90,10 @@ class Solver:
             signals: values of signals, (N+1, n) arrays (dict per phase if several phases).
             duals: (lam_x, lam_g) of a previous solve of this same Solver to warm start the
                 multipliers with a guess dict (used with ``warm_start_duals``).
-            time_budget_s: stop the homotopy once this much wall time [s] is spent (the
-                plan then has status "time_limit" unless it already converged); combine with
-                Ipopt's ``max_wall_time`` to bound a single step.
+            time_budget_s: wall time [s] the homotopy may spend: no step starts that would
+                end past it if it took as long as the step before (the plan then has status
+                "time_limit" unless it already converged); combine with Ipopt's
+                ``max_wall_time`` to bound a single step.
             delta_start: start the homotopy at this δ (skipping the larger ones), e.g. when
                 the guess is an already complementary solution of a nearby problem (MPC).
 

@@ -97,3 +97,27 @@ def test_an_option_ipopt_refuses_is_an_option_error():
 
     with pytest.raises(SolverOptionError, match="refused an option"):
         run(Refusing(), Homotopy())
+
+
+@pytest.mark.parametrize("budget, steps", [(0.0, 1), (0.12, 2), (0.16, 3)])
+def test_no_step_starts_that_would_end_past_the_budget_if_it_took_as_long_as_the_last(
+    monkeypatch, budget, steps
+):
+    from types import SimpleNamespace
+
+    import toolkit.homotopy as homotopy
+    from toolkit.control.mpc import SolveTimeClock
+
+    monkeypatch.setattr(homotopy, "time", SimpleNamespace(perf_counter=SolveTimeClock(0.05)))
+    ipopt, hom = ScriptedIpopt(), Homotopy(tol=1e-9)
+    hr = HomotopyRun(
+        nlpsol=lambda warm: ipopt,
+        step_data=lambda delta: (np.array([delta]), np.zeros(0)),
+        residual=lambda w, p: dict.fromkeys(("residual", "max_abs_product", "max_min"), w[0]),
+        homotopy=hom,
+        pairs=True,
+        exact=True,
+    )
+    hr.run(np.zeros(1), None, None, None, None, np.zeros(0), hom.deltas(), time_budget_s=budget)
+    assert len(hr.log) == steps and hr.status == "time_limit"  # each step "took" 0.05 s
+    assert hr.t_total == pytest.approx(0.05 * steps)

@@ -109,9 +109,11 @@ class RecedingHorizon:
             measured values.
         options: solve options for every Solver built (the homotopy, Ipopt options, ...).
         time_budget_s: wall-time budget per re-plan [s] (None: unlimited). ``STEP_SHARE`` of it
-            is Ipopt's ``max_wall_time`` per homotopy step and no new step starts after the
-            rest, so a re-plan ends within about the budget (warm re-plans mostly need one
-            homotopy step).
+            is Ipopt's ``max_wall_time`` per homotopy step, and no new step starts that would
+            end past the budget if it took as long as the step before (warm re-plans mostly
+            need one homotopy step; when its pairs are not yet complementary, a second one
+            at a smaller δ: stopping after 30 % of the budget instead, as a first version
+            did, made 17 of a noisy push's 96 re-plans miss their deadline after 45-65 ms).
         control_names: control blocks returned by :meth:`control` (default: all).
         warm_from_unfinished: warm start the next re-plan from the last iterate even when it
             did not converge (time limit, iteration limit); otherwise from the last success.
@@ -135,6 +137,12 @@ class RecedingHorizon:
             A fast system re-planned rarely may need the interpolation: a cart-pole
             swing-up re-planned every 0.2 s found another swing from the previous solution
             as it is and fell (every 0.1 s it lands either way).
+            "nearest" moves the last iterate in time like "shifted" but takes each new
+            node's values from the old node nearest in time (whole nodes: their pairs stay
+            complementary); on a shrinking horizon whose intervals are longer than twice the
+            re-plan period it equals "previous". Measured on the noisy pushing benchmark
+            (42 runs untimed) it cost 10-20 % more iterations than "previous" and landed the
+            same runs.
     """
 
     def __init__(
@@ -233,7 +241,7 @@ class RecedingHorizon:
         t0 = self._now()
         limit = None
         if self.time_budget_s is not None and budget:
-            limit = (1.0 - STEP_SHARE) * self.time_budget_s
+            limit = self.time_budget_s
         plan = solver.solve(
             guess=guess,
             initial=req.initial,
