@@ -42,9 +42,13 @@ from toolkit.task import TaskProblem
 
 
 def solve_options(max_iter: int = MAX_ITER) -> SolveOptions:
-    """The options the belt plan is solved with (δ 1e-2 → DELTA_MIN, dual warm starts)."""
+    """The options the belt plan is solved with (δ 1e-2 → DELTA_MIN by ×0.01, dual warm starts).
+
+    ×0.01 (3 steps) instead of ×0.1 (5): on the 0.2 s grid the benchmark's median solve 1.9 s
+    instead of 2.4 s (seed 0 and 1: 9 of 10 each both ways); docs/belt_solve.md.
+    """
     return SolveOptions(
-        homotopy=Homotopy(delta0=1e-2, factor=0.1, delta_min=DELTA_MIN, tol=TOL),
+        homotopy=Homotopy(delta0=1e-2, factor=0.01, delta_min=DELTA_MIN, tol=TOL),
         # pinned: the plans were validated with Ipopt's monotone barrier update; "adaptive"
         # solved the nominal and far layouts faster but stalled on the near one
         ipopt={"max_iter": max_iter, "print_level": 0, "mu_strategy": "monotone"},
