@@ -7,7 +7,7 @@ wrap >= 120 deg each, ratio within 10 % of r1 / r2). 2-10 s per layout on the co
 minutes on the fine one it falls back to (``tasks.belt_drive.tuning.DT_SCHEDULE``).
 
 Usage:
-    python scripts/benchmark_belt.py [--layouts 10] [--seed 0] [--out FILE]
+    python scripts/benchmark_belt.py [--layouts 10] [--seed 0] [--dt 0.2 0.04] [--out FILE]
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ import numpy as np
 
 import tasks.belt_drive as belt_drive
 from tasks.belt_drive.scenarios import layout
+from tasks.belt_drive.tuning import DT_SCHEDULE
 from toolkit.errors import ToolkitError
 from toolkit.fileio import write_json
 
@@ -45,13 +46,13 @@ def random_layouts(n: int, seed: int = 0) -> list:
     return out
 
 
-def one(scen) -> dict:
-    """Plan and replay one layout; its row."""
+def one(scen, dts: tuple[float, ...] | None = None) -> dict:
+    """Plan and replay one layout (on the grid steps ``dts`` [s], default the task's); its row."""
     model = belt_drive.load_model(scen)
     row = {"layout": scen.name, "x2": scen.x2, "y2": scen.y2, "r1": scen.r1, "r2": scen.r2,
            "belt_length_m": scen.belt_length}  # fmt: skip
     try:
-        plan = belt_drive.plan(scen, model)
+        plan = belt_drive.plan(scen, model, **({"dt_schedule": dts} if dts else {}))
     except ToolkitError as err:
         return row | {"status": "error", "message": str(err), "success": False}
     st = plan.stats
@@ -80,11 +81,13 @@ def _median(rows: list, key: str) -> float | None:
     return float(np.median(vals)) if vals else None
 
 
-def run(n: int = LAYOUTS, seed: int = 0, progress: bool = False) -> dict:
+def run(
+    n: int = LAYOUTS, seed: int = 0, progress: bool = False, dts: tuple[float, ...] | None = None
+) -> dict:
     """Plan and replay ``n`` seeded random layouts; success count and solve times."""
     rows = []
     for scen in random_layouts(n, seed):
-        rows.append(one(scen))
+        rows.append(one(scen, dts))
         if progress:
             r = rows[-1]
             print(f"{r['layout']}: {r['status']} solve {r.get('solve_time_s') or 0:.1f} s, "
@@ -96,6 +99,7 @@ def run(n: int = LAYOUTS, seed: int = 0, progress: bool = False) -> dict:
         "layouts": n,
         "seed": seed,
         "guess": "geometry",
+        "dt_schedule": list(dts or DT_SCHEDULE),
         "successes": sum(bool(r["success"]) for r in rows),
         "under_2_s": sum((r.get("solve_time_s") or 1e9) < 2.0 for r in rows),
         "target": "9 of 10 routed, solve < 2 s each",
@@ -111,7 +115,12 @@ if __name__ == "__main__":
     ap.add_argument("--layouts", type=int, default=10)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", default="out/belt_drive/benchmark.json", help="report file")
+    grids = "grid steps [s] tried in turn (default tasks.belt_drive.tuning.DT_SCHEDULE)"
+    ap.add_argument("--dt", type=float, nargs="+", default=None, help=grids)
     a = ap.parse_args()
-    result = run(a.layouts, a.seed, progress=True)
+    if a.dt is not None and not all(math.isfinite(d) and d > 0 for d in a.dt):
+        print(f"error: --dt needs positive grid steps [s], got {a.dt}", file=sys.stderr)
+        sys.exit(2)
+    result = run(a.layouts, a.seed, progress=True, dts=tuple(a.dt) if a.dt else None)
     write_json(Path(a.out), result)
     print(json.dumps({k: v for k, v in result.items() if k != "rows"}, indent=2))

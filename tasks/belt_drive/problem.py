@@ -379,15 +379,15 @@ def build(
     return TaskProblem(prob, initial, _signals(prob, model), solve_options(max_iter))
 
 
-def _route(scenario: Scenario, model: BeltModel, max_iter: int, guess: str) -> Plan:
-    """The routing solved on the grids of DT_SCHEDULE in turn, until one solves to TOL.
+def _route(scenario: Scenario, model: BeltModel, max_iter: int, guess: str, dts) -> Plan:
+    """The routing solved on the grids ``dts`` [s] in turn, until one solves to TOL.
 
     The plan's statistics add up the attempts' times and iterations; ``stats["attempts"]``
     lists each grid step with its status, iterations and times, ``stats["dt_s"]`` the step
     of the returned plan.
     """
     attempts, result = [], None
-    for dt in DT_SCHEDULE:
+    for dt in dts:
         result = build(scenario, model, dt=dt, max_iter=max_iter, guess=guess).solve()
         st = result.stats
         attempts.append({"dt_s": dt, "status": result.status} | {
@@ -406,6 +406,7 @@ def plan(
     max_iter: int = MAX_ITER,
     guess: str = "geometry",
     seat: bool = False,
+    dt_schedule: tuple[float, ...] = DT_SCHEDULE,
 ) -> Plan:
     """Build and solve the routing (homotopy from the initial guess); metadata for replay.
 
@@ -420,6 +421,7 @@ def plan(
         seat: Then solve phase "seat" from the release (:func:`tasks.belt_drive.seat.
             solve_seat`: the hands let go, the tensioner seats the belt) and join the two: the
             plan ends with the belt seated, its pulley contacts carrying the load.
+        dt_schedule: Grid steps [s] tried in turn until the routing solves.
 
     Returns:
         The plan, ``meta`` holding the layout, keypoint model, keypoint and grasp vertices.
@@ -427,7 +429,7 @@ def plan(
     Raises:
         InfeasibleError: The layout is out of the belt's reach (before any solve).
     """
-    result = _route(scenario, model, max_iter, guess)
+    result = _route(scenario, model, max_iter, guess, dt_schedule)
     belt = keypoint_belt(model)
     if seat and result.success:
         from tasks.belt_drive.seat import solve_seat  # it builds on this module
