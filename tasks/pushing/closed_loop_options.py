@@ -79,15 +79,10 @@ class ClosedLoopOptions:
             (Ipopt's wall limit grows by it; a solve cut off yields no plan at all).
         clock: wall clock measuring the re-plans against the budget (tests force misses).
         warm_start: how a re-plan is warm started from the last one: "previous" (its
-            solution as it is), "shifted" (interpolated to the new time) or None (the
-            task's choice: "previous" for the point pusher, :data:`WARM_START`). With the
-            default budget on a lightly loaded 2-core machine the clean corridor re-planned
-            in a median 29-37 ms with 0-2 deadline misses from "previous" ("shifted": 41 ms,
-            2 misses); under noise, latency and friction x0.8 / x1.2 over the corridor and 20
-            random goals at load ~2.6, 19/20 and 20/20 landed with 21 % and 15 % misses
-            ("shifted": 19/20 with a penetrating run, 20/20, 21 % and 23 %); idle, 20/20 and
-            20/20 with 6 % and 10 %. Untimed, one noisy random goal (random_0_6) ends
-            12.7 / 14.9 cm off from "previous" (0.3 cm shifted).
+            solution as it is), "shifted" (interpolated to the new time), "nearest" (its
+            nodes moved in time whole) or None (the task's choice: "previous" for the point
+            pusher, :data:`WARM_START`). The measured figures of each are in
+            docs/model_and_physics.md ("Re-plan cost of the pushing closed loop").
     """
 
     N: int | None = None
