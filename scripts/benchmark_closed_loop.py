@@ -270,7 +270,8 @@ if __name__ == "__main__":
         type=int,
         default=None,
         metavar="N",
-        help="grid intervals of every re-plan (default: the controller's)",
+        help="grid intervals of the first re-plans (fewer as the horizon shrinks; "
+        "default: the controller's)",
     )
     ap.add_argument("--out", type=Path, default=CONDITIONS_FILE)
     args = ap.parse_args()
