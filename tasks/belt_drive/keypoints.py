@@ -18,8 +18,12 @@ GRASP_OFFSETS = tuple(range(5, 16))
 GRASP_OFFSET = GRASP_OFFSETS[0]
 #: Lateral clearance of a hand to pulley 2's flange at the release [m] (hand margin included).
 RELEASE_REACH = 0.011
-#: Belt vertices between neighbouring keypoints on the long (slack) side of the belt.
-KEYPOINT_STEP = 10
+#: Belt vertices between neighbouring keypoints on the long (slack) side of the belt. 14
+#: (4-5 long-side segments, 6-7 keypoints) instead of 10 (6-7, 8-9): on the 0.2 s grid the
+#: benchmark's median solve 1.4 s instead of 1.9 s (seed 0 and 1), 17 of 20 layouts under 2 s
+#: instead of 12, none falling back to the fine grid (2 before), 18 of 20 routed both ways
+#: (12: 19 of 20, median 2.0 / 1.7 s; docs/belt_solve.md).
+KEYPOINT_STEP = 14
 
 
 @dataclass(frozen=True, eq=False)
