@@ -23,8 +23,10 @@ from toolkit.plan import Plan
 from toolkit.problem import Problem
 from toolkit.task import TaskProblem
 
-#: Grid step of phase "seat" [s] (the belt only settles: a coarse grid is enough).
-SEAT_DT = 0.1
+#: Grid step of phase "seat" [s] (the belt only settles: a coarse grid is enough). 0.2 s (5
+#: intervals) instead of 0.1: the runner test's three layouts seat in 1.5-2.1 s instead of
+#: 2.4-4.0 s (433-627 iterations), solved, 3.0 / 3.0 N on both pulleys as before.
+SEAT_DT = 0.2
 #: First and last δ of phase "seat"'s homotopy, and its factor. From δ = 1: at the routing's
 #: 1e-2 Ipopt stalls in a bent, slack polygon (infeasible). Below ~2e-3 it reported local
 #: infeasibility on two of three routings (keypoint and midpoint contacts side by side on a
