@@ -42,13 +42,15 @@ from toolkit.task import TaskProblem
 
 
 def solve_options(max_iter: int = MAX_ITER) -> SolveOptions:
-    """The options the belt plan is solved with (δ 1e-2 → DELTA_MIN by ×0.01, dual warm starts).
+    """The options the belt plan is solved with (δ 1e-2 → DELTA_MIN by ×1e-4, dual warm starts).
 
-    ×0.01 (3 steps) instead of ×0.1 (5): on the 0.2 s grid the benchmark's median solve 1.9 s
-    instead of 2.4 s (seed 0 and 1: 9 of 10 each both ways); docs/belt_solve.md.
+    Two steps, 1e-2 and 1e-6: on the 0.2 s grid (keypoints every 14 vertices) the benchmark's
+    median solve 1.25 / 1.18 s (seeds 0 / 1) against 1.43 / 1.36 s by ×0.01 (3 steps), 9 of 10
+    routed on each seed both ways; by ×0.1 (5 steps, keypoints every 10 vertices) 2.4 / 2.5 s
+    against 1.9 / 1.9 s by ×0.01. docs/belt_solve.md.
     """
     return SolveOptions(
-        homotopy=Homotopy(delta0=1e-2, factor=0.01, delta_min=DELTA_MIN, tol=TOL),
+        homotopy=Homotopy(delta0=1e-2, factor=1e-4, delta_min=DELTA_MIN, tol=TOL),
         # pinned: the plans were validated with Ipopt's monotone barrier update; "adaptive"
         # solved the nominal and far layouts faster but stalled on the near one
         ipopt={"max_iter": max_iter, "print_level": 0, "mu_strategy": "monotone"},
