@@ -8,7 +8,7 @@ from dataclasses import replace
 from tasks.belt_drive.keypoints import GRASP_OFFSETS, RELEASE_REACH, release_strand
 from tasks.belt_drive.scenarios import NOMINAL, TARGET_SPACING, VERTEX_MULTIPLE, open_belt_length
 from tasks.belt_drive.scene import HAND_RADIUS
-from tasks.belt_drive.tuning import CARRY_ROOM, STRAND_MARGIN
+from tasks.belt_drive.tuning import CARRY_MIN, CARRY_ROOM, STRAND_MARGIN
 
 #: The identified keypoint belt is this much longer than the generated belt's rest length
 #: (the stretch test's settled length: 1.0041-1.0044 on the benchmark's 10 layouts, seed 0).
@@ -49,32 +49,37 @@ def belt_carry_margin(x2: float, y2: float, r1: float, r2: float, length: float)
     """:func:`carry_margin_m` of a generated belt of ``length`` [m] on a layout [m].
 
     The belt's vertex count and grasp offset as :func:`tasks.belt_drive.scenarios.layout` and
-    :func:`tasks.belt_drive.keypoints.grasp_offset` choose them, on the identified belt's
-    length (IDENTIFIED_STRETCH: the planner's check agrees within ~0.5 mm).
+    :func:`tasks.belt_drive.keypoints.grasp_offset` choose them (the grasp from the rest
+    spacing), the lengths on the identified belt's (IDENTIFIED_STRETCH: the planner's check
+    agrees within ~0.5 mm).
     """
     n = VERTEX_MULTIPLE * max(2, int(length / TARGET_SPACING / VERTEX_MULTIPLE))
     ident = IDENTIFIED_STRETCH * length
-    strand = ident * _strand_edges(n, ident / n, r2) / n
+    strand = ident * _strand_edges(n, length / n, r2) / n  # the grasp from the rest spacing
     return carry_margin_m(math.hypot(x2, y2), r1, r2, ident - strand, strand)
 
 
 def default_belt_length(x2: float, y2: float, r1: float, r2: float) -> float:
     """The belt a user would buy for a drive [m].
 
-    Taut round both pulleys with the tensioner at mid-travel, unless that belt cannot be
-    carried over pulley 2 (:func:`belt_carry_margin` < 0: a large pulley 2, whose two-hand
-    carry needs more belt): then the belt that leaves CARRY_ROOM to spare, at most the longest
-    the tensioner can take up (the tensioner seats it farther out than mid-travel).
+    Taut round both pulleys with the tensioner at mid-travel, unless that belt can hardly be
+    carried over pulley 2 (:func:`belt_carry_margin` < CARRY_MIN: a large pulley 2, whose
+    two-hand carry needs more belt): then the belt that leaves CARRY_ROOM to spare, at most
+    the longest the tensioner can take up (the tensioner seats it farther out than mid-travel).
     """
     base = replace(NOMINAL, x2=x2, y2=y2, r1=r1, r2=r2)
     rv, dist = base.vertex_radius, base.center_distance
     length = open_belt_length(dist + 0.5 * base.tensioner_travel, r1 + rv, r2 + rv)
     longest = open_belt_length(dist + base.tensioner_travel, r1 + rv, r2 + rv)
-    if belt_carry_margin(x2, y2, r1, r2, length) >= 0:
+    if belt_carry_margin(x2, y2, r1, r2, length) >= CARRY_MIN:
         return length
     for _ in range(20):  # the strand's edges change in steps: a few rounds
         short = CARRY_ROOM - belt_carry_margin(x2, y2, r1, r2, length)
         if short <= 0 or length >= longest:
             break
         length = min(longest, length + short + 1e-4)
+    mid = open_belt_length(dist + 0.5 * base.tensioner_travel, r1 + rv, r2 + rv)
+    # a step can overshoot where the vertex count jumps: back off by 1 mm while the room lasts
+    while length - 1e-3 > mid and belt_carry_margin(x2, y2, r1, r2, length - 1e-3) >= CARRY_ROOM:
+        length -= 1e-3
     return length

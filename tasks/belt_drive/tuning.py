@@ -25,6 +25,10 @@ STRAND_MARGIN = 0.015
 #: (:func:`tasks.belt_drive.sizing.default_belt_length`; the benchmark's layouts routed from
 #: 8 mm, one at -4 mm did not).
 CARRY_ROOM = 0.01
+#: A mid-travel belt whose carry margin (estimated from the layout's numbers) is below this is
+#: replaced by the CARRY_ROOM one [m]: the estimate and the planner's check differ by < 0.5 mm
+#: (1000 seeded layouts in the issue's range: x249_ym34_r22_36 estimated +0.1 mm, checked -0.0).
+CARRY_MIN = 0.002
 #: Height of the hands at release [m] (below pulley 2's flange).
 RELEASE_Z = 0.015
 #: Hands end at most this far beyond pulley 2's axis [m] (they pull the strand round it).

@@ -270,6 +270,24 @@ def test_default_belt_of_a_large_pulley_two_is_long_enough_to_carry_and_the_tens
         assert default_belt_length(*numbers) == mid_travel_belt_length(*numbers)
 
 
+def test_no_layout_in_the_issues_range_is_refused_with_its_default_belt():
+    rng = np.random.default_rng(7)
+    lays = []
+    while len(lays) < 300:  # pulley 2 at 0.15-0.30 m within +-30 deg, radii 0.02-0.05 m
+        d, a = rng.uniform(0.15, 0.30), math.radians(rng.uniform(-30.0, 30.0))
+        r1, r2 = rng.uniform(0.02, 0.05, size=2)
+        try:
+            lays.append(layout(d * math.cos(a), d * math.sin(a), r1, r2))
+        except ProblemError as err:  # only pulleys overlapping at the short end
+            assert "overlap" in str(err)
+    margins = [belt_carry_margin(s.x2, s.y2, s.r1, s.r2, s.belt_length) for s in lays]
+    assert min(margins) >= 2e-3
+    for i in np.argsort(margins)[:4]:  # the tightest: the planner's own checks pass
+        model = belt_drive.load_model(lays[i])
+        belt_drive.build(lays[i], model, max_iter=1)  # check_reach and check_carry first
+        assert carry_margin(model, keypoint_belt(model)) == pytest.approx(margins[i], abs=1e-3)
+
+
 @pytest.mark.parametrize("r2", [0.025, 0.039, 0.049])
 def test_release_strand_is_the_shortest_whose_chords_clear_pulley_two_from_the_hands(r2):
     model = belt_drive.load_model(layout(0.2, 0.0, 0.04, r2, belt_length=None))
