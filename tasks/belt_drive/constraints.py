@@ -87,6 +87,11 @@ def strand(ph, name: str, model: BeltModel, var) -> None:
         a, c = pulley2.flange_radius + rv, pulley2.flange_top + rv
         gap = [rounded_cylinder_gap(p, pulley2.center, a, c, model.table_z) for p in pts]
         ph.constraint(ca.vertcat(*gap), STRAND_MARGIN, np.inf)
+        # subtask 1 carries the strand over pulley 2: at the end of "over" (the only node where
+        # mid_x_min > 0) both hands are above its flange, not round it on the table
+        top = c + STRAND_MARGIN
+        z = ca.vertcat(var.hand_a[2], var.hand_b[2]) - model.table_z
+        ph.constraint(z - top * (var.mid_x_min > 0), 0.0, np.inf)
     else:  # lowered beyond the flange: the strand's middle keeps out of it
         ph.constraint(ca.vertcat(*[flange_gap(p, model, pulley2) for p in pts]), 0.0, np.inf)
     fr = Frame(model)

@@ -50,6 +50,16 @@ def test_keypoint_plan_solves_with_complementarity_and_defect_below_1e6_and_clea
     assert plan.meta["grasp_vertices"] == [5, NOMINAL.n_vertices - 5]
 
 
+def test_subtask_one_ends_with_both_hands_above_pulley_twos_flange(nominal):
+    model, plan = nominal
+    p2 = model.pulleys[1]
+    _, h = hand_path(plan)
+    end_over = plan.grid["over"]
+    top = model.table_z + p2.flange_top + model.vertex_radius + STRAND_MARGIN
+    assert np.all(h[end_over, :, 2] >= top - 1e-6)
+    assert np.all(h[-1, :, 2] < model.table_z + p2.flange_top)  # lowered again at the release
+
+
 def test_strand_middle_clears_pulley_two_on_its_straight_way_between_the_coarse_nodes(nominal):
     model, plan = nominal
     p2, rv = model.pulleys[1], model.vertex_radius
