@@ -26,8 +26,10 @@ MAX_RATIO_ERROR = 0.10
 START_TOLERANCE = 5e-3
 #: The hands blend from the grasped vertex onto the path over this time [s].
 BLEND_S = 0.1
-#: Ramp-up of the drive before the measured revolution, and the coast after it [s].
-RAMP_S, COAST_S = 0.3, 0.3
+#: Ramp-up of the drive before the measured revolution, and the coast after it [s]. 1 s, not
+#: 0.3: a large pulley 2 is still spinning up after 0.3 s (x202_y103_r24_48, r2 = 0.048 m:
+#: ratio 0.381 measured against r1 / r2 = 0.502 after 0.3 s, 0.482 after 1 s and 2 s).
+RAMP_S, COAST_S = 1.0, 0.3
 #: Tensioner control while the belt is routed (holds the slide at its retracted stop) [N].
 RETRACT_FORCE = -1.0
 
