@@ -121,10 +121,13 @@ CONDITIONS_FILE = Path("out/benchmark_closed_loop_conditions.json")
 
 
 def _closed_loop_row(task, scene, plan, cond: dict, seed: int, budget, warm_start,
-                     horizon: int | None = None) -> dict:  # fmt: skip
+                     horizon: int | None = None,
+                     coarsest: float | None = None) -> dict:  # fmt: skip
     opts = replace(ps.ClosedLoopOptions(), seed=seed, warm_start=warm_start, **cond)
     if horizon is not None:
         opts = replace(opts, N=horizon)
+    if coarsest is not None:
+        opts = replace(opts, coarsest_interval_s=coarsest)
     if budget != "default":
         opts = replace(opts, time_budget_s=budget)
     t0 = time.perf_counter()
@@ -199,14 +202,16 @@ def _table(summary: list[dict]) -> str:
 
 def run_conditions(random_goals: int = RANDOM_GOALS, seed: int = 0, out: Path = CONDITIONS_FILE,
                    conditions: dict | None = None, budget="default",
-                   warm_start: str | None = None, horizon: int | None = None) -> dict:  # fmt: skip
+                   warm_start: str | None = None, horizon: int | None = None,
+                   coarsest: float | None = None) -> dict:  # fmt: skip
     """The corridor and random goals in closed loop under each condition; one table.
 
     Nominal plans are made once per task; every closed loop uses the default controller
     (0.14 s wall budget per re-plan, late plans used from the tick they would be ready), or
     ``budget`` [s] (None: no budget, deterministic: no deadline can be missed), with the
     re-plans warm started as ``warm_start`` says (:class:`ps.ClosedLoopOptions`; None: the
-    point pusher's choice) and ``horizon`` intervals per re-plan (None: the controller's).
+    point pusher's choice), ``horizon`` intervals in the first re-plans and intervals of at
+    most ``coarsest`` [s] as the horizon shrinks (None: the controller's).
     """
     tasks = [ps.scenario("corridor"), *ps.random_tasks(random_goals, seed=0)] if random_goals \
         else [ps.scenario("corridor")]  # fmt: skip
@@ -216,6 +221,7 @@ def run_conditions(random_goals: int = RANDOM_GOALS, seed: int = 0, out: Path = 
         nominal.append((task, scene, ps.plan(task, scene)))
     result = {"conditions": {}, "summary": [], "seed": seed, "time_budget_s": budget,
               "warm_start": warm_start or "default", "horizon": horizon or "default",
+              "coarsest_interval_s": coarsest or "default",
               "machine_note": "wall times depend on the machine's load (the budget is wall "
               "clock)"}  # fmt: skip
     conditions = conditions or CONDITIONS
@@ -228,7 +234,9 @@ def run_conditions(random_goals: int = RANDOM_GOALS, seed: int = 0, out: Path = 
                 rows.append({"task": task.name, "status": plan.status})
                 continue
             rows.append(
-                _closed_loop_row(task, scene, plan, cond, seed, budget, warm_start, horizon)
+                _closed_loop_row(
+                    task, scene, plan, cond, seed, budget, warm_start, horizon, coarsest
+                )
             )
             r = rows[-1]
             print(f"  {name:28s} {r['task']:14s} {100 * r['final_position_error_m']:6.2f} cm "
@@ -273,13 +281,16 @@ if __name__ == "__main__":
         help="grid intervals of the first re-plans (fewer as the horizon shrinks; "
         "default: the controller's)",
     )
+    ap.add_argument("--coarsest-interval", type=float, default=None, metavar="S",
+                    help="longest interval of a coarsened re-plan [s] "
+                    "(default: the controller's)")  # fmt: skip
     ap.add_argument("--out", type=Path, default=CONDITIONS_FILE)
     args = ap.parse_args()
     if args.conditions:
         conds = {k: CONDITIONS[k] for k in args.only} if args.only else None
         budget = None if args.untimed else "default"
         res = run_conditions(args.random_goals, args.seed, args.out, conds, budget,
-                             args.warm_start, args.horizon)  # fmt: skip
+                             args.warm_start, args.horizon, args.coarsest_interval)  # fmt: skip
         print(res["table"])
     else:
         result = run(args.random_goals)
