@@ -111,17 +111,22 @@ def test_controls_are_held_piecewise_constant_between_nodes(nominal):
     assert plan_controls(plan, t[-1] + 1.0)["u"][0] == u[-1]
 
 
-def test_a_re_plan_warm_starts_from_the_previous_solution_as_it_is_or_shifted(cartpole, nominal):
-    _, plan = nominal
-    N = 20
+def shrinking(cartpole, plan, warm_start, N=20):
+    """A shrinking-horizon swing-up re-planner warm started so, its builder and a rest state."""
 
     def builder(t, state):
         prob = lambda: cartpole.swing_up(N=N, dt=T_END / N, horizon_constant=True)  # noqa: E731
         return HorizonRequest("shrink", prob, state, constants={"H": T_END - t})
 
-    state = {"q": np.zeros(2), "v": np.zeros(2)}
-    rh = RecedingHorizon(builder, warm_start="previous")
+    rh = RecedingHorizon(builder, warm_start=warm_start)
     rh.set_plan(plan, 0.0)
+    return rh, builder, {"q": np.zeros(2), "v": np.zeros(2)}
+
+
+def test_a_re_plan_warm_starts_from_the_previous_solution_as_it_is_or_shifted(cartpole, nominal):
+    _, plan = nominal
+    N = 20
+    rh, builder, state = shrinking(cartpole, plan, "previous", N)
     first = rh.replan(0.0, state)  # from the nominal's grid: interpolated
     assert first.status == "solved"
     solved, solver = rh.warm[0], rh.solvers["shrink"]
@@ -142,14 +147,7 @@ def test_a_nearest_warm_start_moves_the_plan_in_time_with_rows_of_the_last_solut
 ):
     _, plan = nominal
     N = 20
-
-    def builder(t, state):
-        prob = lambda: cartpole.swing_up(N=N, dt=T_END / N, horizon_constant=True)  # noqa: E731
-        return HorizonRequest("shrink", prob, state, constants={"H": T_END - t})
-
-    state = {"q": np.zeros(2), "v": np.zeros(2)}
-    rh = RecedingHorizon(builder, warm_start="nearest")
-    rh.set_plan(plan, 0.0)
+    rh, builder, state = shrinking(cartpole, plan, "nearest", N)
     assert rh.replan(0.0, state).status == "solved"
     solved, solver = rh.warm[0], rh.solvers["shrink"]
     t = 0.4
