@@ -2,10 +2,10 @@
 
 Every ``replan_period`` the controller measures the slider pose and the contact coordinate of
 the pusher on the pushed face in MuJoCo, re-solves the pushing MPCC from there with a
-shrinking horizon (the remaining plan time, ``N`` intervals, warm-started from the previous
-solution shifted in time and resumed at its final δ), and commands the pusher along the new
-plan's contact point. Between re-plans it follows the latest plan. When a solve fails or runs
-over its time budget it keeps following the previous plan (a "fallback").
+shrinking horizon (the remaining plan time on ``N`` intervals, fewer as it shrinks, warm
+started from the previous solution and resumed at its final δ), and commands the pusher along
+the new plan's contact point. Between re-plans it follows the latest plan. When a solve fails
+or runs over its time budget it keeps following the previous plan (a "fallback").
 
 As a real cell meets it (``ClosedLoopOptions``): the controller sees the slider pose only
 through a camera model (Gaussian noise, latency; :mod:`tasks.pushing.estimation`) and plans
