@@ -130,7 +130,7 @@ class ClosedLoopOptions:
     def resolved(self, warm_start: str, N: int, fewest: int) -> ClosedLoopOptions:
         """These options with the task's warm start and intervals where none were chosen."""
         n = self.N or N
-        fewest = self.fewest_intervals or min(fewest, n)
+        fewest = min(self.fewest_intervals or fewest, n)
         return replace(self, warm_start=self.warm_start or warm_start, N=n, fewest_intervals=fewest)
 
     def report(self) -> dict:
