@@ -120,14 +120,8 @@ CORRIDOR_TOL = (0.015, 4.0)
 CONDITIONS_FILE = Path("out/benchmark_closed_loop_conditions.json")
 
 
-def _closed_loop_row(task, scene, plan, cond: dict, seed: int, budget, warm_start,
-                     horizon: int | None = None,
-                     coarsest: float | None = None) -> dict:  # fmt: skip
-    opts = replace(ps.ClosedLoopOptions(), seed=seed, warm_start=warm_start, **cond)
-    if horizon is not None:
-        opts = replace(opts, N=horizon)
-    if coarsest is not None:
-        opts = replace(opts, coarsest_interval_s=coarsest)
+def _closed_loop_row(task, scene, plan, cond: dict, seed: int, budget, controller: dict) -> dict:
+    opts = replace(ps.ClosedLoopOptions(), seed=seed, **controller, **cond)
     if budget != "default":
         opts = replace(opts, time_budget_s=budget)
     t0 = time.perf_counter()
@@ -202,17 +196,16 @@ def _table(summary: list[dict]) -> str:
 
 def run_conditions(random_goals: int = RANDOM_GOALS, seed: int = 0, out: Path = CONDITIONS_FILE,
                    conditions: dict | None = None, budget="default",
-                   warm_start: str | None = None, horizon: int | None = None,
-                   coarsest: float | None = None) -> dict:  # fmt: skip
+                   controller: dict | None = None) -> dict:  # fmt: skip
     """The corridor and random goals in closed loop under each condition; one table.
 
     Nominal plans are made once per task; every closed loop uses the default controller
     (0.14 s wall budget per re-plan, late plans used from the tick they would be ready), or
     ``budget`` [s] (None: no budget, deterministic: no deadline can be missed), with the
-    re-plans warm started as ``warm_start`` says (:class:`ps.ClosedLoopOptions`; None: the
-    point pusher's choice), ``horizon`` intervals in the first re-plans and intervals of at
-    most ``coarsest`` [s] as the horizon shrinks (None: the controller's).
+    :class:`ps.ClosedLoopOptions` fields of ``controller`` changed (e.g. ``warm_start``,
+    ``N``, ``coarsest_interval_s``; the rest the controller's defaults).
     """
+    controller = controller or {}
     tasks = [ps.scenario("corridor"), *ps.random_tasks(random_goals, seed=0)] if random_goals \
         else [ps.scenario("corridor")]  # fmt: skip
     nominal = []
@@ -220,8 +213,7 @@ def run_conditions(random_goals: int = RANDOM_GOALS, seed: int = 0, out: Path = 
         scene = ps.load_model(task)
         nominal.append((task, scene, ps.plan(task, scene)))
     result = {"conditions": {}, "summary": [], "seed": seed, "time_budget_s": budget,
-              "warm_start": warm_start or "default", "horizon": horizon or "default",
-              "coarsest_interval_s": coarsest or "default",
+              "controller": controller,
               "machine_note": "wall times depend on the machine's load (the budget is wall "
               "clock)"}  # fmt: skip
     conditions = conditions or CONDITIONS
@@ -233,11 +225,7 @@ def run_conditions(random_goals: int = RANDOM_GOALS, seed: int = 0, out: Path = 
             if not plan.success:
                 rows.append({"task": task.name, "status": plan.status})
                 continue
-            rows.append(
-                _closed_loop_row(
-                    task, scene, plan, cond, seed, budget, warm_start, horizon, coarsest
-                )
-            )
+            rows.append(_closed_loop_row(task, scene, plan, cond, seed, budget, controller))
             r = rows[-1]
             print(f"  {name:28s} {r['task']:14s} {100 * r['final_position_error_m']:6.2f} cm "
                   f"{r['final_heading_error_deg']:6.2f} deg pen {r['max_penetration_m']:.4f} | "
@@ -289,8 +277,10 @@ if __name__ == "__main__":
     if args.conditions:
         conds = {k: CONDITIONS[k] for k in args.only} if args.only else None
         budget = None if args.untimed else "default"
-        res = run_conditions(args.random_goals, args.seed, args.out, conds, budget,
-                             args.warm_start, args.horizon, args.coarsest_interval)  # fmt: skip
+        picked = {"warm_start": args.warm_start, "N": args.horizon,
+                  "coarsest_interval_s": args.coarsest_interval}  # fmt: skip
+        controller = {k: v for k, v in picked.items() if v is not None}
+        res = run_conditions(args.random_goals, args.seed, args.out, conds, budget, controller)
         print(res["table"])
     else:
         result = run(args.random_goals)

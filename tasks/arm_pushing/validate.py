@@ -97,8 +97,8 @@ def run_closed_loop(plan: Plan, sc: Scenario, model: ArmPushingModel,
     and MuJoCo's slider has ``friction_scale`` and ``mass_scale`` times the planner's
     friction and mass (:func:`tasks.arm_pushing.sim.mismatched`). The report adds the point
     pusher's settings fields (:meth:`ClosedLoopOptions.report`: control_rate_hz,
-    horizon_intervals, pose_noise, latency_s, friction_scale, mass_scale, seed, late_policy,
-    time_budget_s, warm_start) and the estimate's errors.
+    horizon_intervals, fewest_intervals, pose_noise, latency_s, friction_scale, mass_scale,
+    seed, late_policy, time_budget_s, warm_start) and the estimate's errors.
     """
     opt = options or ClosedLoopOptions()
     ref = pusher_reference(plan, push_task(sc), model.params)

@@ -99,7 +99,12 @@ def keypoint_vertices(n: int, k: int = GRASP_OFFSET, step: int = KEYPOINT_STEP) 
 def release_spread(model: BeltModel) -> float:
     """Distance [m] of each hand from pulley 2's line of centres at the release (a guess)."""
     p2 = model.pulleys[1]
-    return p2.flange_radius + model.hand_radius + RELEASE_REACH - model.vertex_radius
+    return _spread(p2.flange_radius, model.hand_radius, model.vertex_radius)
+
+
+def _spread(flange_radius: float, hand_radius: float, rv: float) -> float:
+    """:func:`release_spread` from pulley 2's flange radius, the hand and vertex radii [m]."""
+    return flange_radius + hand_radius + RELEASE_REACH - rv
 
 
 def release_strand(r2: float, flange_radius: float, hand_radius: float, rv: float) -> float:
@@ -140,18 +145,38 @@ def grasp_offset(model: BeltModel, step: int = KEYPOINT_STEP) -> int:
     GRASP_OFFSETS whose strand is that long and that fits the belt.
     """
     p2, n = model.pulleys[1], model.n_vertices
-    rv = model.vertex_radius
-    need = max(
-        2.0 * float(np.hypot(release_spread(model), p2.radius + rv)),
-        release_strand(p2.radius, p2.flange_radius, model.hand_radius, rv),
+    need = strand_need(p2.radius, p2.flange_radius, model.hand_radius, model.vertex_radius)
+    k = pick_offset(n, model.spacing, need)
+    if k is None:
+        raise ProblemError(f"no grasp offset of {GRASP_OFFSETS} fits {n} belt vertices")
+    return k
+
+
+def strand_need(r2: float, flange_radius: float, hand_radius: float, rv: float) -> float:
+    """Length [m] the grasped strand needs at the release (:func:`grasp_offset`).
+
+    Args:
+        r2: Radius of pulley 2 [m].
+        flange_radius: Its flange radius [m].
+        hand_radius: Radius of a hand [m].
+        rv: Belt vertex radius [m].
+    """
+    return max(
+        2.0 * float(np.hypot(_spread(flange_radius, hand_radius, rv), r2 + rv)),
+        release_strand(r2, flange_radius, hand_radius, rv),
     )
+
+
+def pick_offset(n: int, spacing: float, need: float) -> int | None:
+    """The grasp offset for a strand ``need`` [m] long on n vertices ``spacing`` [m] apart.
+
+    The smallest of GRASP_OFFSETS that fits the belt (k < n / 4) and whose strand of 2k edges
+    is that long, else the largest that fits; None when none fits.
+    """
     fits = [k for k in GRASP_OFFSETS if 0 < k < n // 4]
     if not fits:
-        raise ProblemError(f"no grasp offset of {GRASP_OFFSETS} fits {n} belt vertices")
-    for k in fits:
-        if 2 * k * model.spacing >= need:
-            return k
-    return fits[-1]
+        return None
+    return next((k for k in fits if 2 * k * spacing >= need), fits[-1])
 
 
 def keypoint_belt(

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 
-from tasks.belt_drive.keypoints import GRASP_OFFSETS, RELEASE_REACH, release_strand
+from tasks.belt_drive.keypoints import GRASP_OFFSETS, pick_offset, strand_need
 from tasks.belt_drive.scenarios import NOMINAL, TARGET_SPACING, VERTEX_MULTIPLE, open_belt_length
 from tasks.belt_drive.scene import HAND_RADIUS
 from tasks.belt_drive.tuning import CARRY_MIN, CARRY_ROOM, STRAND_MARGIN
@@ -39,10 +39,8 @@ def carry_margin_m(distance: float, r1: float, r2: float, long_side: float, stra
 def _strand_edges(n: int, spacing: float, r2: float) -> int:
     """Edges 2k of the grasped strand (:func:`tasks.belt_drive.keypoints.grasp_offset`)."""
     rv, fe = NOMINAL.vertex_radius, NOMINAL.flange_extra
-    spread = r2 + fe + HAND_RADIUS + RELEASE_REACH - rv
-    need = max(2.0 * math.hypot(spread, r2 + rv), release_strand(r2, r2 + fe, HAND_RADIUS, rv))
-    fits = [k for k in GRASP_OFFSETS if 0 < k < n // 4] or [GRASP_OFFSETS[0]]
-    return 2 * next((k for k in fits if 2 * k * spacing >= need), fits[-1])
+    k = pick_offset(n, spacing, strand_need(r2, r2 + fe, HAND_RADIUS, rv))
+    return 2 * (GRASP_OFFSETS[0] if k is None else k)
 
 
 def belt_carry_margin(x2: float, y2: float, r1: float, r2: float, length: float) -> float:

@@ -140,14 +140,17 @@ class PushMPC:
         """
         if not self.stages[self.stage].horizon_constant:
             return self.opt.N
-        h = max(self.t_end - t, self.opt.min_horizon)
-        dt = self.opt.coarsest_interval_s
+        h, dt = self._horizon(t), self.opt.coarsest_interval_s
         return next((n for n in self.levels if h / n <= dt * (1 + 1e-9)), self.opt.N)
+
+    def _horizon(self, t: float) -> float:
+        """The remaining plan time a re-plan at time t [s] covers [s]."""
+        return max(self.t_end - t, self.opt.min_horizon)
 
     def _request(self, t: float, state: dict) -> HorizonRequest:
         constants = {}
         if self.stages[self.stage].horizon_constant:
-            constants["H"] = max(self.t_end - t, self.opt.min_horizon)
+            constants["H"] = self._horizon(t)
         guess, delta = self._switch_guess or (None, None)
         self._switch_guess = None
         n = self.intervals(t)

@@ -94,7 +94,7 @@ def test_re_plans_from_the_previous_solution_cost_less_than_from_it_interpolated
 def test_re_plans_coarsen_as_the_horizon_shrinks_and_cost_less_for_the_same_landing(
     corridor_untimed, corridor_fixed_grid
 ):
-    """Measured on the clean corridor: 1294 iterations in all instead of 1734, 0.19 cm."""
+    """Measured on the clean corridor: 1520 iterations in all instead of 1734, 0.24 cm."""
     _, coarse, ctrl = corridor_untimed
     _, fixed, _ = corridor_fixed_grid
     assert coarse["horizon_intervals"] == 30 and coarse["fewest_intervals"] == 10
