@@ -20,6 +20,14 @@ HORIZON_INTERVALS = 30
 FEWEST_INTERVALS = 10
 """The point pusher's fewest intervals of a re-plan (``ClosedLoopOptions(fewest_intervals=
 None)``): its re-plans coarsen as the horizon shrinks."""
+MULT_BOUND_PUSH = 1e-4
+"""Ipopt's ``warm_start_mult_bound_push`` in re-plans (the toolkit's warm default: 1e-6).
+
+A re-plan starts from a solution whose multipliers of inactive bounds are ~1e-11, far below
+the warm barrier parameter: at 1e-6 an unlucky warm solve crawled for 60-170 iterations
+(steps cut by the fraction to the boundary). Measured figures: docs/model_and_physics.md,
+"Re-plan cost of the pushing closed loop".
+"""
 
 
 def mpc_solve_options(reformulation: str = "penalty") -> SolveOptions:
@@ -27,11 +35,18 @@ def mpc_solve_options(reformulation: str = "penalty") -> SolveOptions:
 
     The penalty reformulation is the default: on the built-in scenarios and 20 random goals
     it needed fewer fallbacks than the per-pair relaxation (see scripts/benchmark_closed_loop).
+
+    The warm start lifts every bound multiplier to at least :data:`MULT_BOUND_PUSH` (the
+    toolkit's warm default is 1e-6); the primal point stays as it is.
     """
     return SolveOptions(
         reformulation=reformulation,
         warm_start_duals=True,
-        ipopt={"mu_strategy": "adaptive", "max_iter": 200},
+        ipopt={
+            "mu_strategy": "adaptive",
+            "max_iter": 200,
+            "warm_start_mult_bound_push": MULT_BOUND_PUSH,
+        },
         homotopy=Homotopy(),
     )
 
