@@ -20,7 +20,7 @@ HORIZON_INTERVALS = 30
 FEWEST_INTERVALS = 10
 """The point pusher's fewest intervals of a re-plan (``ClosedLoopOptions(fewest_intervals=
 None)``): its re-plans coarsen as the horizon shrinks."""
-MULT_BOUND_PUSH = 1e-4
+MULT_BOUND_PUSH = 1e-3
 """Ipopt's ``warm_start_mult_bound_push`` in re-plans (the toolkit's warm default: 1e-6).
 
 A re-plan starts from a solution whose multipliers of inactive bounds are ~1e-11, far below

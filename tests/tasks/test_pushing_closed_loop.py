@@ -78,12 +78,13 @@ def test_re_plans_from_the_previous_solution_cost_less_than_from_it_interpolated
     corridor, corridor_fixed_grid
 ):
     """Interpolating the last plan onto the new grid breaks its complementarity (measured on
-    the clean corridor, 30 intervals throughout: 3472 iterations in all instead of 1734, two
-    re-plans near the end ending complementarity_not_reached)."""
+    the clean corridor, 30 intervals throughout: 2154 iterations in all instead of 1874,
+    median 19 instead of 15; 3472 instead of 1734 before re-plans lifted their warm bound
+    multipliers to 1e-3, MULT_BOUND_PUSH)."""
     task, model, p = corridor
     _, closed, ctrl = corridor_fixed_grid
     _, shifted, _ = run_closed_loop(task, model, p, replace(FIXED_GRID, warm_start="shifted"))
-    assert closed["replan_iterations_total"] < 0.8 * shifted["replan_iterations_total"]
+    assert closed["replan_iterations_total"] < 0.9 * shifted["replan_iterations_total"]
     assert closed["replan_iterations_median"] < shifted["replan_iterations_median"]
     assert shifted["final_position_error_m"] <= 0.01  # both land; one costs less
     assert closed["warm_start"] == "previous" and shifted["warm_start"] == "shifted"
@@ -94,7 +95,7 @@ def test_re_plans_from_the_previous_solution_cost_less_than_from_it_interpolated
 def test_re_plans_coarsen_as_the_horizon_shrinks_and_cost_less_for_the_same_landing(
     corridor_untimed, corridor_fixed_grid
 ):
-    """Measured on the clean corridor: 1520 iterations in all instead of 1734, 0.24 cm."""
+    """Measured on the clean corridor: 1437 iterations in all instead of 1874, 0.18 cm."""
     _, coarse, ctrl = corridor_untimed
     _, fixed, _ = corridor_fixed_grid
     assert coarse["horizon_intervals"] == 30 and coarse["fewest_intervals"] == 10
