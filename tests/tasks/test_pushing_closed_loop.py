@@ -11,6 +11,7 @@ from tasks.pushing.closed_loop import (
     mpc_solve_options,
     run_closed_loop,
 )
+from tasks.pushing.closed_loop_options import MULT_BOUND_PUSH
 from tasks.pushing.geometry import face
 from tasks.pushing.model import load_model
 from tasks.pushing.reference import pusher_reference
@@ -18,6 +19,8 @@ from tasks.pushing.replay import replay
 from tasks.pushing.scenarios import scenario
 from tasks.pushing.solve import plan
 from toolkit.errors import ProblemError
+from toolkit.options import ipopt_options
+from toolkit.solve import SolveOptions
 
 UNTIMED = ClosedLoopOptions(time_budget_s=None)
 
@@ -90,6 +93,16 @@ def test_re_plans_from_the_previous_solution_cost_less_than_from_it_interpolated
     assert closed["warm_start"] == "previous" and shifted["warm_start"] == "shifted"
     with pytest.raises(ProblemError, match="warm_start"):
         ClosedLoopOptions(warm_start="extrapolated")
+
+
+def test_warm_re_plans_lift_their_bound_multipliers_off_zero():
+    """The pusher's warm Ipopt instance takes MULT_BOUND_PUSH over the toolkit's warm 1e-6."""
+    warm = ipopt_options(mpc_solve_options(), False, True, warm=True)
+    assert warm["warm_start_mult_bound_push"] == MULT_BOUND_PUSH == 1e-3
+    assert warm["warm_start_bound_push"] == 1e-6  # the primal point is not moved
+    assert warm["warm_start_init_point"] == "yes"
+    toolkit_warm = ipopt_options(SolveOptions(), False, True, warm=True)
+    assert toolkit_warm["warm_start_mult_bound_push"] == 1e-6
 
 
 def test_re_plans_coarsen_as_the_horizon_shrinks_and_cost_less_for_the_same_landing(
