@@ -94,7 +94,6 @@ def run(
                   f"wrap {r.get('wrap_angle_deg')}, ratio {r.get('transmission_ratio')} / "
                   f"{r.get('expected_ratio')}, success {r['success']}", file=sys.stderr,
                   flush=True)  # fmt: skip
-    times = [r["solve_time_s"] for r in rows if r.get("solve_time_s") is not None]
     return {
         "layouts": n,
         "seed": seed,
@@ -103,7 +102,7 @@ def run(
         "successes": sum(bool(r["success"]) for r in rows),
         "under_2_s": sum((r.get("solve_time_s") or 1e9) < 2.0 for r in rows),
         "target": "9 of 10 routed, solve < 2 s each",
-        "median_solve_time_s": float(np.median(times)) if times else None,
+        "median_solve_time_s": _median(rows, "solve_time_s"),
         "median_build_time_s": _median(rows, "build_time_s"),
         "median_iterations": _median(rows, "iterations"),
         "rows": rows,

@@ -67,7 +67,7 @@ def default_belt_length(x2: float, y2: float, r1: float, r2: float) -> float:
     """
     base = replace(NOMINAL, x2=x2, y2=y2, r1=r1, r2=r2)
     rv, dist = base.vertex_radius, base.center_distance
-    length = open_belt_length(dist + 0.5 * base.tensioner_travel, r1 + rv, r2 + rv)
+    mid = length = open_belt_length(dist + 0.5 * base.tensioner_travel, r1 + rv, r2 + rv)
     longest = open_belt_length(dist + base.tensioner_travel, r1 + rv, r2 + rv)
     if belt_carry_margin(x2, y2, r1, r2, length) >= CARRY_MIN:
         return length
@@ -76,7 +76,6 @@ def default_belt_length(x2: float, y2: float, r1: float, r2: float) -> float:
         if short <= 0 or length >= longest:
             break
         length = min(longest, length + short + 1e-4)
-    mid = open_belt_length(dist + 0.5 * base.tensioner_travel, r1 + rv, r2 + rv)
     # a step can overshoot where the vertex count jumps: back off by 1 mm while the room lasts
     while length - 1e-3 > mid and belt_carry_margin(x2, y2, r1, r2, length - 1e-3) >= CARRY_ROOM:
         length -= 1e-3

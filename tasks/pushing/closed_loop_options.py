@@ -171,10 +171,10 @@ class ClosedLoopOptions:
 
 
 def interval_levels(N: int, fewest: int) -> list[int]:
-    """The interval counts a coarsening re-plan takes, ascending: N, 2N/3, N/2, N/3 ...
+    """The interval counts a coarsening re-plan takes, in ascending order.
 
-    Those of ``N / k`` for k = 1, 1.5, 2, 3, 4, ... (rounded) that are at least ``fewest``,
-    and ``fewest`` itself.
+    Those of ``N / k`` for k = 1, 1.5, 2, 3, 4, ... (N, 2N/3, N/2, N/3, ..., rounded) that are
+    at least ``fewest``, and ``fewest`` itself.
     """
     levels = {N, fewest}
     for k in (1.5, 2, 3, 4, 6, 8):
