@@ -15,9 +15,11 @@ import numpy as np
 import pinocchio as pin
 
 from toolkit.fileio import write_json
+from toolkit.provenance import machine, markdown_table, write_page
 from toolkit.robot.model import Robot
 
 ROOT = Path(__file__).resolve().parents[1]
+PAGE = ROOT / "docs" / "benchmarks" / "rbd.md"
 
 FINGERS = ["panda_finger_joint1", "panda_finger_joint2"]
 
@@ -94,6 +96,35 @@ def run(n: int = 1000, repeats: int = 7, seed: int = 0) -> dict:
     return out
 
 
+def _ms(x) -> str:
+    return "-" if x is None else f"{x:.2f}"
+
+
+def page_sections(res: dict) -> list[tuple[str, str]]:
+    """The page of the benchmark: one table of the timings, the deviations, the sizes."""
+    n = res["n"]
+    rows = [
+        (what, _ms(res[f"casadi_{key}_ms"]), _ms(res[f"casadi_jit_{key}_ms"]),
+         _ms(res[f"pinocchio_{key}_ms"]))
+        for what, key in (("mass matrix M(q)", "mass_matrix"), ("RNEA(q, v, a)", "rnea"))
+    ]  # fmt: skip
+    table = markdown_table(
+        ("quantity", "casadi Function.map [ms]", "casadi map, jit-compiled [ms]",
+         "Pinocchio, Python loop [ms]"), rows,
+    )  # fmt: skip
+    jit = res.get("jit_compile_s")
+    text = (
+        f"{res['robot']}, nv = {res['nv']}: median time of {n} evaluations at random states "
+        f"(the casadi functions are `Robot.function(...)`, `-`: no C compiler for the jit).\n\n"
+        f"{table}\n\n"
+        f"Largest deviation from Pinocchio: mass matrix {res['max_mass_matrix_deviation']:.1e}, "
+        f"RNEA {res['max_rnea_deviation']:.1e}. SX instructions: mass matrix "
+        f"{res['sx_instructions']['mass_matrix']}, RNEA {res['sx_instructions']['rnea']}."
+        + (f" jit compile time {jit:.1f} s." if jit is not None else "")
+    )
+    return [("casadi rigid-body functions against Pinocchio", text)]
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str):  # one line instead of argparse's usage dump
         print(f"error: {message} (command line; see --help)", file=sys.stderr)
@@ -105,6 +136,8 @@ def main(argv=None) -> int:
     parser = _Parser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=1000, help="number of random configurations")
     parser.add_argument("--repeats", type=int, default=7, help="runs per timing (median)")
+    parser.add_argument("--page", type=Path, default=PAGE, help="Markdown page of the figures")
+    parser.add_argument("--no-page", action="store_true", help="do not write the page")
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help (0) or a bad argument (2, its line printed)
@@ -113,10 +146,15 @@ def main(argv=None) -> int:
         print(f"error: --n and --repeats must be >= 1, got {args.n} and {args.repeats} "
               "(--n / --repeats)", file=sys.stderr)  # fmt: skip
         return 2
+    started = machine()
     res = run(args.n, args.repeats)
     out_dir = ROOT / "out" / "benchmark"
     out_dir.mkdir(parents=True, exist_ok=True)
     write_json(out_dir / "rbd.json", res)
+    if not args.no_page:
+        title = "Rigid-body functions: casadi against Pinocchio"
+        program = "python scripts/benchmark_rbd.py"
+        write_page(args.page, title, argv, page_sections(res), program=program, started=started)
     for key, value in res.items():
         print(f"{key:28s} {value:.3f}" if isinstance(value, float) else f"{key:28s} {value}")
     return 0
