@@ -18,7 +18,7 @@ from tasks.arm_pushing.model import load_model
 from tasks.arm_pushing.scenarios import SCENARIOS, random_scenarios, scenario
 from tasks.arm_pushing.solve import plan as plan_push
 from tasks.arm_pushing.validate import audit, run_closed_loop, run_open_loop
-from tasks.pushing.closed_loop import ClosedLoopOptions
+from tasks.pushing import ClosedLoopOptions
 from toolkit.errors import ToolkitError
 from toolkit.fileio import write_json
 

@@ -8,7 +8,7 @@ import casadi as ca
 import numpy as np
 
 from tasks.arm_pushing.model import HAND, TIP_SITE, ArmPushingModel
-from tasks.pushing.model import PUSHER_GEOM, SLIDER_GEOM, TABLE_GEOM
+from tasks.pushing import PUSHER_GEOM, SLIDER_GEOM, TABLE_GEOM
 from toolkit.geometry.distance import distance_request, query
 from toolkit.geometry.shapes import CollisionBody, Obstacle, sphere
 

@@ -24,9 +24,13 @@ from tasks.arm_pushing.outputs import make_report, write_outputs
 from tasks.arm_pushing.scenarios import SCENARIOS, check_reachable
 from tasks.arm_pushing.solve import plan as plan_push
 from tasks.arm_pushing.validate import run_validation
-from tasks.pushing.cli import print_conditions
-from tasks.pushing.closed_loop import ClosedLoopOptions
-from tasks.pushing.request import add_condition_flags, check_conditions, conditions
+from tasks.pushing import (
+    ClosedLoopOptions,
+    add_condition_flags,
+    check_conditions,
+    conditions,
+    print_conditions,
+)
 from toolkit.errors import ToolkitError
 
 OBSTACLE_HEIGHT = 0.1

@@ -22,11 +22,16 @@ from tasks.arm_pushing.path import joint_path
 from tasks.arm_pushing.problem import push_task
 from tasks.arm_pushing.scenarios import Scenario
 from tasks.arm_pushing.sim import ArmCommand
-from tasks.pushing.closed_loop import ClosedLoopOptions, PushMPC
-from tasks.pushing.geometry import footprint_distance, square
-from tasks.pushing.model import PUSHER_GEOM, TABLE_GEOM
-from tasks.pushing.scenarios import Scenario as PushScenario
-from tasks.pushing.sim import SimState
+from tasks.pushing import (
+    PUSHER_GEOM,
+    TABLE_GEOM,
+    ClosedLoopOptions,
+    PushMPC,
+    SimState,
+    footprint_distance,
+    square,
+)
+from tasks.pushing import Scenario as PushScenario
 from toolkit.geometry.distance import distance_request, query
 from toolkit.plan import Plan
 

@@ -13,7 +13,7 @@ import mujoco
 import numpy as np
 
 from tasks.models import path as model_path
-from tasks.pushing.model import (
+from tasks.pushing import (
     PUSHER_BODY,
     PUSHER_GEOM,
     PUSHER_PAIR,

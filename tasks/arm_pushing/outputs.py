@@ -12,7 +12,7 @@ from tasks.arm_pushing.model import ArmPushingModel
 from tasks.arm_pushing.path import joint_path
 from tasks.arm_pushing.scenarios import Scenario
 from tasks.arm_pushing.sim import ArmRollout
-from tasks.pushing.model import SLIDER_JOINTS
+from tasks.pushing import SLIDER_JOINTS
 from toolkit.fileio import write_json
 from toolkit.plan import Plan
 

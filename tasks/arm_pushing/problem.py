@@ -19,10 +19,8 @@ from tasks.arm_pushing.clearance import (
 from tasks.arm_pushing.ik import ToolIK
 from tasks.arm_pushing.model import TIP_SITE, ArmPushingModel
 from tasks.arm_pushing.scenarios import Scenario, check_reachable
-from tasks.pushing.geometry import face, square
-from tasks.pushing.model import PUSHER_GEOM
-from tasks.pushing.problem import build_problem, solve_options
-from tasks.pushing.scenarios import Scenario as PushScenario
+from tasks.pushing import PUSHER_GEOM, build_problem, face, solve_options, square
+from tasks.pushing import Scenario as PushScenario
 from toolkit.errors import InfeasibleError, ProblemError
 from toolkit.geometry.analytic import rot2
 from toolkit.task import TaskProblem
@@ -51,7 +49,7 @@ def push_task(sc: Scenario, **changes) -> PushScenario:
     # the name ends up in casadi Function names: letters, digits, single underscores
     name = "push_" + re.sub(r"_+", "_", re.sub(r"[^A-Za-z0-9]", "_", sc.name)).strip("_")
     if sc.sequence is not None:
-        from tasks.pushing.scenarios import scenario as push_scenario
+        from tasks.pushing import scenario as push_scenario
 
         return replace(push_scenario(sc.sequence, **fields), name=name)
     fields.update(faces=sc.faces, N=sc.N, duration=sc.duration)

@@ -131,8 +131,7 @@ def random_scenarios(n: int = 20, seed: int = 0, n_obstacles: int = 2) -> list[S
     start and goal (widened by 0.1 m), kept 0.04 m (Coal) from the slider at start and goal
     and from the tool's start (the slider's footprint 5 cm behind the pushed face).
     """
-    from tasks.pushing.geometry import FACES, face, footprint_distance, square
-    from tasks.pushing.model import PushingScene
+    from tasks.pushing import FACES, PushingScene, face, footprint_distance, square
 
     par = PushingScene().params
     rng = np.random.default_rng(seed)

@@ -12,9 +12,7 @@ from tasks.arm_pushing.model import ArmPushingModel
 from tasks.arm_pushing.path import JointPath
 from tasks.arm_pushing.problem import initial_configuration, push_task
 from tasks.arm_pushing.scenarios import Scenario
-from tasks.pushing.model import PUSHER_GEOM
-from tasks.pushing.reference import pusher_reference
-from tasks.pushing.solve import plan_with
+from tasks.pushing import PUSHER_GEOM, plan_with, pusher_reference
 from toolkit.plan import Plan
 
 DT = 0.05

@@ -10,7 +10,7 @@ import mujoco
 import numpy as np
 
 from tasks.arm_pushing.model import OBSTACLE_PREFIX, TIP_SITE, TOOL_GEOMS, ArmPushingModel
-from tasks.pushing.model import (
+from tasks.pushing import (
     PUSHER_GEOM,
     PUSHER_PAIR,
     SLIDER_BODY,
@@ -18,8 +18,9 @@ from tasks.pushing.model import (
     SLIDER_JOINTS,
     SUPPORT_PREFIX,
     TABLE_GEOM,
+    SimState,
+    scales_differ,
 )
-from tasks.pushing.sim import SimState, scales_differ
 from toolkit.errors import ModelError, SimulationError
 from toolkit.sim.contacts import contact_force, contact_index, world_force
 

@@ -11,7 +11,7 @@ from tasks.arm_pushing.clearance import EXACT_BELOW, MARGIN, all_pairs, distance
 from tasks.arm_pushing.model import ArmPushingModel
 from tasks.arm_pushing.problem import build_parts, planned_torques, push_task
 from tasks.arm_pushing.scenarios import Scenario
-from tasks.pushing.reference import pusher_reference
+from tasks.pushing import pusher_reference
 from toolkit.plan import Plan
 from toolkit.solve import Solver
 
@@ -109,7 +109,7 @@ def _repair(sc: Scenario, model: ArmPushingModel, solver: Solver, out: Plan, pai
 
 def slider_clearance(plan_: Plan, sc: Scenario, model: ArmPushingModel) -> float | None:
     """Smallest slider-obstacle Coal distance [m] 10x finer than the grid (None: no obstacle)."""
-    from tasks.pushing.validate import clearance
+    from tasks.pushing import clearance
 
     push = push_task(sc)
     return clearance(pusher_reference(plan_, push, model.params), push, model.params)

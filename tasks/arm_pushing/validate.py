@@ -15,9 +15,7 @@ from tasks.arm_pushing.problem import push_task
 from tasks.arm_pushing.scenarios import Scenario
 from tasks.arm_pushing.sim import ArmRollout, ArmSim, mismatched
 from tasks.arm_pushing.solve import slider_clearance
-from tasks.pushing.closed_loop import ClosedLoopOptions
-from tasks.pushing.reference import PushReference, pusher_reference
-from tasks.pushing.replay import replay_report
+from tasks.pushing import ClosedLoopOptions, PushReference, pusher_reference, replay_report
 from toolkit.plan import Plan
 
 RESIDUAL_TOL = 1e-6

@@ -2,17 +2,46 @@
 
 The task contract (:mod:`toolkit.task`): :class:`Scenario`, :data:`SCENARIOS`,
 :func:`load_model`, :func:`build`, :func:`plan`, :func:`validate`; plus the pieces the
-runners and benchmarks use.
+runners and benchmarks use, and the public seam of tasks built on the pusher's contact
+model (:mod:`tasks.arm_pushing` imports only the names in ``__all__``):
+
+- scene names: :data:`SLIDER_BODY`, :data:`SLIDER_GEOM`, :data:`SLIDER_JOINTS`,
+  :data:`PUSHER_BODY`, :data:`PUSHER_GEOM`, :data:`PUSHER_PAIR`, :data:`TABLE_GEOM`,
+  :data:`SUPPORT_PREFIX`; :func:`read_slider_params` reads the slider's physics from a
+  compiled MuJoCo model;
+- geometry: :func:`face`, :func:`square`, :func:`squares`, :func:`footprint_distance`;
+- the problem: :func:`build_problem`, :func:`solve_options`, :func:`plan_with`;
+- references and replay: :class:`PushReference`, :func:`pusher_reference`,
+  :func:`replay_report`, :class:`SimState`, :func:`scales_differ`;
+- the closed loop: :class:`ClosedLoopOptions`, :class:`PushMPC`;
+- runner pieces: :func:`add_condition_flags`, :func:`check_conditions`,
+  :func:`conditions`, :func:`print_conditions`.
 """
 
 from tasks.pushing.calibration import Calibration, calibrate
+from tasks.pushing.cli import print_conditions
 from tasks.pushing.closed_loop import ClosedLoopOptions, PushMPC, run_closed_loop
-from tasks.pushing.geometry import FACES, face, square, squares
-from tasks.pushing.model import PushingScene, SliderParams, load_model
+from tasks.pushing.geometry import FACES, face, footprint_distance, square, squares
+from tasks.pushing.model import (
+    PUSHER_BODY,
+    PUSHER_GEOM,
+    PUSHER_PAIR,
+    SLIDER_BODY,
+    SLIDER_GEOM,
+    SLIDER_JOINTS,
+    SUPPORT_PREFIX,
+    TABLE_GEOM,
+    PushingScene,
+    SliderParams,
+    load_model,
+    read_slider_params,
+)
 from tasks.pushing.problem import build, build_problem, solve_options
 from tasks.pushing.reference import PushReference, pusher_reference
-from tasks.pushing.replay import replay
+from tasks.pushing.replay import replay, replay_report
+from tasks.pushing.request import add_condition_flags, check_conditions, conditions
 from tasks.pushing.scenarios import SCENARIOS, Scenario, random_tasks, scenario
+from tasks.pushing.sim import SimState, scales_differ
 from tasks.pushing.solve import plan, plan_with
 from tasks.pushing.validate import clearance, run_validation, validate
 
@@ -24,22 +53,39 @@ __all__ = [
     "plan",
     "validate",
     "FACES",
+    "PUSHER_BODY",
+    "PUSHER_GEOM",
+    "PUSHER_PAIR",
+    "SLIDER_BODY",
+    "SLIDER_GEOM",
+    "SLIDER_JOINTS",
+    "SUPPORT_PREFIX",
+    "TABLE_GEOM",
     "Calibration",
     "ClosedLoopOptions",
     "PushMPC",
     "PushReference",
     "PushingScene",
+    "SimState",
     "SliderParams",
+    "add_condition_flags",
     "build_problem",
     "calibrate",
+    "check_conditions",
     "clearance",
+    "conditions",
     "face",
+    "footprint_distance",
     "plan_with",
+    "print_conditions",
     "pusher_reference",
     "random_tasks",
+    "read_slider_params",
     "replay",
+    "replay_report",
     "run_closed_loop",
     "run_validation",
+    "scales_differ",
     "scenario",
     "solve_options",
     "square",
