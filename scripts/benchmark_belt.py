@@ -25,9 +25,11 @@ from tasks.belt_drive.scenarios import layout
 from tasks.belt_drive.tuning import DT_SCHEDULE
 from toolkit.errors import ToolkitError
 from toolkit.fileio import write_json
+from toolkit.provenance import machine, markdown_table, write_page
 
 #: Layouts of the default run (``scripts/benchmark.py`` runs :func:`run` with it).
 LAYOUTS = 2
+PAGE = Path(__file__).resolve().parents[1] / "docs" / "benchmarks" / "belt.md"
 #: The issue's range: distance [m], direction [deg], radii [m].
 DISTANCE, ANGLE, RADIUS = (0.15, 0.30), (-30.0, 30.0), (0.02, 0.05)
 
@@ -109,6 +111,36 @@ def run(
     }
 
 
+def _f(x, fmt: str) -> str:
+    return "-" if x is None else format(x, fmt)
+
+
+def page_sections(result: dict) -> list[tuple[str, str]]:
+    """The page: the summary of the run and one row per layout."""
+    n = result["layouts"]
+    summary = (
+        f"{n} random layouts (seed {result['seed']}), planned from the `{result['guess']}` "
+        f"guess on the grid steps {result['dt_schedule']} s tried in turn, each replayed in "
+        f"MuJoCo. Routed (solved, on both pulleys, wrap >= 120 deg each, ratio within 10 %): "
+        f"**{result['successes']} of {n}**; solves under 2 s: {result['under_2_s']} of {n}; "
+        f"median solve {_f(result['median_solve_time_s'], '.2f')} s, median build "
+        f"{_f(result['median_build_time_s'], '.2f')} s, median "
+        f"{_f(result['median_iterations'], '.0f')} Ipopt iterations."
+    )
+    rows = []
+    for r in result["rows"]:
+        wrap = r.get("wrap_angle_deg")
+        wraps = " / ".join(f"{w:.0f}" for w in wrap) if isinstance(wrap, list | tuple) else wrap
+        ratio, expected = r.get("transmission_ratio"), r.get("expected_ratio")
+        err = abs(ratio / expected - 1) if ratio and expected else None
+        rows.append((r["layout"], f"{r['x2']:.3f}, {r['y2']:.3f}", f"{r['r1']:.3f} / {r['r2']:.3f}",
+                     r["status"], _f(r.get("solve_time_s"), ".2f"), _f(r.get("iterations"), ".0f"),
+                     r.get("dt_s"), wraps, _f(err, ".1%"), r.get("success")))  # fmt: skip
+    head = ("layout", "pulley 2 at x, y [m]", "r1 / r2 [m]", "status", "solve [s]",
+            "iterations", "grid step [s]", "wrap [deg]", "ratio error", "routed")  # fmt: skip
+    return [("Random layouts", summary), ("Per layout", markdown_table(head, rows))]
+
+
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--layouts", type=int, default=10)
@@ -116,10 +148,16 @@ if __name__ == "__main__":
     ap.add_argument("--out", default="out/belt_drive/benchmark.json", help="report file")
     grids = "grid steps [s] tried in turn (default tasks.belt_drive.tuning.DT_SCHEDULE)"
     ap.add_argument("--dt", type=float, nargs="+", default=None, help=grids)
+    ap.add_argument("--page", type=Path, default=PAGE, help="Markdown page of the figures")
+    ap.add_argument("--no-page", action="store_true", help="do not write the page")
     a = ap.parse_args()
+    started = machine()
     if a.dt is not None and not all(math.isfinite(d) and d > 0 for d in a.dt):
         print(f"error: --dt needs positive grid steps [s], got {a.dt}", file=sys.stderr)
         sys.exit(2)
     result = run(a.layouts, a.seed, progress=True, dts=tuple(a.dt) if a.dt else None)
     write_json(Path(a.out), result)
+    if not a.no_page:
+        write_page(a.page, "Belt drive: random two-pulley layouts", None, page_sections(result),
+                   program="python scripts/benchmark_belt.py", started=started)  # fmt: skip
     print(json.dumps({k: v for k, v in result.items() if k != "rows"}, indent=2))
