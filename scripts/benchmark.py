@@ -26,6 +26,8 @@ import numpy as np
 import tasks
 from tasks.cartpole.dynamics import mass_matrix_rhs
 from toolkit.fileio import write_json
+from toolkit.provenance import machine as machine_now
+from toolkit.provenance import markdown_table, write_page
 from toolkit.solve import Solver
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -215,6 +217,38 @@ def extra_sections(names: list[str] | None) -> dict:
     return out
 
 
+PAGE = ROOT / "docs" / "benchmarks" / "benchmark.md"
+
+
+def page_sections(result: dict) -> list[tuple[str, str]]:
+    """The page: per-task solves, the hand-written floor by N, scaling, the other sections."""
+    head = ("task", "N", "variables", "constraints", "pairs", "iterations", "homotopy steps",
+            "build [s]", "solve [s]", "eval share", "status")  # fmt: skip
+    rows = [(r["task"], r["N"], r["variables"], r["constraints"], r["pairs"], r["iterations"],
+             r["homotopy_steps"], f"{r['build_s']:.3f}", f"{r['solve_s']:.3f}",
+             f"{r['eval_share']:.0%}", r["status"]) for r in result["tasks"]]  # fmt: skip
+    fhead = ("N", "toolkit [s]", "hand-written [s]", "ratio", "toolkit iterations",
+             "hand-written iterations", "cost toolkit / hand-written")  # fmt: skip
+    frows = [(r["N"], f"{r['toolkit_s']:.4f}", f"{r['floor_s']:.4f}", f"{r['ratio']:.2f}",
+              r["toolkit_iterations"], r["floor_iterations"],
+              f"{r['objective_toolkit']:.6g} / {r['objective_floor']:.6g}")
+             for r in result["floor_by_N"]]  # fmt: skip
+    srows = [(r["N"], f"{r['build_s']:.3f}", f"{r['solve_s']:.3f}", r["iterations"], r["status"])
+             for r in result["scaling"]]  # fmt: skip
+    scaling = markdown_table(("N", "build [s]", "solve [s]", "iterations", "status"), srows)
+    scaling += f"\n\nBuild time of the N = 1000 problem: {result['build_N1000_s']:.3f} s."
+    own = {"machine", "tasks", "floor", "floor_by_N", "scaling", "build_N1000_s"}
+    extra = sorted(k for k in result if k not in own)
+    return [
+        ("Benchmark systems (median build and solve times)", markdown_table(head, rows)),
+        ("Cart-pole swing-up over 3.3 s: the toolkit against the same NLP written by hand",
+         markdown_table(fhead, frows)),
+        ("Cart-pole swing-up at growing N (3.3 s)", scaling),
+        ("Other sections", (f"Run here and kept in the JSON only: {', '.join(extra)}; each "
+         "script's own run writes its page in this folder.") if extra else "None run."),
+    ]  # fmt: skip
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=5, help="runs per timing (median)")
@@ -226,7 +260,10 @@ def main(argv=None) -> int:
         help="extra sections to run (default all scripts/benchmark_*.py)",
     )
     ap.add_argument("--out", default=str(ROOT / "out" / "benchmark.json"))
+    ap.add_argument("--page", type=Path, default=PAGE, help="Markdown page of the figures")
+    ap.add_argument("--no-page", action="store_true", help="do not write the page")
     args = ap.parse_args(argv)
+    started = machine_now()
     reps = 1 if args.quick else args.repeats
     machine = {
         "python": platform.python_version(),
@@ -247,6 +284,10 @@ def main(argv=None) -> int:
     result["build_N1000_s"] = build_1000(reps)
     result.update(extra_sections(args.sections))
     out = write_json(args.out, result)
+    if not args.no_page:
+        title = "Toolkit: benchmark systems, the hand-written floor, scaling"
+        write_page(args.page, title, argv, page_sections(result),
+                   program="python scripts/benchmark.py", started=started)  # fmt: skip
     print(f"wrote {out}")
     return 0
 

@@ -32,8 +32,10 @@ from tasks.pushing.batch import PushBatch, batch_config, push_item, push_items
 from toolkit.batch import Dataset, run_batch
 from toolkit.fileio import write_json
 from toolkit.plan import Plan
+from toolkit.provenance import machine, markdown_table, write_page
 
 ROOT = Path(__file__).resolve().parents[1]
+PAGE = ROOT / "docs" / "benchmarks" / "batch.md"
 
 
 def timed_batch(backend: str, workers: int, n: int, seed: int, tmp: Path) -> dict:
@@ -147,15 +149,54 @@ def run(n: int = 16, n_kill: int = 16, seed: int = 0) -> dict:
     return res
 
 
+def page_sections(res: dict) -> list[tuple[str, str]]:
+    """The page: the scaling rows, the speed-ups and Ray's overhead, the SIGKILL run."""
+    s = res["scaling"]
+    head = ("backend", "workers", "pushes", "wall [s]", "throughput [items/s]",
+            "steady throughput [items/s]", "time per item [s]", "function time per item [s]",
+            "overhead per item [ms]", "failed")  # fmt: skip
+    rows = [(r["backend"], r["workers"], r["n"], f"{r['wall_s']:.1f}",
+             f"{r['throughput_items_per_s']:.3f}",
+             "-" if r["steady_throughput_items_per_s"] is None
+             else f"{r['steady_throughput_items_per_s']:.3f}",
+             f"{r['time_per_item_s']:.2f}", f"{r['function_time_per_item_s']:.2f}",
+             f"{1e3 * r['overhead_per_item_s']:.0f}", r["failed"])
+            for r in s["rows"].values()]  # fmt: skip
+    text = (
+        "Random open-loop pushes of `scripts/batch_pushing.py` (default settings); steady "
+        "throughput counted after the first W items.\n\n" + markdown_table(head, rows) + "\n\n"
+        f"Speed-up 2 vs 1 worker (steady): process {s['process_speedup_2_vs_1']:.2f}×, Ray "
+        f"{s['ray_speedup_2_vs_1']:.2f}× (whole run: {s['process_speedup_2_vs_1_whole_run']:.2f}× "
+        f"/ {s['ray_speedup_2_vs_1_whole_run']:.2f}×). Ray's overhead per item: "
+        f"{s['ray_overhead_vs_process_time_per_item']:.1%} of the process pool's time per item."
+    )
+    k = res["kill_resume"]
+    kill = (
+        f"`scripts/batch_pushing.py --n {k['n']} --backend {k['backend']} --workers 2`, killed "
+        f"with SIGKILL once {k['in_index_at_kill']} pushes were in the index, then run again "
+        f"({k['rerun_s']:.1f} s): {k['index_lines']} index lines, {k['distinct_items']} distinct "
+        f"items, {k['recomputed']} recomputed, {k['files_readable']} readable, "
+        f"{k['corrupt']} corrupt; {'nothing lost, nothing done twice' if k['ok'] else 'FAILED'}."
+    )
+    return [("Scaling: process pool and Ray", text), ("SIGKILL half way, then re-run", kill)]
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=16, help="pushes per scaling run")
     ap.add_argument("--n-kill", type=int, default=16, help="pushes of the SIGKILL run")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", type=Path, default=ROOT / "out" / "benchmark_batch.json")
+    ap.add_argument("--page", type=Path, default=PAGE, help="Markdown page of the figures")
+    ap.add_argument("--no-page", action="store_true", help="do not write the page")
     args = ap.parse_args(argv)
+    started = machine()
     result = run(args.n, args.n_kill, args.seed)
     write_json(args.out, result)
+    if not args.no_page:
+        title = "Batches: process pool, Ray, kill and resume"
+        write_page(args.page, title, argv, page_sections(result),
+                   program="python scripts/benchmark_batch.py", started=started)  # fmt: skip
     print(f"wrote {args.out} in {result['wall_s']:.0f} s")
     return 0
 

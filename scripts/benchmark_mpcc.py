@@ -31,9 +31,11 @@ from tasks.cartpole import estimation as est
 from tasks.cartpole.dynamics import mass_matrix_rhs, wall_terms
 from toolkit.estimation import Estimator
 from toolkit.fileio import atomic_write_text, write_json
+from toolkit.provenance import machine, markdown_table, write_page
 from toolkit.solve import SolveOptions, Solver
 
 ROOT = Path(__file__).resolve().parents[1]
+PAGE = ROOT / "docs" / "benchmarks" / "mpcc.md"
 REFORMULATIONS = ("per_pair", "per_step", "penalty")
 #: (δ0, factor) columns: the previous default, the floor's, δ0 = 0.01 by ×0.1, the default.
 SCHEDULES = ((1.0, 0.1), (0.1, 0.1), (0.01, 0.1), (0.01, 0.01))
@@ -214,11 +216,7 @@ def markdown(table: dict) -> str:
         for i, ref in enumerate(REFORMULATIONS):
             cells = []
             for d0, f in SCHEDULES:
-                r = rows[_key(ref, d0, f)]
-                ok = r["status"] == "solved"
-                cells.append(
-                    f"{r['cost']:.5g} / {r['iterations']} / {r['solve_s']:.2f}" if ok else "-"
-                )
+                cells.append(_cell(rows[_key(ref, d0, f)]))
             own = rows["task"]["options"] if i == 0 else ""
             best = (rows["best"] or "none") if i == 0 else ""
             lines.append(f"| {name if i == 0 else ''} | {ref} | " + " | ".join(cells)
@@ -368,13 +366,57 @@ def run(names: list[str] | None = None, repeats: int = 3, ipopt: bool = True) ->
     return out
 
 
+# ----------------------------------------------------------------------------- the page
+TABLE_NOTE = (
+    "Cost / Ipopt iterations / solve time [s] per task, reformulation and δ schedule (δ0, "
+    'factor per step); `-`: not solved; "task\'s own": the options the task solves with; '
+    '"best": least time within 0.1 % of the least cost. Each task is built through the task '
+    "contract and solved once per cell with its own options except the reformulation and the "
+    "schedule; pushing min_time and mode_sequence as single solves, reach from its waypoint "
+    "guess, the cart-pole estimation as one seeded run of its Estimator. Times are wall "
+    "times of one solve on the machine of the header: rough on a shared machine. "
+    "The defaults these figures chose are explained in [docs/homotopy.md](../homotopy.md)."
+)
+
+
+def _cell(r: dict) -> str:
+    ok = r["status"] == "solved"
+    return f"{r['cost']:.5g} / {r['iterations']} / {r['solve_s']:.2f}" if ok else "-"
+
+
+def page_sections(result: dict) -> list[tuple[str, str]]:
+    """The page: the floor, the defaults table, the Ipopt option rows (when run)."""
+    f = result["floor"]
+    floor = (
+        f"Soft-wall cart-pole (soft_walls_lcs, N = {f['N']}), cost / iterations / time [s], "
+        f"fastest of the alternating runs: the toolkit's default solve (`{f['toolkit_options']}`"
+        f") {_cell(f['toolkit'])}; the same MPCC written by hand in casadi (implicit Euler, 2a, "
+        f"δ from 0.1 by ×0.1 to 1e-8, primal warm starts, Ipopt's defaults) {_cell(f['floor'])}."
+        f" Time ratio {f['ratio']:.2f}, iterations {f['iteration_ratio']:.2f}, cost "
+        f"{f['cost_ratio']:.4f}."
+    )
+    sections = [("The hand-written MPCC floor", floor),
+                ("Homotopy defaults: task × reformulation × δ schedule",
+                 TABLE_NOTE + "\n\n" + result["table_markdown"])]  # fmt: skip
+    if "ipopt" in result:
+        rows = [(name, *map(_cell, by.values())) for name, by in result["ipopt"].items()]
+        note = (f"Cost / iterations / solve time [s] with the toolkit's Ipopt options and with "
+                f"Ipopt's own values of them ({IPOPT_DEFAULTS}); a task that sets an option "
+                "itself keeps it.\n\n")  # fmt: skip
+        sections.append(("Ipopt options", note + markdown_table(("task", *IPOPT_VARIANTS), rows)))
+    return sections
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--tasks", nargs="*", default=None, help="table rows to run (default all)")
     ap.add_argument("--repeats", type=int, default=3, help="runs of the floor comparison")
     ap.add_argument("--no-ipopt", action="store_true", help="skip the Ipopt option rows")
     ap.add_argument("--out", default=str(ROOT / "out" / "benchmark_mpcc.json"))
+    ap.add_argument("--page", type=Path, default=PAGE, help="Markdown page of the figures")
+    ap.add_argument("--no-page", action="store_true", help="do not write the page")
     args = ap.parse_args(argv)
+    started = machine()
     if args.repeats < 1:
         print("error: --repeats must be >= 1", file=sys.stderr)
         return 2
@@ -388,6 +430,10 @@ def main(argv=None) -> int:
     md = atomic_write_text(
         Path(args.out).with_name("benchmark_mpcc_table.md"), result["table_markdown"] + "\n"
     )
+    if not args.no_page:
+        title = "MPCC: the hand-written floor, homotopy defaults, Ipopt options"
+        write_page(args.page, title, argv, page_sections(result),
+                   program="python scripts/benchmark_mpcc.py", started=started)  # fmt: skip
     print(f"wrote {out} and {md}")
     return 0
 

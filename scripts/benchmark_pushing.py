@@ -32,8 +32,10 @@ from tasks.pushing import (
 from tasks.pushing import plan as plan_push
 from tasks.pushing.request import ArgParser, RequestError, check_out
 from toolkit.fileio import write_json
+from toolkit.provenance import machine, markdown_table, write_page
 
 ROOT = Path(__file__).resolve().parents[1]
+PAGE = ROOT / "docs" / "benchmarks" / "pushing.md"
 
 SIM_KEYS = ("final_position_error_m", "final_heading_error_rad", "rms_position_error_m",
             "max_penetration_m", "contact_agreement")  # fmt: skip
@@ -174,6 +176,62 @@ def run(repeats: int = 3, n_random: int = 20, seed: int = 0) -> dict:
     }
 
 
+def _sim(sim: dict | None) -> str:
+    if not sim or "final_position_error_m" not in sim:
+        return "-"
+    return (f"{100 * sim['final_position_error_m']:.1f} cm / "
+            f"{np.degrees(sim['final_heading_error_rad']):.0f}°")  # fmt: skip
+
+
+def _mm(x) -> str:
+    return "-" if x is None else f"{1e3 * x:.1f}"
+
+
+def page_sections(res: dict) -> list[tuple[str, str]]:
+    """The page: calibration, one row per built-in scenario, the random goals."""
+    cal = res["calibration"]
+    calib = (
+        f"c and μ of the pusher fitted to MuJoCo (`tasks.pushing.calibrate`): c "
+        f"{cal['c']:.4f} m, μ {cal['mu_pusher']:.3f} (the scene's: {cal['scene_c']:.4f} m, "
+        f"{cal['scene_mu_pusher']:.3f}). Open-loop replays below are the plan's pusher path "
+        "played in MuJoCo without feedback, planned with the scene's values and with the "
+        "calibrated ones."
+    )
+    head = ("scenario", "status", "median solve [s]", "max solve [s]", "iterations",
+            "homotopy steps", "complementarity residual", "min clearance [mm]",
+            "open loop, scene c/μ", "open loop, calibrated")  # fmt: skip
+    rows = [(r["scenario"], r["status"], f"{r['solve_time_s']:.3f}", f"{r['solve_time_max_s']:.3f}",
+             r["iterations"], r["homotopy_steps"], f"{r['max_complementarity_residual']:.0e}",
+             _mm(r["min_clearance_m"]), _sim(r["sim_scene"]), _sim(r["sim_calibrated"]))
+            for r in res["scenarios"]]  # fmt: skip
+    rnd = res["random"]
+    pos, head_err = rnd["median_final_position_error_m"], rnd["median_final_heading_error_rad"]
+
+    def med(w: str) -> str:
+        if pos[w] is None:
+            return "-"
+        return f"{100 * pos[w]:.1f} cm / {np.degrees(head_err[w]):.0f}°"
+
+    summary = (
+        f"`random_tasks({rnd['n']}, seed={rnd['seed']})`: solve rate "
+        f"**{rnd['solve_rate']:.0%}**, median solve {rnd['solve_time_median_s']:.2f} s (max "
+        f"{rnd['solve_time_max_s']:.2f} s), least clearance {_mm(rnd['min_clearance_m'])} mm; "
+        f"median open-loop end error {med('scene')} (scene c/μ), {med('calibrated')} "
+        "(calibrated)."
+    )
+    rrows = [(r["name"], ", ".join(f"{g:.3f}" for g in r["goal"]), r["face"], r["status"],
+              f"{r['solve_time_s']:.2f}", r["iterations"], _mm(r["min_clearance_m"]),
+              _sim(r["sim_scene"]), _sim(r["sim_calibrated"])) for r in rnd["rows"]]  # fmt: skip
+    rhead = ("goal", "x, y [m], θ [rad]", "face", "status", "solve [s]", "iterations",
+             "min clearance [mm]", "open loop, scene c/μ", "open loop, calibrated")  # fmt: skip
+    return [
+        ("Calibration", calib),
+        (f"Built-in scenarios (solve times: median of {res['repeats']})",
+         markdown_table(head, rows)),
+        ("Random goals", summary + "\n\n" + markdown_table(rhead, rrows)),
+    ]  # fmt: skip
+
+
 def main(argv=None) -> int:
     """Run the benchmark; 0 when written, 2 for bad arguments (one ``error:`` line)."""
     ap = ArgParser(description=__doc__.splitlines()[0])
@@ -181,6 +239,8 @@ def main(argv=None) -> int:
     ap.add_argument("--n-random", type=int, default=20)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", type=Path, default=ROOT / "out" / "benchmark_pushing.json")
+    ap.add_argument("--page", type=Path, default=PAGE, help="Markdown page of the figures")
+    ap.add_argument("--no-page", action="store_true", help="do not write the page")
     try:
         args = ap.parse_args(argv)
         if args.repeats < 1 or args.n_random < 0 or args.seed < 0:
@@ -190,8 +250,13 @@ def main(argv=None) -> int:
     except RequestError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    started = machine()
     result = run(args.repeats, args.n_random, args.seed)
     write_json(args.out, result)
+    if not args.no_page:
+        title = "Pushing: solves and open-loop replays"
+        write_page(args.page, title, argv, page_sections(result),
+                   program="python scripts/benchmark_pushing.py", started=started)  # fmt: skip
     print(f"wrote {args.out} in {result['wall_s']:.0f} s")
     return 0
 
