@@ -1,8 +1,118 @@
-"""Benchmark the panda's pushes (corridor, seeded random goals, link obstacle) in MuJoCo."""
+"""Benchmark the panda's pushes (corridor, seeded random goals, link obstacle) in MuJoCo.
 
+The figures go to OUT/benchmark.json (``--formulations``: OUT/formulations.json) as
+``tasks.arm_pushing.benchmark.main`` writes them, and to a page under docs/benchmarks/
+(``--page PATH``, ``--no-page``).
+"""
+
+import argparse
+import json
 import sys
+from pathlib import Path
+
+import numpy as np
 
 from tasks.arm_pushing.benchmark import main
+from toolkit.provenance import machine, markdown_table, write_page
+
+PAGES = Path(__file__).resolve().parents[1] / "docs" / "benchmarks"
+PROGRAM = "python scripts/benchmark_arm_pushing.py"
+
+
+def _f(x, fmt: str, scale: float = 1.0) -> str:
+    return "-" if x is None else format(scale * x, fmt)
+
+
+def _closed(cl: dict | None) -> tuple:
+    if not cl:
+        return ("-",) * 6
+    return (_f(cl.get("final_position_error_m"), ".2f", 100),
+            _f(cl.get("final_heading_error_rad"), ".1f", 180 / np.pi), cl.get("arm_collisions"),
+            _f(cl.get("min_link_clearance_m"), ".1f", 1e3),
+            _f(cl.get("replan_time_median_s"), ".0f", 1e3),
+            f"{cl.get('fallbacks')} / {cl.get('replans')}")  # fmt: skip
+
+
+CLOSED = ("end error [cm]", "heading error [deg]", "arm collisions", "min link clearance [mm]",
+          "median re-plan [ms]", "fallbacks / re-plans")  # fmt: skip
+
+
+def sections(res: dict) -> list[tuple[str, str]]:
+    """The page of the default run: the corridor, the link obstacle, the random goals."""
+    out = []
+    cor = res.get("corridor") or {}
+    if cor:
+        rows = [(k.replace("closed_loop", "closed loop").replace("_budget_", ", budget "),
+                 _f(cor[k].get("time_budget_s"), "g"), *_closed(cor[k]))
+                for k in cor if k.startswith("closed_loop")]  # fmt: skip
+        text = (f"Plan {cor.get('status')} in {_f(cor.get('plan_time_s'), '.2f')} s "
+                f"({cor.get('iterations')} iterations), audit {cor.get('audit')}.\n\n"
+                + markdown_table(("run", "re-plan budget [s]", *CLOSED), rows))  # fmt: skip
+        out.append(("Corridor", text))
+    lo = res.get("link_obstacle") or {}
+    if lo:
+        rows = [(k.replace("_", " "), r.get("status"), _f(r.get("plan_time_s"), ".2f"),
+                 _f(r.get("planned_min_clearance_m"), ".1f", 1e3), r.get("arm_collisions"),
+                 _f(r.get("min_link_clearance_m"), ".1f", 1e3)) for k, r in lo.items()]  # fmt: skip
+        head = ("plan", "status", "plan [s]", "planned min clearance [mm]",
+                "MuJoCo arm collisions", "MuJoCo min link clearance [mm]")  # fmt: skip
+        out.append(("Link obstacle, open loop", markdown_table(head, rows)))
+    rnd = res.get("random") or []
+    rows = [(r["scenario"], r.get("status"), _f(r.get("plan_time_s"), ".2f"),
+             *_closed(r.get("closed_loop"))) for r in rnd]  # fmt: skip
+    budget = res.get("random_time_budget_s")
+    text = (f"{len(rnd)} random goals, re-plan budget "
+            f"{'none (deterministic)' if budget is None else f'{budget:g} s'}.\n\n"
+            + markdown_table(("goal", "status", "plan [s]", *CLOSED), rows))  # fmt: skip
+    out.append(("Random goals, closed loop", text))
+    t = res.get("targets") or {}
+    out.append(("Targets", markdown_table(("target", "value"), t.items())))
+    return out
+
+
+def formulation_sections(res: dict) -> list[tuple[str, str]]:
+    """The page of ``--formulations``: Coal's signed distance against polytope (KKT) rows."""
+    rows = []
+    for name, row in res.items():
+        for label in ("signed_distance", "polytope"):
+            r = row[label]
+            rows.append((name, label, r["status"], _f(r["wall_s"], ".2f"), _f(r["cpu_s"], ".2f"),
+                         r["iterations"], _f(r["node_clearance_m"], ".1f", 1e3)))  # fmt: skip
+    head = ("scenario", "obstacle rows", "status", "wall [s]", "CPU [s]", "iterations",
+            "node clearance [mm]")  # fmt: skip
+    return [("Obstacle rows of the arm: signed distance against polytope (KKT)",
+             "Build and solve, from the same straight-line guess.\n\n"
+             + markdown_table(head, rows))]  # fmt: skip
+
+
+def run(argv: list[str] | None = None) -> int:
+    """Run the task's benchmark, then write the page of what it wrote; its exit status."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    pages = argparse.ArgumentParser(add_help=False, allow_abbrev=False)
+    pages.add_argument("--page", type=Path, default=None)
+    pages.add_argument("--no-page", action="store_true")
+    mine, task_args = pages.parse_known_args(argv)
+    peek = argparse.ArgumentParser(add_help=False, allow_abbrev=False)
+    peek.add_argument("--out", type=Path, default=Path("out/arm_pushing"))
+    peek.add_argument("--formulations", action="store_true")
+    known, _ = peek.parse_known_args(task_args)
+    if "-h" in task_args or "--help" in task_args:
+        print("page options: --page PATH (the Markdown page of the figures), --no-page")
+    started = machine()
+    status = main(task_args)
+    if mine.no_page:
+        return status
+    name = "formulations.json" if known.formulations else "benchmark.json"
+    res = json.loads((known.out / name).read_text(encoding="utf-8"))
+    if known.formulations:
+        page = mine.page or PAGES / "arm_pushing_formulations.md"
+        title, secs = "Arm pushing: obstacle formulations", formulation_sections(res)
+    else:
+        page = mine.page or PAGES / "arm_pushing.md"
+        title, secs = "Arm pushing: corridor, link obstacle, random goals", sections(res)
+    write_page(page, title, argv, secs, program=PROGRAM, started=started)
+    return status
+
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run())

@@ -26,6 +26,7 @@ from tasks.pushing.summary import HEADING_TOL_DEG as HEAD_TOL_DEG
 from tasks.pushing.summary import POSITION_TOL as POS_TOL
 from toolkit.control.mpc import WARM_STARTS
 from toolkit.fileio import write_json
+from toolkit.provenance import machine, markdown_table, write_page
 
 SCENARIOS = ("straight", "slipping", "corridor", "min_time", "mode_sequence")
 RANDOM_GOALS = 20
@@ -243,6 +244,61 @@ def run_conditions(random_goals: int = RANDOM_GOALS, seed: int = 0, out: Path = 
     return result
 
 
+PAGES = Path(__file__).resolve().parents[1] / "docs" / "benchmarks"
+
+
+def _cl_cells(r: dict) -> tuple:
+    if "closed_loop_position_error_m" not in r:
+        return (r["task"], r["status"], *("-",) * 8)
+    ol = f"{100 * r['open_loop_position_error_m']:.1f} / {r['open_loop_heading_error_deg']:.0f}"
+    cl = (f"{100 * r['closed_loop_position_error_m']:.2f} / "
+          f"{r['closed_loop_heading_error_deg']:.1f}")  # fmt: skip
+    return (r["task"], r["status"], ol, cl, f"{1e3 * r['closed_loop_max_penetration_m']:.1f}",
+            r["replans"], f"{1e3 * r['replan_time_median_s']:.0f}",
+            f"{1e3 * r['replan_time_max_s']:.0f}", r["fallbacks"], r["within_target"])  # fmt: skip
+
+
+def page_sections(result: dict) -> list[tuple[str, str]]:
+    """The page of the default run: every built-in scenario and the random goals."""
+    head = ("task", "status", "open loop cm / deg", "closed loop cm / deg", "penetration [mm]",
+            "re-plans", "median re-plan [ms]", "max re-plan [ms]", "fallbacks",
+            "within target")  # fmt: skip
+    t = result["targets"]
+    target = f"{100 * t['position_m']:g} cm / {t['heading_deg']:g}° without penetration"
+    rand = (f"`random_tasks({result['random_count']}, seed=0)`: **{result['random_within_target']}"
+            f" of {result['random_count']}** within {target}.\n\n"
+            + markdown_table(head, [_cl_cells(r) for r in result["random"]]))  # fmt: skip
+    return [("Built-in scenarios (target: " + target + ")",
+             markdown_table(head, [_cl_cells(r) for r in result["scenarios"]])),
+            ("Random goals", rand)]  # fmt: skip
+
+
+def conditions_sections(res: dict) -> list[tuple[str, str]]:
+    """The page of ``--conditions``: one row per condition, and what the conditions are."""
+    budget = res["time_budget_s"]
+    budget = "none (deterministic)" if budget is None else "the default controller's"
+    text = (f"The corridor and the random goals in closed loop, re-plan wall budget: {budget}; "
+            f"measurement noise seed {res['seed']}; controller changes: "
+            f"{res['controller'] or 'none'}.\n\n{res['table']}")  # fmt: skip
+    conds = markdown_table(
+        ("condition", "closed-loop options"),
+        [(k, v or "-") for k, v in CONDITIONS.items() if k in res["conditions"]],
+    )
+    return [("Closed loop under each condition", text), ("Conditions", conds)]  # fmt: skip
+
+
+def write_closed_loop_page(args, result: dict, started: dict) -> None:
+    """Write the page of this run (unless ``--no-page``): one page per mode by default."""
+    if args.no_page:
+        return
+    name = "closed_loop" + ("_conditions" if args.conditions else "")
+    name += "_untimed" if args.conditions and args.untimed else ""
+    secs = conditions_sections(result) if args.conditions else page_sections(result)
+    title = "Pushing in closed loop" + (": sensing and plant conditions" if args.conditions else "")
+    write_page(args.page or PAGES / f"{name}.md", title, None, secs,
+               program="python scripts/benchmark_closed_loop.py", started=started)  # fmt: skip
+
+
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--conditions", action="store_true", help="the real-cell section")
@@ -273,7 +329,11 @@ if __name__ == "__main__":
                     help="longest interval of a coarsened re-plan [s] "
                     "(default: the controller's)")  # fmt: skip
     ap.add_argument("--out", type=Path, default=CONDITIONS_FILE)
+    ap.add_argument("--page", type=Path, default=None, help="Markdown page of the figures "
+                    "(default docs/benchmarks/closed_loop[_conditions[_untimed]].md)")  # fmt: skip
+    ap.add_argument("--no-page", action="store_true", help="do not write the page")
     args = ap.parse_args()
+    started = machine()
     if args.conditions:
         conds = {k: CONDITIONS[k] for k in args.only} if args.only else None
         budget = None if args.untimed else "default"
@@ -282,6 +342,8 @@ if __name__ == "__main__":
         controller = {k: v for k, v in picked.items() if v is not None}
         res = run_conditions(args.random_goals, args.seed, args.out, conds, budget, controller)
         print(res["table"])
+        write_closed_loop_page(args, res, started)
     else:
         result = run(args.random_goals)
         print(json.dumps({k: v for k, v in result.items() if k not in ("scenarios", "random")}))
+        write_closed_loop_page(args, result, started)
