@@ -5,7 +5,6 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -22,9 +21,6 @@ from toolkit.sim.scene import (
     set_pair_friction,
     set_sliding_friction,
 )
-
-if TYPE_CHECKING:
-    from tasks.pushing.scenarios import Scenario
 
 DEFAULT_SCENE = model_path("pusher_slider")
 """The shipped scene: the one source of the slider's size, mass, support and friction."""
@@ -255,11 +251,12 @@ class PushingScene:
         return atomic_write_text(path, self.to_xml())
 
 
-def load_model(scenario: Scenario, **kwargs) -> PushingScene:
+def load_model(scenario, **kwargs) -> PushingScene:
     """The MuJoCo scene of a scenario (its obstacles added); ``.params`` holds its numbers.
 
     Args:
-        scenario: The scenario.
+        scenario: The scenario (:class:`tasks.pushing.scenarios.Scenario`; this module does
+            not import it: the scenarios draw random tasks on this module's scene).
         **kwargs: Passed to :class:`PushingScene` (path, mu_pusher, mu_ground, support_grid...).
     """
     return PushingScene(obstacles=scenario.obstacles, **kwargs)

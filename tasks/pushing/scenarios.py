@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+import sys
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from tasks import scenario as task_scenario  # tasks/__init__ imports no task
 from tasks.pushing.geometry import FACES, face, footprint_distance, square, squares
-from toolkit.errors import ProblemError
 from toolkit.geometry.shapes import Obstacle
 
 
@@ -132,12 +133,12 @@ phase can last long and do nothing.
 def scenario(name: str, **overrides) -> Scenario:
     """Return a built-in scenario, optionally with fields replaced.
 
+    As :func:`tasks.scenario` (one implementation for every task).
+
     Raises:
-        ProblemError: On an unknown scenario name.
+        ProblemError: On an unknown scenario name or field (the message names them).
     """
-    if name not in SCENARIOS:
-        raise ProblemError(f"unknown scenario {name!r}; choose from {sorted(SCENARIOS)}")
-    return replace(SCENARIOS[name], **overrides)
+    return task_scenario(sys.modules[__name__], name, **overrides)
 
 
 def random_tasks(
