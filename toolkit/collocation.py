@@ -2,18 +2,13 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import casadi as ca
 import numpy as np
 
 from toolkit.complementarity import pair_sides
 from toolkit.errors import ProblemError
-from toolkit.layout import RADAU_TAU
+from toolkit.layout import RADAU_TAU, Transcribed
 from toolkit.phase import Phase
-
-if TYPE_CHECKING:
-    from toolkit.transcription import Transcription
 
 
 def _radau_matrices() -> tuple[np.ndarray, np.ndarray]:
@@ -36,7 +31,7 @@ RADAU_D, RADAU_B = _radau_matrices()
 """Radau IIA differentiation matrix (3, 4) on [0, 1] and quadrature weights (3,)."""
 
 
-def point_function(tr: Transcription, ph: Phase) -> ca.Function:
+def point_function(tr: Transcribed, ph: Phase) -> ca.Function:
     """F(xdot, x, y, u, p, c, s, T, t) -> (dyn, eq, path, a, b, cost) at one point of a phase.
 
     Raises:
@@ -59,7 +54,7 @@ def point_function(tr: Transcription, ph: Phase) -> ca.Function:
         ) from exc
 
 
-def step_function(tr: Transcription, ph: Phase, idx: int) -> ca.Function:
+def step_function(tr: Transcribed, ph: Phase, idx: int) -> ca.Function:
     """One grid interval of phase ``idx`` as an SX Function (inlined point evaluations).
 
     Inputs ``(x0, x1, xc, y, u, p, c, s0, s1, T, t0)``: the interval's end nodes, the inner

@@ -8,15 +8,14 @@ import casadi as ca
 import numpy as np
 
 from toolkit.errors import ProblemError
-from toolkit.layout import broadcast
+from toolkit.layout import Transcribed, broadcast
 from toolkit.plan import Plan
 
 if TYPE_CHECKING:
     from toolkit.problem import Problem
-    from toolkit.transcription import Transcription
 
 
-def default_guess(tr: Transcription) -> np.ndarray:
+def default_guess(tr: Transcribed) -> np.ndarray:
     """Decision vector from the declared guesses, bounds, initial and final values.
 
     States without a guess go linearly from their initial value to their final value (a
@@ -90,7 +89,7 @@ def _resample(guess, frac: np.ndarray, n: int, name: str) -> np.ndarray:
 
 
 def initial_point(
-    tr: Transcription, signature: str, guess: Plan | dict | np.ndarray | None
+    tr: Transcribed, signature: str, guess: Plan | dict | np.ndarray | None
 ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
     """Initial point ``(w0, lam_x, lam_g)`` from a guess (see :meth:`Solver.solve`).
 
@@ -117,7 +116,7 @@ def initial_point(
     return arr.copy(), None, None
 
 
-def guess_from_dict(tr: Transcription, guess: dict) -> np.ndarray:
+def guess_from_dict(tr: Transcribed, guess: dict) -> np.ndarray:
     """Decision vector from ``{name: value or (K, n) trajectory}`` over the default guess.
 
     A trajectory of a block present in several phases is spread over all of them; per-phase

@@ -3,10 +3,14 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
 from toolkit.errors import ProblemError, ShapeError
+
+if TYPE_CHECKING:
+    from toolkit.problem import Problem
 
 _S6 = np.sqrt(6.0)
 RADAU_TAU = np.array([0.0, (4 - _S6) / 10, (4 + _S6) / 10, 1.0])
@@ -209,3 +213,33 @@ def broadcast(values, k: int, n: int, name: str) -> np.ndarray:
     src = np.linspace(0.0, 1.0, arr.shape[0])
     dst = np.linspace(0.0, 1.0, k)
     return np.column_stack([np.interp(dst, src, arr[:, j]) for j in range(n)])
+
+
+class Transcribed(Protocol):
+    """What the NLP helpers (collocation, guesses, bounds and values) read of a transcription.
+
+    :class:`toolkit.transcription.Transcription` is one; the helpers take this view, so the
+    transcription imports them and none of them imports it back.
+
+    Attributes:
+        problem: The problem transcribed.
+        layout: Layout of the decision vector.
+        sym: casadi symbols by kind ("x", "xdot", "u", "p", "c", "s", "T", "t").
+        nx, nu, np_, nc, ns: Sizes of the states, controls, parameters, constants, signals.
+        n_p: Size of the NLP parameter vector.
+        p_index: Where the constants ("c", a slice) and the penalty ("penalty", an index) sit
+            in the NLP parameter vector.
+        sig_slices: Phase name -> slice of its signals in the NLP parameter vector.
+    """
+
+    problem: Problem
+    layout: Layout
+    sym: dict[str, Any]
+    nx: int
+    nu: int
+    np_: int
+    nc: int
+    ns: int
+    n_p: int
+    p_index: dict[str, Any]
+    sig_slices: dict[str, slice]

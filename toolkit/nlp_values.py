@@ -8,15 +8,13 @@ import numpy as np
 
 from toolkit.blocks import as_column
 from toolkit.errors import ProblemError
+from toolkit.layout import Transcribed
 
 if TYPE_CHECKING:
     from toolkit.problem import Problem
-    from toolkit.transcription import Transcription
 
 
-def variable_bounds(
-    tr: Transcription, initial: dict | None = None
-) -> tuple[np.ndarray, np.ndarray]:
+def variable_bounds(tr: Transcribed, initial: dict | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Variable bounds lbx, ubx, with the initial state fixed (overrides by state name)."""
     pr, lay = tr.problem, tr.layout
     lbx, ubx = np.full(lay.size, -np.inf), np.full(lay.size, np.inf)
@@ -47,7 +45,7 @@ def variable_bounds(
     return lbx, ubx
 
 
-def _fix_initial_values(tr: Transcription, lbx, ubx, initial: dict | None) -> None:
+def _fix_initial_values(tr: Transcribed, lbx, ubx, initial: dict | None) -> None:
     """Fix the first node (and the first node of every restarting phase) in the bounds."""
     pr, lay = tr.problem, tr.layout
     for ph in pr.phases[1:]:
@@ -88,7 +86,7 @@ def initial_state(pr: Problem, initial: dict | None = None) -> np.ndarray:
 
 
 def parameter_vector(
-    tr: Transcription,
+    tr: Transcribed,
     constants: dict | None = None,
     signals: dict | None = None,
     penalty: float = 0.0,
@@ -122,7 +120,7 @@ def _constant_values(pr: Problem, constants: dict | None) -> np.ndarray:
     return np.concatenate(out) if out else np.zeros(0)
 
 
-def _write_signals(tr: Transcription, pv: np.ndarray, signals: dict | None) -> None:
+def _write_signals(tr: Transcribed, pv: np.ndarray, signals: dict | None) -> None:
     pr = tr.problem
     signals = dict(signals or {})
     names = pr.names("signal")
@@ -177,7 +175,7 @@ def constant_row(pr: Problem, name: str) -> int:
     raise ProblemError(f"unknown constant '{name}'")
 
 
-def durations(tr: Transcription, w: np.ndarray, pv: np.ndarray | None = None) -> dict:
+def durations(tr: Transcribed, w: np.ndarray, pv: np.ndarray | None = None) -> dict:
     """Phase durations [s] at a decision vector (and NLP parameters for constant ones)."""
     seg = tr.layout.segment("", "T")
     out = {}
