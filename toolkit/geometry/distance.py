@@ -185,8 +185,8 @@ class SignedDistanceCallback(ca.Callback):
     The Jacobian is exact (witness points and normal). Second derivatives: with
     ``hessian="kinematic"`` the curvature of d in the pose is taken as zero (the curvature of the
     kinematics, chained by casadi, is still exact); ``hessian="fd"`` adds central differences of
-    the exact gradient (48 Coal queries per Hessian evaluation). On a 30-node planar
-    problem "fd" took 30 Ipopt iterations in 1.5 s, "kinematic" (the default) 37 in 0.4 s.
+    the exact gradient (48 Coal queries per Hessian evaluation), which may save a few Ipopt
+    iterations but costs more per iteration; hence "kinematic" is the default.
     """
 
     def __init__(self, shape1, shape2, name="signed_distance", hessian="kinematic",
