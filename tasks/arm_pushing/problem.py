@@ -148,14 +148,14 @@ def arm_guess(sc: Scenario, model: ArmPushingModel, x_guess: np.ndarray, q0, ik:
     return {"q": qg, "v": vg, "a": np.diff(vg, axis=0) / h}
 
 
-def build(
-    scenario: Scenario,
-    model: ArmPushingModel,
-    pairs: list[ClearancePair] | None = None,
-    guess: dict | None = None,
-) -> TaskProblem:
-    """The task contract's builder: :func:`build_parts` without the pairs it chose."""
-    return build_parts(scenario, model, pairs, guess)[0]
+def build(scenario: Scenario, model: ArmPushingModel) -> TaskProblem:
+    """The task contract's builder: :func:`build_parts` with its defaults, without the pairs.
+
+    Args:
+        scenario: the push.
+        model: its model (``load_model(scenario)``).
+    """
+    return build_parts(scenario, model)[0]
 
 
 def build_parts(

@@ -145,7 +145,7 @@ def _repair_slider(sc: Scenario, model: ArmPushingModel, out: Plan, pairs, done:
     return out
 
 
-def plan(scenario: Scenario, model: ArmPushingModel, pairs: list | None = None) -> Plan:
+def plan(scenario: Scenario, model: ArmPushingModel, *, pairs: list | None = None) -> Plan:
     """Build and solve a push (the recommended way; runners and benchmarks use it).
 
     The torque-limit rows (casadi RNEA of the arm plus J^T f) triple the build and solve

@@ -14,10 +14,10 @@ from tasks.belt_drive.keypoints import hand_path, keypoint_path
 from tasks.belt_drive.model import BeltModel, load_model
 from tasks.belt_drive.outputs import plan_forces, plot_belt_plan, write_belt_playback
 from tasks.belt_drive.problem import GUESSES, SEAT
-from tasks.belt_drive.problem import plan as make_plan
 from tasks.belt_drive.routing import spread_routing_path
 from tasks.belt_drive.scenarios import NOMINAL, SCENARIOS, Scenario, belt_span, layout
 from tasks.belt_drive.seat import seat_forces
+from tasks.belt_drive.solve import plan as make_plan
 from tasks.belt_drive.tuning import MAX_ITER, TOL
 from tasks.belt_drive.validate import keypoint_agreement, plan_belt, replay_path, sim_entry
 from toolkit.errors import InfeasibleError, ProblemError, ToolkitError

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import casadi as ca
@@ -19,14 +20,12 @@ from tasks.belt_drive.tuning import (
     A_MAX,
     DELTA_MIN,
     DT,
-    DT_SCHEDULE,
     DURATION_RANGE,
     F_CONTACT_MAX,
     F_MAX,
     GAP_SCALE,
     HAND_Z_MAX,
     MAX_ITER,
-    SEAT_MAX_ITER,
     STRAND_MARGIN,
     TOL,
     V_KEY,
@@ -35,7 +34,6 @@ from tasks.belt_drive.tuning import (
 )
 from toolkit.complementarity import Homotopy
 from toolkit.errors import ProblemError
-from toolkit.plan import Plan
 from toolkit.problem import Problem
 from toolkit.solve import SolveOptions
 from toolkit.task import TaskProblem
@@ -302,19 +300,62 @@ def _signals(prob: Problem, model: BeltModel) -> dict:
     return {"mid_x_min": sig, "tension": ten, "release": rel}
 
 
-def build(
-    scenario: Scenario,
-    model: BeltModel,
-    k: int | None = None,
-    step: int = KEYPOINT_STEP,
-    dt: float = DT,
-    durations: tuple[float, float] | None = None,
-    free_durations: bool = True,
-    seat: bool = False,
-    check: bool = True,
-    max_iter: int = MAX_ITER,
-    guess: str = "geometry",
-) -> TaskProblem:
+@dataclass(frozen=True)
+class RoutingStage:
+    """Settings of the routing problem :func:`build_stage` builds (defaults: :func:`build`'s).
+
+    Attributes:
+        k: Hand a holds vertex k, hand b vertex n - k (None: the model's
+            :func:`tasks.belt_drive.keypoints.grasp_offset`).
+        step: Vertices between keypoints on the long side of the belt.
+        dt: Grid step [s].
+        durations: Durations (or, free, their guesses) of the phases "over" and "wrap" [s]
+            (None: the model's :func:`phase_durations`).
+        free_durations: The durations are decision variables within DURATION_RANGE times
+            ``durations``.
+        seat: Add phase "seat": the hands let go (their keypoints balance like the others) and
+            the tensioner's force ramps up, pulley 2 sliding out, until the belt is seated
+            (one problem of three phases; :func:`tasks.belt_drive.plan` solves the seat after
+            the routing instead, :mod:`tasks.belt_drive.seat`).
+        check: Run :func:`check_reach` and :func:`tasks.belt_drive.checks.check_carry` first.
+        max_iter: Ipopt iterations per homotopy step.
+        guess: ``"geometry"`` (from the layout alone, :func:`geometric_guess`) or
+            ``"mujoco_trace"`` (the scripted routing traced in MuJoCo, :func:`scripted_guess`).
+
+    Raises:
+        ProblemError: An unknown guess or a grid step that is not a positive number.
+    """
+
+    k: int | None = None
+    step: int = KEYPOINT_STEP
+    dt: float = DT
+    durations: tuple[float, float] | None = None
+    free_durations: bool = True
+    seat: bool = False
+    check: bool = True
+    max_iter: int = MAX_ITER
+    guess: str = "geometry"
+
+    def __post_init__(self) -> None:
+        if self.guess not in GUESSES:
+            raise ProblemError(
+                f"belt_drive: unknown guess {self.guess!r}; choose from {sorted(GUESSES)}"
+            )
+        if not (isinstance(self.dt, int | float) and math.isfinite(self.dt) and self.dt > 0):
+            raise ProblemError(f"belt_drive: grid step dt must be > 0 [s], got {self.dt!r}")
+
+
+def build(scenario: Scenario, model: BeltModel) -> TaskProblem:
+    """The task contract's builder: the routing of :func:`build_stage` with default settings.
+
+    Args:
+        scenario: The scenario.
+        model: ``load_model(scenario)``: the numbers of its MJCF and the keypoint belt.
+    """
+    return build_stage(scenario, model, RoutingStage())
+
+
+def build_stage(scenario: Scenario, model: BeltModel, stage: RoutingStage) -> TaskProblem:
     """Build the two-phase routing problem for a scenario.
 
     Keypoints 0 and ``hand_b`` are held by the two hands (double integrators, acceleration
@@ -338,111 +379,27 @@ def build(
     Args:
         scenario: The scenario.
         model: ``load_model(scenario)``: the numbers of its MJCF and the keypoint belt.
-        k: Hand a holds vertex k, hand b vertex n - k (default: :func:`grasp_offset`).
-        step: Vertices between keypoints on the long side of the belt.
-        dt: Grid step [s].
-        durations: Durations (or, free, their guesses) of the phases "over" and "wrap" [s]
-            (default :func:`phase_durations`).
-        free_durations: The durations are decision variables within DURATION_RANGE times
-            ``durations``.
-        seat: Add phase "seat": the hands let go (their keypoints balance like the others) and
-            the tensioner's force ramps up, pulley 2 sliding out, until the belt is seated
-            (one problem of three phases; :func:`plan` solves the seat after the routing
-            instead, :mod:`tasks.belt_drive.seat`).
-        check: Run :func:`check_reach` and :func:`tasks.belt_drive.checks.check_carry` first.
-        max_iter: Ipopt iterations per homotopy step.
-        guess: ``"geometry"`` (from the layout alone, :func:`geometric_guess`) or
-            ``"mujoco_trace"`` (the scripted routing traced in MuJoCo, :func:`scripted_guess`).
+        stage: The routing's settings (grasp, grid, durations, seat phase, checks, guess).
 
     Raises:
-        ProblemError: The model was not loaded for the scenario, k/step do not fit, or an
-            unknown guess.
+        ProblemError: The model was not loaded for the scenario or k/step do not fit.
         InfeasibleError: The layout is out of the belt's reach, or the belt is too short to be
-            carried over pulley 2 (with ``check``).
+            carried over pulley 2 (with ``stage.check``).
     """
+    st = stage
     check_model(scenario, model)
-    if guess not in GUESSES:
-        raise ProblemError(f"belt_drive: unknown guess {guess!r}; choose from {sorted(GUESSES)}")
-    if check:
+    if st.check:
         check_reach(model)
-    belt = keypoint_belt(model, k, step)
-    if check:
+    belt = keypoint_belt(model, st.k, st.step)
+    if st.check:
         check_carry(model, belt)
     prob = Problem(f"belt_drive_{scenario.name}")
     var = _declare(prob, model, belt)
-    if durations is None:
-        durations = phase_durations(model, belt)
+    durations = phase_durations(model, belt) if st.durations is None else st.durations
     for name, T in zip(("over", "wrap"), durations, strict=True):
-        _phase(prob, name, T, free_durations, dt, model, var)
-    if seat:
-        _phase(prob, SEAT, SEAT_DURATION, False, dt, model, var)
+        _phase(prob, name, T, st.free_durations, st.dt, model, var)
+    if st.seat:
+        _phase(prob, SEAT, SEAT_DURATION, False, st.dt, model, var)
     _goal(prob, var)
-    initial = GUESSES[guess](prob, model, belt)
-    return TaskProblem(prob, initial, _signals(prob, model), solve_options(max_iter))
-
-
-def _route(scenario: Scenario, model: BeltModel, max_iter: int, guess: str, dts) -> Plan:
-    """The routing solved on the grids ``dts`` [s] in turn, until one solves to TOL.
-
-    The plan's statistics add up the attempts' times and iterations; ``stats["attempts"]``
-    lists each grid step with its status, iterations and times, ``stats["dt_s"]`` the step
-    of the returned plan.
-    """
-    attempts, result = [], None
-    for dt in dts:
-        result = build(scenario, model, dt=dt, max_iter=max_iter, guess=guess).solve()
-        st = result.stats
-        attempts.append({"dt_s": dt, "status": result.status} | {
-            k: st.get(k) for k in ("iterations", "solve_time_s", "build_time_s")})  # fmt: skip
-        if result.success and st["max_complementarity_residual"] <= TOL:
-            break
-    for key in ("iterations", "solve_time_s", "build_time_s"):
-        result.stats[key] = sum(a[key] or 0 for a in attempts)
-    result.stats.update(attempts=attempts, dt_s=attempts[-1]["dt_s"])
-    return result
-
-
-def plan(
-    scenario: Scenario,
-    model: BeltModel,
-    max_iter: int = MAX_ITER,
-    guess: str = "geometry",
-    seat: bool = False,
-    dt_schedule: tuple[float, ...] = DT_SCHEDULE,
-) -> Plan:
-    """Build and solve the routing (homotopy from the initial guess); metadata for replay.
-
-    The routing is solved on the coarse grid first and on the finer ones of DT_SCHEDULE only
-    if that does not solve (:func:`_route`).
-
-    Args:
-        scenario: The scenario.
-        model: ``load_model(scenario)``.
-        max_iter: Ipopt iterations per homotopy step (phase "seat": SEAT_MAX_ITER at most).
-        guess: How the initial guess is made (``"geometry"`` or ``"mujoco_trace"``).
-        seat: Then solve phase "seat" from the release (:func:`tasks.belt_drive.seat.
-            solve_seat`: the hands let go, the tensioner seats the belt) and join the two: the
-            plan ends with the belt seated, its pulley contacts carrying the load.
-        dt_schedule: Grid steps [s] tried in turn until the routing solves.
-
-    Returns:
-        The plan, ``meta`` holding the layout, keypoint model, keypoint and grasp vertices.
-
-    Raises:
-        InfeasibleError: The layout is out of the belt's reach (before any solve).
-    """
-    result = _route(scenario, model, max_iter, guess, dt_schedule)
-    belt = keypoint_belt(model)
-    if seat and result.success:
-        from tasks.belt_drive.seat import solve_seat  # it builds on this module
-
-        result = solve_seat(model, result, max_iter=min(max_iter, SEAT_MAX_ITER))
-    result.meta.update(
-        task="belt_drive",
-        guess=guess,
-        layout=scenario.to_dict(),
-        keypoint_params=model.keypoints.to_dict(),
-        keypoint_vertices=belt.vertices,
-        grasp_vertices=list(belt.grasp_vertices),
-    )
-    return result
+    initial = GUESSES[st.guess](prob, model, belt)
+    return TaskProblem(prob, initial, _signals(prob, model), solve_options(st.max_iter))

@@ -7,6 +7,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from tasks.belt_drive.grasp import HAND_RADIUS
 from tasks.belt_drive.scenarios import Scenario
 from toolkit.errors import ProblemError
 from toolkit.fileio import atomic_write_text
@@ -19,8 +20,6 @@ EDGE_SOLIMP = "0.99 0.999 0.0001"
 BELT_RGBA = 'rgba="0.1 0.1 0.1 1"'
 #: Mocap hand bodies of the scene, in mocap order (hand h holds ``grasp_vertices[h]``).
 HANDS = ("hand", "hand2")
-#: Radius of the mocap hand spheres [m].
-HAND_RADIUS = 0.008
 
 
 def _pulley_body(name: str, radius: float, lay: Scenario) -> str:

@@ -22,7 +22,7 @@ HAND_Z_MAX = 0.3
 #: Clearance of the grasped strand over pulley 2 while it is carried over (model error) [m].
 STRAND_MARGIN = 0.015
 #: Belt [m] the default belt leaves the long side while the strand is carried over pulley 2
-#: (:func:`tasks.belt_drive.sizing.default_belt_length`; the benchmark's layouts routed from
+#: (:func:`tasks.belt_drive.scenarios.default_belt_length`; the benchmark's layouts routed from
 #: 8 mm, one at -4 mm did not).
 CARRY_ROOM = 0.01
 #: A mid-travel belt whose carry margin (estimated from the layout's numbers) is below this is

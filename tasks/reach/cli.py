@@ -56,7 +56,7 @@ def plan_and_check(formulation: str, scenario: str = "two_boxes", progress=None)
     """Solve, audit and replay; return the pieces (scenario, model, plan, rollout, report)."""
     sc = dataclasses.replace(SCENARIOS[scenario], formulation=formulation)
     model = load_model(sc)
-    p = plan(sc, model, progress)
+    p = plan(sc, model, progress=progress)
     checks, rollout = evaluate(p, sc, model)
     report = make_report(sc, model, p, checks)
     return {"scenario": sc, "model": model, "plan": p, "rollout": rollout, "report": report}

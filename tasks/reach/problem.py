@@ -91,9 +91,20 @@ def _polytope_rows(ph: Phase, q, scenario: Scenario, model: ReachModel, qg) -> d
     return guess
 
 
-def build(
+def build(scenario: Scenario, model: ReachModel) -> TaskProblem:
+    """The task contract's builder: :func:`build_with_guess` from the scenario's waypoints.
+
+    Args:
+        scenario: the reach.
+        model: its model (``load_model(scenario)``).
+    """
+    return build_with_guess(scenario, model)
+
+
+def build_with_guess(
     scenario: Scenario,
     model: ReachModel,
+    *,
     q_guess: np.ndarray | None = None,
     tau_guess: np.ndarray | None = None,
 ) -> TaskProblem:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 
 from tasks.reach.model import ReachModel
-from tasks.reach.problem import build
+from tasks.reach.problem import build, build_with_guess
 from tasks.reach.scenarios import Scenario
 from toolkit.plan import Plan
 
@@ -18,7 +18,7 @@ def _with_progress(tp, progress):
     return dataclasses.replace(tp, solve_options=opts)
 
 
-def plan(scenario: Scenario, model: ReachModel, progress=None, warm_start: bool = True) -> Plan:
+def plan(scenario: Scenario, model: ReachModel, *, progress=None, warm_start: bool = True) -> Plan:
     """Solve the reach in ``scenario.formulation``.
 
     The polytope form is started from the signed-distance plan (its joint path, torques and
@@ -44,7 +44,7 @@ def plan(scenario: Scenario, model: ReachModel, progress=None, warm_start: bool 
         sd = build(sd_scenario, model).solve()
         warm = sd.stats["solve_time_s"]
         if sd.success:
-            tp = build(scenario, model, q_guess=sd.x("q"), tau_guess=sd.u("tau"))
+            tp = build_with_guess(scenario, model, q_guess=sd.x("q"), tau_guess=sd.u("tau"))
             p = _with_progress(tp, progress).solve(delta_start=WARM_DELTA)
         else:
             p = _with_progress(build(scenario, model), progress).solve()

@@ -22,13 +22,13 @@ from tasks.belt_drive.keypoints import (
 )
 from tasks.belt_drive.path_guess import Frame, seat_extension, seated_keypoints
 from tasks.belt_drive.scenarios import (
+    belt_carry_margin,
     belt_span,
     default_belt_length,
     layout,
     mid_travel_belt_length,
 )
 from tasks.belt_drive.scene import compile_scene
-from tasks.belt_drive.sizing import belt_carry_margin
 from tasks.belt_drive.tuning import CARRY_ROOM, CHORD_POINTS, HAND_MARGIN, HANG_SPACINGS, PULL_BACK
 from toolkit.errors import InfeasibleError, ProblemError
 
@@ -153,7 +153,7 @@ def test_seated_guess_lies_on_the_open_belt_with_pulley_two_where_the_belt_is_ta
         on_arc = min(abs(d1 - ra), abs(d2 - rb)) < 1e-3
         on_line = 0 <= q[0] <= c2[0] and min(rb, ra) - 1e-3 <= abs(q[1]) <= max(ra, rb) + 1e-3
         assert on_arc or on_line, q
-    task = belt_drive.build(scen, model, seat=True)
+    task = belt_drive.build_stage(scen, model, belt_drive.RoutingStage(seat=True))
     assert [ph.name for ph in task.problem.phases] == ["over", "wrap", "seat"]
     assert task.guess["phases"]["seat"]["slide"][-1, 0] == pytest.approx(ext)
 
@@ -284,7 +284,8 @@ def test_no_layout_in_the_issues_range_is_refused_with_its_default_belt():
     assert min(margins) >= 2e-3
     for i in np.argsort(margins)[:4]:  # the tightest: the planner's own checks pass
         model = belt_drive.load_model(lays[i])
-        belt_drive.build(lays[i], model, max_iter=1)  # check_reach and check_carry first
+        stage = belt_drive.RoutingStage(max_iter=1)
+        belt_drive.build_stage(lays[i], model, stage)  # check_reach and check_carry first
         assert carry_margin(model, keypoint_belt(model)) == pytest.approx(margins[i], abs=1e-3)
 
 

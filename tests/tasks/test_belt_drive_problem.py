@@ -170,13 +170,13 @@ def test_build_gives_a_task_problem_and_refuses_a_model_of_another_scenario(nomi
     model, _ = nominal
     with pytest.raises(ProblemError, match="not loaded for scenario"):
         belt_drive.build(SCENARIOS["far"], model)
-    tp = belt_drive.build(NOMINAL, model, max_iter=7)
+    tp = belt_drive.build_stage(NOMINAL, model, belt_drive.RoutingStage(max_iter=7))
     assert isinstance(tp, TaskProblem)
     assert tp.solve_options.ipopt["max_iter"] == 7
     assert set(tp.guess["phases"]) == {"over", "wrap"}
     assert all(ph.free_duration for ph in tp.problem.phases)
     with pytest.raises(ProblemError, match="unknown guess"):
-        belt_drive.build(NOMINAL, model, guess="nope")
+        belt_drive.build_stage(NOMINAL, model, belt_drive.RoutingStage(guess="nope"))
 
 
 def test_nominal_plan_comes_from_the_geometric_guess_with_free_durations_within_bounds(nominal):

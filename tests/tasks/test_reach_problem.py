@@ -8,6 +8,7 @@ import pytest
 import tasks.reach
 from tasks.reach import SCENARIOS, build, load_model
 from tasks.reach.model import ee_positions
+from tasks.reach.problem import build_with_guess
 from toolkit.task import TaskProblem, check_task
 
 SCENARIO = SCENARIOS["two_boxes"]
@@ -38,7 +39,7 @@ def test_the_guess_starts_at_the_start_and_ends_with_the_end_effector_on_the_goa
 def test_the_polytope_form_adds_separation_variables_per_kept_pair_and_node(model):
     sc = dataclasses.replace(SCENARIO, formulation="polytope")
     tau = np.full((SCENARIO.N, 3), 0.5)
-    tp = build(sc, model, tau_guess=tau)
+    tp = build_with_guess(sc, model, tau_guess=tau)
     pairs = model.pairs(SCENARIO.margin)
     kkt = {k for k in tp.guess if k not in ("q", "v", "tau")}
     assert len(kkt) == 4 * len(pairs)  # a, nu, lam, dsq per pair
