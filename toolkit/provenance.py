@@ -79,7 +79,7 @@ def cpu_model() -> str | None:
 
 
 def machine() -> dict:
-    """The machine now: CPU model, cores, load average [1, 5, 15 min], date (UTC), time.
+    """The machine now: CPU model, cores, load average [1, 5, 15 min], date (UTC), commit.
 
     Take it when a measurement starts and pass it to :func:`write_page` as ``started``: the
     load the page reports is then the load the run began under.
@@ -94,6 +94,7 @@ def machine() -> dict:
         "load_average": load,
         "date": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime()),
         "unix": time.time(),
+        "commit": git_commit(),
     }
 
 
@@ -137,7 +138,7 @@ def page_header(command: str, started: dict | None = None) -> str:
         f"- machine: {cpu}; load average {when} {load} (1, 5, 15 min)",
         "- versions: " + ", ".join(f"{k} {v}" for k, v in versions().items()),
     ]
-    commit = git_commit()
+    commit = at.get("commit")
     if commit:
         lines.append(f"- commit: {commit}")
     return "\n".join(lines)
