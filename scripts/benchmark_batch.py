@@ -7,7 +7,7 @@ Throughput is counted from the index's finish times after the first W items (the
 of the workers left out) and also over the whole run. Per-item overhead = W / (steady
 throughput) minus the mean time the function took inside its worker.
 Picked up by scripts/benchmark.py (section "batch", a few minutes); alone it writes
-out/benchmark_batch.json.
+out/benchmark_batch.json and the page docs/benchmarks/batch.md.
 
 Usage: python scripts/benchmark_batch.py [--n 16] [--n-kill 16] [--seed 0]
        python scripts/benchmark_batch.py --n 200   # the 200-push overhead figures

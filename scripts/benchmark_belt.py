@@ -4,7 +4,8 @@ Each layout (pulley 2 at 0.15-0.30 m from pulley 1, within +-30 deg of the x axi
 0.02-0.05 m, the default belt) is planned and its hand path replayed in MuJoCo; a success is
 a solved plan (complementarity residual <= 1e-6) whose replay routes the belt (both pulleys,
 wrap >= 120 deg each, ratio within 10 % of r1 / r2). 2-10 s per layout on the coarse grid,
-minutes on the fine one it falls back to (``tasks.belt_drive.tuning.DT_SCHEDULE``).
+minutes on the fine one it falls back to (``tasks.belt_drive.tuning.DT_SCHEDULE``). Writes
+the report file and the page docs/benchmarks/belt.md.
 
 Usage:
     python scripts/benchmark_belt.py [--layouts 10] [--seed 0] [--dt 0.2 0.04] [--out FILE]

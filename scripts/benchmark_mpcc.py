@@ -12,7 +12,8 @@
 - ``ipopt``: the Ipopt options the toolkit sets itself (``mu_strategy``, ``constr_viol_tol``)
   against Ipopt's defaults, on the same tasks and the smooth cart-pole swing-ups.
 
-Run alone with ``python scripts/benchmark_mpcc.py`` or within ``scripts/benchmark.py``.
+Run alone with ``python scripts/benchmark_mpcc.py`` (it then also writes the page
+docs/benchmarks/mpcc.md) or within ``scripts/benchmark.py``.
 """
 
 from __future__ import annotations

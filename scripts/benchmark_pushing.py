@@ -3,7 +3,8 @@
 Per built-in scenario: median solve time, iterations, residuals, min clearance, and the
 open-loop MuJoCo replay errors with the scene's c/mu and with c/mu calibrated to MuJoCo. Then
 the solve rate and replay errors of `random_tasks(20, seed=0)`. Picked up by
-scripts/benchmark.py (section "pushing"); alone it writes out/benchmark_pushing.json.
+scripts/benchmark.py (section "pushing"); alone it writes out/benchmark_pushing.json
+and the page docs/benchmarks/pushing.md.
 
 Usage: python scripts/benchmark_pushing.py [--repeats 3] [--n-random 20] [--seed 0]
 """
