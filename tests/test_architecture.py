@@ -4,11 +4,14 @@ import ast
 import re
 import subprocess
 import sys
+from dataclasses import dataclass
 from pathlib import Path
+from types import ModuleType
 
 import pytest
 
 import tasks
+from toolkit.errors import ProblemError
 from toolkit.task import check_task
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -100,11 +103,255 @@ def test_the_top_level_api_is_small_and_every_name_resolves():
         assert getattr(toolkit, name) is not None
 
 
-@pytest.mark.parametrize("name", tasks.TASKS)
-def test_every_task_package_follows_the_contract(name):
+#: Tasks whose contract functions the lead is still changing (check_task names the faults).
+LEAD_PENDING = {
+    "pushing": "lead: validate(**kwargs), load_model(**kwargs), plan(options, retry) positional",
+    "arm_pushing": "lead: validate(**kwargs)",
+}
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        pytest.param(
+            n, marks=pytest.mark.xfail(strict=True, raises=ProblemError, reason=LEAD_PENDING[n])
+        )
+        if n in LEAD_PENDING
+        else n
+        for n in tasks.TASKS
+    ],
+)
+def test_every_task_package_follows_the_contract_names_and_signatures(name):
     check_task(tasks.get(name))
+
+
+def _module(**attrs) -> ModuleType:
+    """A fake task package: a Scenario, one scenario and the given contract functions."""
+
+    @dataclass(frozen=True)
+    class Scenario:
+        name: str = "one"
+
+    mod = ModuleType("fake_task")
+    mod.Scenario, mod.SCENARIOS = Scenario, {"one": Scenario()}
+
+    def load_model(scenario): ...
+    def build(scenario, model): ...
+    def plan(scenario, model, *, max_iter=10): ...
+    def validate(plan, scenario, model): ...
+
+    for fn in (load_model, build, plan, validate):
+        setattr(mod, fn.__name__, fn)
+    for key, value in attrs.items():
+        setattr(mod, key, value)
+    return mod
+
+
+def test_check_task_accepts_the_contract_with_keyword_only_settings_that_have_defaults():
+    check_task(_module())
+
+
+@pytest.mark.parametrize(
+    ("fn", "words"),
+    [
+        (lambda scenario, model, dt=0.1: None, "dt beyond build(scenario, model) must be keyword"),
+        (lambda scenario, model, *, dt: None, "keyword-only dt needs a default"),
+        (lambda scenario, model, **kw: None, "**kw is not allowed"),
+        (lambda scenario, model, *args: None, "*args is not allowed"),
+        (lambda model, scenario: None, "does not start with the contract's build(scenario, model)"),
+        (lambda scenario: None, "does not start with the contract's build(scenario, model)"),
+    ],
+)
+def test_check_task_refuses_a_build_signature_off_the_contract_naming_the_fault(fn, words):
+    with pytest.raises(ProblemError, match=re.escape(words)):
+        check_task(_module(build=fn))
+
+
+def test_check_task_names_every_malformed_function_at_once():
+    with pytest.raises(ProblemError) as err:
+        check_task(_module(load_model=lambda scenario, **kw: None, validate=lambda plan: None))
+    assert "load_model" in str(err.value) and "validate" in str(err.value)
 
 
 @pytest.mark.parametrize("path", sorted((ROOT / "scripts").glob("*.py")), ids=lambda p: p.name)
 def test_scripts_rely_on_the_installed_package_not_on_sys_path(path):
     assert "sys.path.insert" not in path.read_text()
+
+
+# ---------------------------------------------------------------- import graph
+def _package_dirs() -> list[Path]:
+    """The toolkit and each task package."""
+    subs = sorted(p for p in (ROOT / "tasks").iterdir() if (p / "__init__.py").is_file())
+    return [ROOT / "toolkit", *subs]
+
+
+def _module_name(path: Path) -> str:
+    parts = list(path.relative_to(ROOT).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _imported(path: Path) -> list[tuple[str, list[str]]]:
+    """(module, names) of every import of a file: module level, deferred and TYPE_CHECKING.
+
+    Relative imports are resolved against the file's package; ``import a.b`` gives
+    ``("a.b", [])``.
+    """
+    me = _module_name(path)
+    package = me if path.name == "__init__.py" else me.rpartition(".")[0]
+    out = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            out += [(a.name, []) for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")[: len(package.split(".")) - node.level + 1]
+                module = ".".join(base + ([node.module] if node.module else []))
+            else:
+                module = node.module
+            out.append((module, [a.name for a in node.names]))
+    return out
+
+
+def _import_graph(package: Path) -> dict[str, set[str]]:
+    """Module -> the modules of the same package it imports (``from m import sub``: m.sub)."""
+    files = {_module_name(f): f for f in sorted(package.rglob("*.py"))}
+    graph = {}
+    for name, path in files.items():
+        edges = set()
+        for module, names in _imported(path):
+            subs = [f"{module}.{n}" for n in names if f"{module}.{n}" in files]
+            if subs:
+                edges.update(subs)
+            if module in files and (not names or len(subs) < len(names)):
+                edges.add(module)
+        graph[name] = edges - {name}
+    return graph
+
+
+def _cycle(graph: dict[str, set[str]]) -> list[str] | None:
+    """One import cycle of a graph (a DFS finding a back edge), or None."""
+    state: dict[str, int] = {}  # 1: on the DFS path, 2: done
+    path: list[str] = []
+
+    def visit(u: str) -> list[str] | None:
+        state[u] = 1
+        path.append(u)
+        for v in sorted(graph.get(u, ())):
+            if state.get(v) == 1:
+                return path[path.index(v) :] + [v]
+            if v not in state and (found := visit(v)):
+                return found
+        path.pop()
+        state[u] = 2
+        return None
+
+    for u in sorted(graph):
+        if u not in state and (found := visit(u)):
+            return found
+    return None
+
+
+#: Import edges a cycle may still use, each with why it is there and who removes it.
+ALLOWED_EDGES = {
+    # annotation only (TYPE_CHECKING): a Phase keeps a back-reference to its Problem; the
+    # owner of toolkit/phase.py removes it (e.g. a Protocol of what a Phase reads of it).
+    ("toolkit.phase", "toolkit.problem"),
+    # deferred import of the optional Ray backend, which imports Done / call / WORKER_ENV
+    # back; the owner of toolkit/batch/ moves those into a module both import.
+    ("toolkit.batch.backends", "toolkit.batch.ray_backend"),
+}
+
+
+def test_the_import_cycle_finder_finds_a_cycle_and_accepts_a_tree():
+    assert _cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
+    assert _cycle({"a": {"b", "c"}, "b": {"c"}, "c": set()}) is None
+
+
+def test_the_import_graph_resolves_relative_and_submodule_imports(tmp_path, monkeypatch):
+    pkg = tmp_path / "pkg"
+    (pkg / "sub").mkdir(parents=True)
+    (pkg / "__init__.py").write_text("from pkg.a import f\n")
+    (pkg / "a.py").write_text("def f():\n    from . import b\n    from .sub import c\n")
+    (pkg / "b.py").write_text(
+        "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    import pkg.a\n"
+    )
+    (pkg / "sub" / "__init__.py").write_text("")
+    (pkg / "sub" / "c.py").write_text("from ..a import f\n")
+    monkeypatch.setattr(sys.modules[__name__], "ROOT", tmp_path)
+    graph = _import_graph(pkg)
+    assert graph == {
+        "pkg": {"pkg.a"},
+        "pkg.a": {"pkg.b", "pkg.sub.c"},
+        "pkg.b": {"pkg.a"},
+        "pkg.sub": set(),
+        "pkg.sub.c": {"pkg.a"},
+    }
+
+
+@pytest.mark.parametrize("package", _package_dirs(), ids=lambda p: p.name)
+def test_no_package_has_an_import_cycle_among_its_modules_deferred_imports_included(package):
+    graph = _import_graph(package)
+    allowed = {(a, b) for a, b in ALLOWED_EDGES if a in graph}
+    for a, b in allowed:
+        assert b in graph[a], f"allowed edge {a} -> {b} is gone: drop it from ALLOWED_EDGES"
+        graph[a].discard(b)
+    cycle = _cycle(graph)
+    assert cycle is None, "import cycle: " + " -> ".join(cycle)
+
+
+def _all_names(package: str) -> set[str]:
+    """The names in a task package's ``__all__`` (read from its __init__.py, not imported)."""
+    init = ROOT / "tasks" / package / "__init__.py"
+    for node in ast.parse(init.read_text()).body:
+        if isinstance(node, ast.Assign) and any(
+            isinstance(t, ast.Name) and t.id == "__all__" for t in node.targets
+        ):
+            return set(ast.literal_eval(node.value))
+    return set()
+
+
+def _cross_task_faults(path: Path) -> list[str]:
+    """Imports of a task module that reach into another task package past its public names."""
+    own = path.relative_to(ROOT / "tasks").parts[0]
+    task_names = {p.name for p in _package_dirs()[1:]}
+    faults = []
+    for module, names in _imported(path):
+        parts = module.split(".")
+        if parts[0] != "tasks":
+            continue
+        if len(parts) == 1:  # from tasks import get / scenario / TASKS
+            faults += [f"from tasks import {n}" for n in names if n in task_names - {own}]
+        elif parts[1] in (own, "models"):
+            continue
+        elif len(parts) > 2 or not names:
+            faults.append(f"{module} (import names from tasks.{parts[1]} instead)")
+        else:
+            public = _all_names(parts[1])
+            faults += [f"{module}.{n} (not in its __all__)" for n in names if n not in public]
+    return faults
+
+
+@pytest.mark.parametrize("path", _py_files("tasks"), ids=lambda p: str(p.relative_to(ROOT)))
+def test_a_task_imports_another_task_only_through_its_package_public_names(path):
+    faults = _cross_task_faults(path)
+    assert not faults, f"{path.relative_to(ROOT)} imports {faults}"
+
+
+def test_the_cross_task_check_refuses_submodules_and_private_names(tmp_path, monkeypatch):
+    for name, init in (("a", ""), ("b", '__all__ = ["X"]\n')):
+        (tmp_path / "tasks" / name).mkdir(parents=True)
+        (tmp_path / "tasks" / name / "__init__.py").write_text(init)
+    mod = tmp_path / "tasks" / "a" / "m.py"
+    mod.write_text(
+        "import tasks\nfrom tasks import get\nfrom tasks.models import path\n"
+        "from tasks.a import y\n"
+        "from tasks.b import X\nfrom tasks.b import Y\nfrom tasks.b.sub import X\n"
+        "def f():\n    import tasks.b\n    from tasks import b\n"
+    )
+    monkeypatch.setattr(sys.modules[__name__], "ROOT", tmp_path)
+    assert _cross_task_faults(mod) == [
+        "tasks.b.Y (not in its __all__)",
+        "tasks.b.sub (import names from tasks.b instead)",
+        "tasks.b (import names from tasks.b instead)",
+        "from tasks import b",
+    ]
