@@ -16,6 +16,7 @@ TASK_WORDS = re.compile(r"slider|pusher|belt|pulley|cart_?pole", re.IGNORECASE)
 OWNED_ELSEWHERE = {
     "toolkit/__init__.py": "owned by lead/structure helper",
     "toolkit/options.py": "owned by lead/structure helper",
+    "toolkit/task.py": "owned by lead/structure helper",
 }
 """Files whose prose others are rewriting in this wave: expected to fail until they do."""
 
