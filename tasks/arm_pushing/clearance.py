@@ -36,7 +36,7 @@ def arm_bodies(model: ArmPushingModel) -> list[CollisionBody]:
     def tip_pose(q):
         return robot.frame_position(TIP_SITE, q), robot.frame_rotation(HAND, q)
 
-    tip = CollisionBody(PUSHER_GEOM, sphere(model.params.pusher_radius), tip_pose, 7)
+    tip = CollisionBody(PUSHER_GEOM, sphere(model.params.pusher_radius), tip_pose, robot.nq)
     return [*model.bodies, tip]
 
 
@@ -86,7 +86,7 @@ def geom_poses(model: ArmPushingModel, names, q_path) -> dict:
     cached = model.__dict__.get("_geom_poses")
     if cached is None:
         bodies = arm_bodies(model)
-        q = ca.SX.sym("q", 7)
+        q = ca.SX.sym("q", model.robot.nq)
         cols = []
         for b in bodies:
             p, R = b.pose_function()(q)

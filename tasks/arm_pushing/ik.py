@@ -31,11 +31,12 @@ class ToolIK:
 
     def __init__(self, model: ArmPushingModel, limit_margin: float = 0.05) -> None:
         self.model = model
-        q = ca.SX.sym("q", 7)
+        nq = model.robot.nq
+        q = ca.SX.sym("q", nq)
         p = ca.SX.sym("p", 3)
-        qr = ca.SX.sym("qr", 7)
+        qr = ca.SX.sym("qr", nq)
         tip, axis = tool_task(model, q)
-        w = np.array([1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.2])
+        w = np.r_[np.ones(nq - 1), 0.2]  # the flange joint (the last) weighted least
         nlp = {"x": q, "p": ca.vertcat(p, qr), "f": ca.sumsqr(w * (q - qr)),
                "g": ca.vertcat(tip - p, axis)}  # fmt: skip
         opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
@@ -98,7 +99,7 @@ class ToolIK:
         pull = post * (np.asarray(q_post) - q)
         if avoid is not None:
             pull = pull + avoid(q)
-        null = (np.eye(7) - Jp @ J) @ pull
+        null = (np.eye(J.shape[1]) - Jp @ J) @ pull
         move = Jp @ rate
         if qdot_max is not None:
             null = null * null_share(move, null, np.asarray(qdot_max, dtype=float))

@@ -135,7 +135,7 @@ def write_outputs(out: Path, sc: Scenario, model: ArmPushingModel, plan: Plan, r
         kw = {"replan_times": [r.t for r in replans],
               "replan_values": [r.solve_time_s for r in replans],
               "replan_fallbacks": [r.fallback for r in replans]}  # fmt: skip
-    joints = [f"j{k + 1}" for k in range(7)]
+    joints = [f"j{k + 1}" for k in range(model.robot.nv)]
     kw["labels"] = {"joint position within limits [-]": joints, "|torque| / limit [-]": joints}
     t = joint_path(plan, sc, model).t
     plot_time_series(out / "plots.png", _series(sc, model, plan, roll), t,

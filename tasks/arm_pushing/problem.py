@@ -96,10 +96,11 @@ def _add_arm(prob, sc: Scenario, model: ArmPushingModel, q0: np.ndarray,
     ph = prob.phases[0]
     xs = prob.blocks["x"].sym
     fn, ft = prob.blocks["fn"].sym, prob.blocks["ft"].sym
-    q = prob.state("q", 7, lb=model.q_lo, ub=model.q_hi, initial=q0)
+    nq, nv = model.robot.nq, model.robot.nv
+    q = prob.state("q", nq, lb=model.q_lo, ub=model.q_hi, initial=q0)
     vlim = SPEED_SHARE * model.v_max
-    v = prob.state("v", 7, lb=-vlim, ub=vlim, initial=np.zeros(7))
-    a = prob.control("a", 7, lb=-ACCEL_MAX, ub=ACCEL_MAX, guess=0.0)
+    v = prob.state("v", nv, lb=-vlim, ub=vlim, initial=np.zeros(nv))
+    a = prob.control("a", nv, lb=-ACCEL_MAX, ub=ACCEL_MAX, guess=0.0)
     ph.ode(q, v)
     ph.ode(v, a)
     fname = sc.faces[0]
