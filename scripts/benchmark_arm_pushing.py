@@ -23,18 +23,24 @@ def _f(x, fmt: str, scale: float = 1.0) -> str:
     return "-" if x is None else format(scale * x, fmt)
 
 
+def _budget(b: float | None) -> str:
+    return "none (deterministic)" if b is None else f"{b:g} s"
+
+
 def _closed(cl: dict | None) -> tuple:
     if not cl:
-        return ("-",) * 6
+        return ("-",) * 9
     return (_f(cl.get("final_position_error_m"), ".2f", 100),
             _f(cl.get("final_heading_error_rad"), ".1f", 180 / np.pi), cl.get("arm_collisions"),
             _f(cl.get("min_link_clearance_m"), ".1f", 1e3),
-            _f(cl.get("replan_time_median_s"), ".0f", 1e3),
-            f"{cl.get('fallbacks')} / {cl.get('replans')}")  # fmt: skip
+            _f(cl.get("max_joint_limit_violation_rad"), ".1f", 1e3),
+            _f(cl.get("max_torque_ratio"), ".2f"), _f(cl.get("replan_time_median_s"), ".0f", 1e3),
+            f"{cl.get('fallbacks')} / {cl.get('replans')}", cl.get("deadline_misses"))  # fmt: skip
 
 
 CLOSED = ("end error [cm]", "heading error [deg]", "arm collisions", "min link clearance [mm]",
-          "median re-plan [ms]", "fallbacks / re-plans")  # fmt: skip
+          "joint limit overshoot [mrad]", "max torque / limit", "median re-plan [ms]",
+          "fallbacks / re-plans", "deadline misses")  # fmt: skip
 
 
 def sections(res: dict) -> list[tuple[str, str]]:
@@ -42,12 +48,11 @@ def sections(res: dict) -> list[tuple[str, str]]:
     out = []
     cor = res.get("corridor") or {}
     if cor:
-        rows = [(k.replace("closed_loop", "closed loop").replace("_budget_", ", budget "),
-                 _f(cor[k].get("time_budget_s"), "g"), *_closed(cor[k]))
-                for k in cor if k.startswith("closed_loop")]  # fmt: skip
+        runs = [cor[k] for k in cor if k.startswith("closed_loop")]
+        rows = [("closed loop", _budget(r.get("time_budget_s")), *_closed(r)) for r in runs]
         text = (f"Plan {cor.get('status')} in {_f(cor.get('plan_time_s'), '.2f')} s "
                 f"({cor.get('iterations')} iterations), audit {cor.get('audit')}.\n\n"
-                + markdown_table(("run", "re-plan budget [s]", *CLOSED), rows))  # fmt: skip
+                + markdown_table(("run", "re-plan budget", *CLOSED), rows))  # fmt: skip
         out.append(("Corridor", text))
     lo = res.get("link_obstacle") or {}
     if lo:
@@ -61,8 +66,7 @@ def sections(res: dict) -> list[tuple[str, str]]:
     rows = [(r["scenario"], r.get("status"), _f(r.get("plan_time_s"), ".2f"),
              *_closed(r.get("closed_loop"))) for r in rnd]  # fmt: skip
     budget = res.get("random_time_budget_s")
-    text = (f"{len(rnd)} random goals, re-plan budget "
-            f"{'none (deterministic)' if budget is None else f'{budget:g} s'}.\n\n"
+    text = (f"{len(rnd)} random goals, re-plan budget {_budget(budget)}.\n\n"
             + markdown_table(("goal", "status", "plan [s]", *CLOSED), rows))  # fmt: skip
     out.append(("Random goals, closed loop", text))
     t = res.get("targets") or {}
