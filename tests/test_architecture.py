@@ -355,3 +355,21 @@ def test_the_cross_task_check_refuses_submodules_and_private_names(tmp_path, mon
         "tasks.b (import names from tasks.b instead)",
         "from tasks import b",
     ]
+
+
+def test_task_packages_that_build_on_each_other_form_no_cycle():
+    task_names = {p.name for p in _package_dirs()[1:]}
+    graph = {name: set() for name in task_names}
+    for path in _py_files("tasks"):
+        own = path.relative_to(ROOT / "tasks").parts
+        if len(own) < 2:
+            continue
+        for module, names in _imported(path):
+            parts = module.split(".")
+            used = {parts[1]} if parts[0] == "tasks" and len(parts) > 1 else set()
+            if parts == ["tasks"]:
+                used = set(names)
+            graph[own[0]] |= (used & task_names) - {own[0]}
+    assert "pushing" in graph["arm_pushing"]  # the graph sees the arm built on the pusher
+    cycle = _cycle(graph)
+    assert cycle is None, "task packages import each other: " + " -> ".join(cycle)
