@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 
 import casadi as ca
@@ -341,7 +342,7 @@ class RoutingStage:
             raise ProblemError(
                 f"belt_drive: unknown guess {self.guess!r}; choose from {sorted(GUESSES)}"
             )
-        if not (isinstance(self.dt, int | float) and math.isfinite(self.dt) and self.dt > 0):
+        if not (isinstance(self.dt, numbers.Real) and math.isfinite(self.dt) and self.dt > 0):
             raise ProblemError(f"belt_drive: grid step dt must be > 0 [s], got {self.dt!r}")
 
 

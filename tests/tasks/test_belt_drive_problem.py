@@ -222,3 +222,9 @@ def test_planned_routing_works_with_pulley_two_moved_two_centimetres(name):
     assert plan.stats["max_complementarity_residual"] <= 1e-6
     rep = belt_drive.validate(plan, scen, model)
     assert rep["success"], rep
+
+
+@pytest.mark.parametrize("dt", [0.0, -0.1, float("nan"), "0.2"])
+def test_a_routing_stage_refuses_a_grid_step_that_is_not_a_positive_number(dt):
+    with pytest.raises(ProblemError, match="grid step dt must be > 0"):
+        belt_drive.RoutingStage(dt=dt)
