@@ -16,7 +16,6 @@ from __future__ import annotations
 import argparse
 import json
 import time
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -113,7 +112,9 @@ CONDITIONS = {
     "noise+latency+friction x1.2": {"pose_noise": NOISE, "latency": 0.1, "friction_scale": 1.2},
     "noise+latency+mass x1.2": {"pose_noise": NOISE, "latency": 0.1, "mass_scale": 1.2},
 }
-"""Closed-loop conditions of the section (ClosedLoopOptions fields)."""
+"""Closed-loop conditions of the section (fields of tasks.pushing.Sensing and Mismatch)."""
+WORLD = ("friction_scale", "mass_scale")
+"""The condition fields that describe the simulated world (tasks.pushing.Mismatch)."""
 TARGET_CONDITIONS = ("noise+latency+friction x0.8", "noise+latency+friction x1.2")
 """The conditions the issue's targets name: run first (the table keeps CONDITIONS' order)."""
 CORRIDOR_TOL = (0.015, 4.0)
@@ -122,11 +123,13 @@ CONDITIONS_FILE = Path("out/benchmark_closed_loop_conditions.json")
 
 
 def _closed_loop_row(task, scene, plan, cond: dict, seed: int, budget, controller: dict) -> dict:
-    opts = replace(ps.ClosedLoopOptions(), seed=seed, **controller, **cond)
+    world = ps.Mismatch(**{k: v for k, v in cond.items() if k in WORLD})
+    sensing = {k: v for k, v in cond.items() if k not in WORLD}
+    opts = ps.closed_loop_defaults().changed(seed=seed, **controller, **sensing)
     if budget != "default":
-        opts = replace(opts, time_budget_s=budget)
+        opts = opts.changed(time_budget_s=budget)
     t0 = time.perf_counter()
-    _, cl, _ = ps.run_closed_loop(task, scene, plan, opts)
+    _, cl, _ = ps.run_closed_loop(task, scene, plan, opts, world=world)
     head = float(np.degrees(cl["final_heading_error_rad"]))
     keys = ("final_position_error_m", "max_penetration_m", "replans", "deadline_misses",
             "late_plans_used", "fallbacks", "late_commands", "commands", "replan_time_median_s",
@@ -340,6 +343,9 @@ if __name__ == "__main__":
         picked = {"warm_start": args.warm_start, "N": args.horizon,
                   "coarsest_interval_s": args.coarsest_interval}  # fmt: skip
         controller = {k: v for k, v in picked.items() if v is not None}
+        if "N" in controller:  # a coarser start never coarsens below its own N
+            fewest = ps.closed_loop_defaults().grid.fewest_intervals
+            controller["fewest_intervals"] = min(fewest, controller["N"])
         res = run_conditions(args.random_goals, args.seed, args.out, conds, budget, controller)
         print(res["table"])
         write_closed_loop_page(args, res, started)

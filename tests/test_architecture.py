@@ -103,24 +103,7 @@ def test_the_top_level_api_is_small_and_every_name_resolves():
         assert getattr(toolkit, name) is not None
 
 
-#: Tasks whose contract functions the lead is still changing (check_task names the faults).
-LEAD_PENDING = {
-    "pushing": "lead: validate(**kwargs), load_model(**kwargs), plan(options, retry) positional",
-    "arm_pushing": "lead: validate(**kwargs)",
-}
-
-
-@pytest.mark.parametrize(
-    "name",
-    [
-        pytest.param(
-            n, marks=pytest.mark.xfail(strict=True, raises=ProblemError, reason=LEAD_PENDING[n])
-        )
-        if n in LEAD_PENDING
-        else n
-        for n in tasks.TASKS
-    ],
-)
+@pytest.mark.parametrize("name", tasks.TASKS)
 def test_every_task_package_follows_the_contract_names_and_signatures(name):
     check_task(tasks.get(name))
 

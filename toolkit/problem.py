@@ -39,6 +39,7 @@ class Problem:
         self.order: dict[str, list[str]] = {k: [] for k in KINDS}
         self.phases: list[Phase] = []
         self.terminal_constraints: list = []  # (expr, lb, ub)
+        self.terminal_names: list[str | None] = []  # one per terminal constraint
         self.terminal_costs: list = []
         self.t = ca.SX.sym("t")
         self._der_syms: set = set()
@@ -191,29 +192,64 @@ class Problem:
         return ph
 
     # ------------------------------------------------------------------ terminal
-    def terminal(self, expr: ca.SX, lb: ArrayLike, ub: ArrayLike | None = None) -> None:
-        """Terminal constraint on the last node: ``lb <= expr <= ub`` (ub None: equality)."""
+    def terminal(
+        self, expr: ca.SX, lb: ArrayLike, ub: ArrayLike | None = None, name: str | None = None
+    ) -> None:
+        """Terminal constraint on the last node: ``lb <= expr <= ub`` (ub None: equality).
+
+        Args:
+            expr: expression of the final states, parameters and durations.
+            lb: lower bound (scalar or one per row).
+            ub: upper bound (None: ``lb``, an equality).
+            name: names the constraint, so that :meth:`soften_terminal` can weigh its rows.
+        """
         e = self.check_expr(expr, "terminal constraint", allow_der=False)
         n = e.numel()
         lo = as_column(lb, n, "terminal lb")
         hi = lo.copy() if ub is None else as_column(ub, n, "terminal ub")
+        if name is not None and name in self.terminal_names:
+            raise ProblemError(f"terminal constraint '{name}' declared twice")
         self.terminal_constraints.append((e, lo, hi))
+        self.terminal_names.append(name)
 
     def final_state(self, state: str | ca.SX, value: ArrayLike) -> None:
-        """Terminal equality ``state(tf) = value`` on a state block."""
+        """Terminal equality ``state(tf) = value`` on a state block (named after the block)."""
         blk = self.block_of(state, kinds=("state",))
-        self.terminal(blk.sym, as_column(value, blk.size, f"final value of '{blk.name}'"))
+        name = blk.name if blk.name not in self.terminal_names else None
+        self.terminal(
+            blk.sym, as_column(value, blk.size, f"final value of '{blk.name}'"), name=name
+        )
 
-    def soften_terminal(self, weight: ArrayLike) -> None:
+    def soften_terminal(self, weight: ArrayLike | dict[str, ArrayLike]) -> None:
         """Turn the terminal constraints into quadratic penalties (always-feasible problems).
 
         Each row ``lb <= e <= ub`` becomes the cost ``w·(max(0, lb − e)² + max(0, e − ub)²)``
-        (``w·(e − lb)²`` for equalities; rows with both bounds infinite are dropped). Useful for
-        receding-horizon re-plans from measured states, where a hard goal can be unreachable.
+        (``w·(e − lb)²`` for equalities; rows with both bounds infinite or weight 0 are
+        dropped). Useful for receding-horizon re-plans from measured states, where a hard goal
+        can be unreachable.
 
         Args:
-            weight: scalar, or one weight per terminal row (all terminal constraints stacked).
+            weight: scalar, one weight per terminal row (all terminal constraints stacked), or
+                ``{name: weight(s)}`` of named constraints (scalar or one per row of that
+                constraint; the rows of constraints not named get weight 0).
+
+        Raises:
+            ProblemError: negative weights, or a name no terminal constraint has.
         """
+        if isinstance(weight, dict):
+            unknown = sorted(set(weight) - {n for n in self.terminal_names if n is not None})
+            if unknown:
+                raise ProblemError(
+                    f"soften_terminal: no terminal constraint named {unknown}; named: "
+                    f"{[n for n in self.terminal_names if n is not None]}"
+                )
+            parts = [
+                as_column(weight.get(name, 0.0), e.numel(), f"soften_terminal weight of {name}")
+                for (e, _, _), name in zip(
+                    self.terminal_constraints, self.terminal_names, strict=True
+                )
+            ]
+            weight = np.concatenate(parts) if parts else np.zeros(0)
         rows = sum(e.numel() for e, _, _ in self.terminal_constraints)
         w = as_column(weight, rows, "soften_terminal weight")
         if np.any(w < 0):
@@ -233,6 +269,7 @@ class Problem:
                     self.terminal_costs.append(w[k] * pen)
                 k += 1
         self.terminal_constraints = []
+        self.terminal_names = []
 
     def terminal_cost(self, expr: ca.SX) -> None:
         """Add a terminal cost φ(x(tf), p, T...)."""

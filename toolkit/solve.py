@@ -36,6 +36,8 @@ class Solver:
         self.tr = Transcription(problem, self.options.reformulation)
         self.problem = problem
         self._solvers: dict[bool, ca.Function] = {}
+        self.instance_options: dict[str, dict] = {}
+        """The Ipopt options each instance was built with: "cold" and (if any) "warm"."""
         self._solver(warm=False)
         if self.options.warm_start_duals:
             self._solver(warm=True)  # built now, not inside the first (timed) warm solve
@@ -51,6 +53,7 @@ class Solver:
             return self._solvers[warm]
         externals = any(ph.externals for ph in self.problem.phases)
         ip = ipopt_options(self.options, externals, self.tr.n_pairs > 0, warm)
+        self.instance_options["warm" if warm else "cold"] = dict(ip)
         if not warm:
             self.ipopt_used = ip
         opts = {
@@ -174,6 +177,7 @@ class Solver:
             n_variables=tr.layout.size,
             n_constraints=int(tr.lbg.size),
             reformulation=tr.reformulation,
+            ipopt_options={k: dict(v) for k, v in self.instance_options.items()},
         )
         return self._plan(best.w, best.lam_x, best.lam_g, status, stats, pv)
 

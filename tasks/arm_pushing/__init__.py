@@ -2,9 +2,10 @@
 
 The task contract (:mod:`toolkit.task`): :class:`Scenario`, :data:`SCENARIOS`,
 :func:`load_model`, :func:`build`, :func:`plan`, :func:`validate`; plus the pieces the runner
-and the benchmark use.
+and the benchmark use; :func:`closed_loop_defaults` are the arm's closed-loop settings.
 """
 
+from tasks.arm_pushing.control import closed_loop_defaults
 from tasks.arm_pushing.model import ArmPushingModel, build_model, load_model, standing_box
 from tasks.arm_pushing.problem import build, build_parts, push_task
 from tasks.arm_pushing.scenarios import (
@@ -28,6 +29,7 @@ __all__ = [
     "build_model",
     "build_parts",
     "check_reachable",
+    "closed_loop_defaults",
     "push_task",
     "random_scenarios",
     "run_validation",

@@ -14,16 +14,16 @@ from pathlib import Path
 
 import numpy as np
 
+from tasks.arm_pushing.control import closed_loop_defaults
 from tasks.arm_pushing.model import load_model
 from tasks.arm_pushing.scenarios import SCENARIOS, random_scenarios, scenario
 from tasks.arm_pushing.solve import plan as plan_push
 from tasks.arm_pushing.validate import audit, run_closed_loop, run_open_loop
-from tasks.pushing import ClosedLoopOptions
 from toolkit.errors import ToolkitError
 from toolkit.fileio import write_json
 
-BUDGET = ClosedLoopOptions().time_budget_s
-"""The point pusher's re-plan time budget [s] (0.14)."""
+BUDGET = closed_loop_defaults().deadline.time_budget_s
+"""The arm's re-plan time budget [s] (the point pusher's)."""
 KEYS = ("final_position_error_m", "final_heading_error_rad", "arm_collisions",
         "min_link_clearance_m", "max_joint_limit_violation_rad", "max_torque_ratio",
         "replans", "replan_time_median_s", "replan_time_max_s", "fallbacks",
@@ -50,7 +50,8 @@ def one(sc, closed: bool = True, budgets=(BUDGET,)) -> dict:
         chk = audit(p, sc, model)
         row.update(audit=chk["status"], min_clearance_m=chk["min_clearance_m"])
         for i, b in enumerate(budgets if chk["passed"] and closed else ()):
-            _, rep, _ = run_closed_loop(p, sc, model, ClosedLoopOptions(time_budget_s=b))
+            opts = closed_loop_defaults().changed(time_budget_s=b)
+            _, rep, _ = run_closed_loop(p, sc, model, opts)
             key = "closed_loop" if i == 0 else f"closed_loop_budget_{b}"
             row[key] = {k: rep.get(k) for k in KEYS} | {"time_budget_s": b}
     except ToolkitError as exc:

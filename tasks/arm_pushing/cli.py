@@ -19,13 +19,13 @@ from pathlib import Path
 
 import numpy as np
 
+from tasks.arm_pushing.control import closed_loop_defaults
 from tasks.arm_pushing.model import load_model
 from tasks.arm_pushing.outputs import make_report, write_outputs
 from tasks.arm_pushing.scenarios import SCENARIOS, check_reachable
 from tasks.arm_pushing.solve import plan as plan_push
 from tasks.arm_pushing.validate import run_validation
 from tasks.pushing import (
-    ClosedLoopOptions,
     add_condition_flags,
     check_conditions,
     conditions,
@@ -105,13 +105,15 @@ def run(args) -> int:
     print(f"  {plan.status} in {st.get('total_time_s', 0):.2f} s ({st.get('iterations')} "
           f"iterations, {st.get('rounds')} rounds)")  # fmt: skip
     both = not (args.open_loop or args.closed_loop)
+    sensing, world = conditions(args)
+    options = replace(closed_loop_defaults(), sensing=sensing)
     val = run_validation(plan, sc, model, open_loop=both or args.open_loop,
-                         closed_loop=both or args.closed_loop,
-                         options=ClosedLoopOptions(**conditions(args)), log=print)  # fmt: skip
+                         closed_loop=both or args.closed_loop, options=options, log=print,
+                         world=world)  # fmt: skip
     report = make_report(sc, model, plan, val.report)
     roll = val.closed_loop if val.closed_loop is not None else val.open_loop
     label = "closed loop" if val.closed_loop is not None else "open loop"
-    recs = val.controller.mpc.rh.records if val.controller is not None else None
+    recs = val.controller.mpc.records if val.controller is not None else None
     write_outputs(out, sc, model, plan, report, roll, html=not args.no_html, replans=recs,
                   label=label)  # fmt: skip
     for key in ("sim", "closed_loop"):

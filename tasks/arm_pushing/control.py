@@ -32,14 +32,10 @@ from tasks.pushing import (
     square,
 )
 from tasks.pushing import Scenario as PushScenario
+from tasks.pushing import closed_loop_defaults as pushing_closed_loop_defaults
 from toolkit.geometry.distance import distance_request, query
 from toolkit.plan import Plan
 
-WARM_START = "shifted"
-"""How the slider-level re-plans are warm started (``ClosedLoopOptions(warm_start=None)``)."""
-HORIZON_INTERVALS = 30
-"""Grid intervals of every slider-level re-plan (``ClosedLoopOptions(N=None)``; the arm's
-targets were measured so, without the point pusher's coarsening as the horizon shrinks)."""
 SPEED_SHARE = 0.25
 """Share of the joint speed limits the closed loop's joint references may use [-]."""
 LINK_NEAR = 0.03
@@ -53,6 +49,17 @@ GUARD = 0.005
 the closed loop may end at [m] (half the plan's margin: the guard leaves the plan alone)."""
 
 
+def closed_loop_defaults() -> ClosedLoopOptions:
+    """The arm's closed loop: the point pusher's, with its own grid and warm start.
+
+    Every slider-level re-plan has 30 intervals (the arm's targets were measured without the
+    point pusher's coarsening as the horizon shrinks), and each is warm started from the
+    last one interpolated to the new time ("shifted"; from the previous solution as it is,
+    the point pusher's choice, a random goal ended far off: docs/benchmarks).
+    """
+    return pushing_closed_loop_defaults().changed(N=30, fewest_intervals=30, warm_start="shifted")
+
+
 class OpenLoop:
     """The joint plan as references: q, v at the nodes (linear), a and f per interval."""
 
@@ -63,7 +70,8 @@ class OpenLoop:
     def reference(self, t: float) -> ArmCommand:
         """The planned joint reference at time t [s] (the last node held after the end)."""
         if t >= self.t[-1]:
-            return ArmCommand(self.q[-1], np.zeros(7), np.zeros(7), np.zeros(2))
+            zero = np.zeros(self.q.shape[1])
+            return ArmCommand(self.q[-1], zero, zero, np.zeros(2))
         k = int(np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, len(self.t) - 2))
         w = (t - self.t[k]) / (self.t[k + 1] - self.t[k])
         q = (1 - w) * self.q[k] + w * self.q[k + 1]
@@ -152,14 +160,14 @@ class Avoidance:
             mujoco.mj_jac(self.m, self.d, self._jp, None, r.point1, self.body_of[name])
             dist.append(r.distance)
             grad.append(-r.normal @ self._jp)
-        d, G = np.array(dist), np.array(grad).reshape(-1, 7)
+        d, G = np.array(dist), np.array(grad).reshape(-1, self.m.nv)
         self._cache = (q.copy(), d, G)
         return d, G
 
     def __call__(self, q) -> np.ndarray:
         """Joint velocity [rad/s] away from the obstacles near the arm at q."""
         d, G = self.rows(q)
-        out = np.zeros(7)
+        out = np.zeros(self.m.nv)
         for dk, g in zip(d, G, strict=True):
             out += g * self.gain * (self.active - dk) / (g @ g + self.damping**2)
         return out
@@ -232,13 +240,9 @@ class ArmMPC:
     def __init__(self, sc: Scenario, model: ArmPushingModel, nominal: Plan,
                  options: ClosedLoopOptions | None = None) -> None:  # fmt: skip
         self.sc, self.model = sc, model
-        # the arm's measured choice (random goals 20/20 without a budget; from the previous
-        # solution as it is 18/20, one ending 49 cm off)
-        self.opt = (options or ClosedLoopOptions()).resolved(
-            WARM_START, HORIZON_INTERVALS, HORIZON_INTERVALS
-        )
+        self.options = closed_loop_defaults() if options is None else options
         self.push = replan_task(sc, model, nominal)
-        self.mpc = PushMPC(self.push, model.params, nominal, self.opt)
+        self.mpc = PushMPC(self.push, model.params, nominal, self.options)
         self.nominal = OpenLoop(nominal, sc, model)
         self.ik = ToolIK(model)
         self.q_ref = self.nominal.q[0].copy()
@@ -267,7 +271,7 @@ class ArmMPC:
             self._seen = self.mpc.reference
         p = np.r_[cmd.position, self.model.tip_height]
         post = self.posture(cmd.position)
-        dt = self.opt.control_period
+        dt = self.options.execution.control_period
         # a jump of the tip command (a late plan, a fallback) must not become a torque spike
         lim = SPEED_SHARE * self.model.v_max
         _, qdot = self.ik.step(self.q_ref, p, np.r_[cmd.velocity, 0.0], dt, post,
@@ -276,7 +280,7 @@ class ArmMPC:
         q_next = np.clip(self.q_ref + dt * qdot, self.model.q_lo, self.model.q_hi)
         q_cmd = self.q_ref
         self.q_ref = q_next
-        return ArmCommand(q_cmd, qdot, np.zeros(7), st.contact_force)
+        return ArmCommand(q_cmd, qdot, np.zeros_like(qdot), st.contact_force)
 
     def _audit(self, t: float) -> bool:
         """Map the followed slider-level plan to joints (differential IK) and audit it.
@@ -285,7 +289,7 @@ class ArmMPC:
             Whether its joint path keeps within the joint limits and clear of every object.
         """
         ref = self.mpc.reference
-        ts = ref.t[ref.t + self.mpc.ref_t0 >= t - 1e-9]
+        ts = ref.t[ref.t + self.mpc.reference_t0 >= t - 1e-9]
         if ts.size < 2:
             return True
         q, qs = self.q_ref.copy(), []
@@ -319,7 +323,7 @@ class ArmMPC:
     def summary(self) -> dict:
         """The re-plan summary of the point pusher's controller and the arm audit."""
         out = self.mpc.summary()
-        cpu = [r.cpu_time_s for r in self.mpc.rh.records]
+        cpu = [r.cpu_time_s for r in self.mpc.records]
         out["replan_cpu_time_max_s"] = float(max(cpu, default=0.0))
         c = self.check
         out["replan_arm_min_clearance_m"] = min(c.min_clearance_m, default=None)

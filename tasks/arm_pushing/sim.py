@@ -18,8 +18,8 @@ from tasks.pushing import (
     SLIDER_JOINTS,
     SUPPORT_PREFIX,
     TABLE_GEOM,
+    Mismatch,
     SimState,
-    scales_differ,
 )
 from toolkit.errors import ModelError, SimulationError
 from toolkit.sim.contacts import contact_force, contact_index, world_force
@@ -112,7 +112,8 @@ class ArmSim:
         mujoco.mj_resetData(m, d)
         d.qpos[self.qs] = [slider_pose[0], slider_pose[1], 0.0, slider_pose[2]]
         d.qpos[self.qa] = q0
-        hold = ArmCommand(np.asarray(q0, float), np.zeros(7), np.zeros(7), np.zeros(2))
+        zero = np.zeros(len(self.qa))
+        hold = ArmCommand(np.asarray(q0, float), zero, zero, np.zeros(2))
         for _ in range(int(round(settle_s / m.opt.timestep))):
             self._step(hold, 0.0)
         d.qpos[self.qs[[0, 1]]] = slider_pose[:2]
@@ -203,7 +204,7 @@ class ArmSim:
         k_rec = int(round(record_period / m.opt.timestep))
         n = int(round(duration / m.opt.timestep))
         rows, coll, pairs, peak, clipped = [], 0, {}, 0.0, 0
-        cmd, t_cmd, tau = None, 0.0, np.zeros(7)
+        cmd, t_cmd, tau = None, 0.0, np.zeros(len(self.qa))
         for k in range(n + 1):
             if k % k_ctrl == 0 and k < n:
                 cmd, t_cmd = controller(self.state()), d.time
@@ -248,21 +249,21 @@ def tool_geom_names() -> tuple[str, ...]:
     return TOOL_GEOMS
 
 
-def mismatched(model: ArmPushingModel, friction_scale: float = 1.0,
-               mass_scale: float = 1.0) -> ArmPushingModel:  # fmt: skip
+def mismatched(model: ArmPushingModel, world: Mismatch) -> ArmPushingModel:
     """A copy whose MuJoCo slider has other friction and mass than the planner assumes.
 
-    As :func:`tasks.pushing.sim.mismatched_scene`: the slider-table friction (support geoms
-    and table, MuJoCo mixes them by the maximum) and the tip-slider pair's are scaled by
-    ``friction_scale``, the mass and inertia of every body of the slider's subtree by
-    ``mass_scale``. Only ``model.model`` differs (the planner's numbers stay). Scales of 1
-    return ``model`` itself.
+    As the point pusher's scene under a :class:`tasks.pushing.Mismatch`: the slider-table
+    friction (support geoms and table, MuJoCo mixes them by the maximum) and the tip-slider
+    pair's are scaled by ``world.friction_scale``, the mass and inertia of every body of the
+    slider's subtree by ``world.mass_scale``. Only ``model.model`` differs (the planner's
+    numbers stay). Scales of 1 return ``model`` itself.
 
     Raises:
-        ModelError: On a scale that is not a finite number > 0.
+        ModelError: The scene lacks the slider, its supports, the table or the pair.
     """
-    if not scales_differ(friction_scale, mass_scale):
+    if not world.differs:
         return model
+    friction_scale, mass_scale = world.friction_scale, world.mass_scale
     m = copy.copy(model.model)
     root = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, SLIDER_BODY)
     sub = [b for b in range(m.nbody) if _in_subtree(m, b, root)]

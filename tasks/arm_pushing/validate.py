@@ -8,14 +8,20 @@ from dataclasses import dataclass
 import numpy as np
 
 from tasks.arm_pushing.clearance import audit as clearance_audit
-from tasks.arm_pushing.control import ArmMPC, OpenLoop
+from tasks.arm_pushing.control import ArmMPC, OpenLoop, closed_loop_defaults
 from tasks.arm_pushing.model import ArmPushingModel
 from tasks.arm_pushing.path import joint_path
 from tasks.arm_pushing.problem import push_task
 from tasks.arm_pushing.scenarios import Scenario
 from tasks.arm_pushing.sim import ArmRollout, ArmSim, mismatched
 from tasks.arm_pushing.solve import slider_clearance
-from tasks.pushing import ClosedLoopOptions, PushReference, pusher_reference, replay_report
+from tasks.pushing import (
+    ClosedLoopOptions,
+    Mismatch,
+    PushReference,
+    pusher_reference,
+    replay_report,
+)
 from toolkit.plan import Plan
 
 RESIDUAL_TOL = 1e-6
@@ -87,35 +93,52 @@ def run_open_loop(plan: Plan, sc: Scenario, model: ArmPushingModel):
 
 
 def run_closed_loop(plan: Plan, sc: Scenario, model: ArmPushingModel,
-                    options: ClosedLoopOptions | None = None):  # fmt: skip
+                    options: ClosedLoopOptions | None = None,
+                    world: Mismatch | None = None):  # fmt: skip
     """The push re-planned at 10 Hz from MuJoCo's state (see :class:`ArmMPC`).
 
-    The conditions of ``options`` apply as in the point pusher's closed loop: the
-    controller sees the slider through the camera model (noise, latency) and a filter,
-    and MuJoCo's slider has ``friction_scale`` and ``mass_scale`` times the planner's
-    friction and mass (:func:`tasks.arm_pushing.sim.mismatched`). The report adds the point
-    pusher's settings fields (:meth:`ClosedLoopOptions.report`: control_rate_hz,
-    horizon_intervals, fewest_intervals, pose_noise, latency_s, friction_scale, mass_scale,
-    seed, late_policy, time_budget_s, warm_start) and the estimate's errors.
+    The sensing of ``options`` applies as in the point pusher's closed loop: the controller
+    sees the slider through the camera model (noise, latency) and a filter; MuJoCo's slider
+    has ``world``'s friction and mass scales (:func:`tasks.arm_pushing.sim.mismatched`). The
+    report adds the settings fields (:meth:`ClosedLoopOptions.report`: control_rate_hz,
+    horizon_intervals, fewest_intervals, pose_noise, latency_s, seed, late_policy,
+    time_budget_s, warm_start), the world's friction_scale and mass_scale,
+    ``replan_ipopt_options`` and the estimate's errors.
+
+    Args:
+        plan: The joint plan.
+        sc: Its scenario.
+        model: Its model.
+        options: Closed-loop settings (None: :func:`closed_loop_defaults`, the arm's).
+        world: How MuJoCo's slider differs from the planner's (None: not at all).
     """
-    opt = options or ClosedLoopOptions()
+    opt = closed_loop_defaults() if options is None else options
+    world = Mismatch() if world is None else world
     ref = pusher_reference(plan, push_task(sc), model.params)
     ctrl = ArmMPC(sc, model, plan, opt)
-    sim = ArmSim(mismatched(model, opt.friction_scale, opt.mass_scale))
+    sim = ArmSim(mismatched(model, world))
     sim.reset(sc.start, joint_path(plan, sc, model).q[0])
-    roll = sim.rollout(ctrl, ref.duration + opt.settle_s, control_period=opt.control_period)
+    ex = opt.execution
+    roll = sim.rollout(ctrl, ref.duration + ex.settle_s, control_period=ex.control_period)
     rep = replay_report(ref, roll)
     rep.update(arm_report(roll, model))
     rep.update(ctrl.summary())
-    rep.update(ctrl.opt.report())  # the point pusher's settings fields, as resolved
+    rep.update(opt.report())
+    rep.update(world.report())
+    rep["replan_ipopt_options"] = ctrl.mpc.ipopt_options()
     rep.update(ctrl.mpc.estimator.report())
     return roll, rep, ctrl
 
 
 def run_validation(plan: Plan, sc: Scenario, model: ArmPushingModel, open_loop: bool = True,
                    closed_loop: bool = True, options: ClosedLoopOptions | None = None,
-                   log: Callable[[str], None] | None = None) -> Validation:  # fmt: skip
-    """Audit the plan, then run it open loop and in closed loop (a failed audit runs nothing)."""
+                   log: Callable[[str], None] | None = None,
+                   world: Mismatch | None = None) -> Validation:  # fmt: skip
+    """Audit the plan, then run it open loop and in closed loop (a failed audit runs nothing).
+
+    ``options`` and ``world`` are those of :func:`run_closed_loop` (the open loop runs the
+    planner's world).
+    """
     out = Validation({"min_clearance_m": None, "sim": None, "closed_loop": None, "audit": None})
     if not plan.success:
         return out
@@ -132,11 +155,31 @@ def run_validation(plan: Plan, sc: Scenario, model: ArmPushingModel, open_loop: 
         if log:
             log("closed loop: re-planning at 10 Hz in MuJoCo ...")
         out.closed_loop, out.report["closed_loop"], out.controller = run_closed_loop(
-            plan, sc, model, options
+            plan, sc, model, options, world
         )
     return out
 
 
-def validate(plan: Plan, scenario: Scenario, model: ArmPushingModel, **kwargs) -> dict:
-    """The task contract's validation: the report of :func:`run_validation`."""
-    return run_validation(plan, scenario, model, **kwargs).report
+def validate(
+    plan: Plan,
+    scenario: Scenario,
+    model: ArmPushingModel,
+    *,
+    open_loop: bool = True,
+    closed_loop: bool = True,
+    options: ClosedLoopOptions | None = None,
+    world: Mismatch | None = None,
+) -> dict:
+    """The task contract's validation: the report of :func:`run_validation`.
+
+    Args:
+        plan: The joint plan.
+        scenario: Its scenario.
+        model: Its model.
+        open_loop: Run the joint plan open loop under computed torque.
+        closed_loop: Run the closed loop.
+        options: Closed-loop settings (None: :func:`closed_loop_defaults`, the arm's).
+        world: How MuJoCo's slider differs from the planner's in the closed loop.
+    """
+    return run_validation(plan, scenario, model, open_loop, closed_loop, options,
+                          world=world).report  # fmt: skip

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import casadi as ca
 import numpy as np
@@ -114,9 +115,11 @@ def build_seat(
     start = {name: routing.x(name)[-1] for name in CONTINUED}
     keys = keypoint_path(belt, routing)[-1]
     guess = seat_guess(prob, model, belt, keys)
-    opts = solve_options(max_iter)
-    opts.homotopy = Homotopy(
-        delta0=SEAT_DELTAS[0], factor=SEAT_FACTOR, delta_min=SEAT_DELTAS[1], tol=SEAT_TOL
+    opts = replace(
+        solve_options(max_iter),
+        homotopy=Homotopy(
+            delta0=SEAT_DELTAS[0], factor=SEAT_FACTOR, delta_min=SEAT_DELTAS[1], tol=SEAT_TOL
+        ),
     )
     return TaskProblem(prob, guess, signals(prob, model), opts), start
 

@@ -12,8 +12,12 @@ model (:mod:`tasks.arm_pushing` imports only the names in ``__all__``):
 - geometry: :func:`face`, :func:`square`, :func:`squares`, :func:`footprint_distance`;
 - the problem: :func:`build_problem`, :func:`solve_options`, :func:`plan_with`;
 - references and replay: :class:`PushReference`, :func:`pusher_reference`,
-  :func:`replay_report`, :class:`SimState`, :func:`scales_differ`;
-- the closed loop: :class:`ClosedLoopOptions`, :class:`PushMPC`;
+  :func:`replay_report`, :class:`SimState`, :class:`Mismatch` (the simulated slider's
+  friction and mass against the planner's);
+- the closed loop: :class:`ClosedLoopOptions` (parts :class:`ReplanGrid`, :class:`Sensing`,
+  :class:`Execution` and the toolkit's ``Replanning``), :func:`closed_loop_defaults`,
+  :class:`PushMPC` (its public seams: ``records``, ``reference``, ``reference_t0``,
+  ``deadline``, ``options``);
 - runner pieces: :func:`add_condition_flags`, :func:`check_conditions`,
   :func:`conditions`, :func:`print_conditions`.
 """
@@ -21,6 +25,8 @@ model (:mod:`tasks.arm_pushing` imports only the names in ``__all__``):
 from tasks.pushing.calibration import Calibration, calibrate
 from tasks.pushing.cli import print_conditions
 from tasks.pushing.closed_loop import ClosedLoopOptions, PushMPC, run_closed_loop
+from tasks.pushing.closed_loop_options import Execution, ReplanGrid, closed_loop_defaults
+from tasks.pushing.estimation import Sensing
 from tasks.pushing.geometry import FACES, face, footprint_distance, square, squares
 from tasks.pushing.model import (
     PUSHER_BODY,
@@ -41,7 +47,7 @@ from tasks.pushing.reference import PushReference, pusher_reference
 from tasks.pushing.replay import replay, replay_report
 from tasks.pushing.request import add_condition_flags, check_conditions, conditions
 from tasks.pushing.scenarios import SCENARIOS, Scenario, random_tasks, scenario
-from tasks.pushing.sim import SimState, scales_differ
+from tasks.pushing.sim import Mismatch, SimState
 from tasks.pushing.solve import plan, plan_with
 from tasks.pushing.validate import clearance, run_validation, validate
 
@@ -63,7 +69,11 @@ __all__ = [
     "TABLE_GEOM",
     "Calibration",
     "ClosedLoopOptions",
+    "Execution",
+    "Mismatch",
     "PushMPC",
+    "ReplanGrid",
+    "Sensing",
     "PushReference",
     "PushingScene",
     "SimState",
@@ -72,6 +82,7 @@ __all__ = [
     "build_problem",
     "calibrate",
     "check_conditions",
+    "closed_loop_defaults",
     "clearance",
     "conditions",
     "face",
@@ -85,7 +96,6 @@ __all__ = [
     "replay_report",
     "run_closed_loop",
     "run_validation",
-    "scales_differ",
     "scenario",
     "solve_options",
     "square",

@@ -28,6 +28,7 @@ import numpy as np
 
 from tasks.pushing.calibration import Calibration, calibrate
 from tasks.pushing.closed_loop import ClosedLoopOptions
+from tasks.pushing.closed_loop_options import closed_loop_defaults
 from tasks.pushing.geometry import FACES, squares
 from tasks.pushing.model import TABLE_GEOM, PushingScene, load_model
 from tasks.pushing.outputs import plan_meta, report, write_estimate, write_playback
@@ -47,6 +48,7 @@ from tasks.pushing.request import (
     variant_name,
 )
 from tasks.pushing.scenarios import SCENARIOS, Scenario, scenario
+from tasks.pushing.sim import Mismatch
 from tasks.pushing.solve import plan as plan_push
 from tasks.pushing.summary import print_summary, verdict
 from tasks.pushing.validate import Validation, run_validation
@@ -55,10 +57,6 @@ from toolkit.fileio import write_json
 from toolkit.provenance import command_line, versions
 
 CALIBRATION_FILE = Path("out/pushing/calibration.json")
-MAX_REPAIRS = 2
-"""Re-solves with a larger margin of a plan whose slider enters an obstacle between nodes."""
-REPAIR_SLACK = 0.002
-"""Margin [m] added to the depth the audit found when re-solving."""
 DEFAULTS = {"reformulation": "penalty", "calibration": "scene", "no_repair": False}
 """Options that are not scenario fields, at their defaults (a change names a variant)."""
 
@@ -111,9 +109,13 @@ def parse(argv=None) -> argparse.Namespace:
     return ap.parse_args(argv)
 
 
-def closed_loop_options(args: argparse.Namespace) -> ClosedLoopOptions:
-    """The closed loop's settings: the defaults with the command line's conditions."""
-    return ClosedLoopOptions(**conditions(args))
+def closed_loop_options(args: argparse.Namespace) -> tuple[ClosedLoopOptions, Mismatch]:
+    """The closed loop's settings and the simulated world's mismatch the command line asks for.
+
+    The settings are the point pusher's defaults with the command line's sensing.
+    """
+    sensing, world = conditions(args)
+    return replace(closed_loop_defaults(), sensing=sensing), world
 
 
 def make_scenario(args: argparse.Namespace) -> Scenario:
@@ -184,8 +186,8 @@ def write_outputs(
     from tasks.pushing.figure import write_plots
 
     ctrl = val.controller
-    replans = ctrl.rh.records if ctrl is not None else None
-    budget = ctrl.opt.time_budget_s if ctrl is not None else None
+    replans = ctrl.records if ctrl is not None else None
+    deadline = ctrl.deadline if ctrl is not None else None
     table = scene.model.geom(TABLE_GEOM).size[:2]
     write_plots(
         out / "plots.png",
@@ -196,7 +198,7 @@ def write_outputs(
         val.open_loop,
         val.closed_loop,
         replans,
-        budget,
+        deadline,
         table,
         val.report.get("audit"),
         title=f"pusher-slider: {name} ({plan.status})",
@@ -234,6 +236,7 @@ def _validate(plan, task: Scenario, scene, args: argparse.Namespace) -> Validati
     """Audit the plan and run it in MuJoCo as the flags ask (the closed loop with a bar)."""
     sim = not args.no_sim
     bar = ClosedLoopBar()
+    options, world = closed_loop_options(args)
     try:
         val = run_validation(
             plan,
@@ -241,9 +244,10 @@ def _validate(plan, task: Scenario, scene, args: argparse.Namespace) -> Validati
             scene,
             open_loop=sim and not args.closed_loop,
             closed_loop=sim and not args.open_loop,
-            options=closed_loop_options(args),
+            options=options,
             log=lambda line: print(line, flush=True),
             progress=bar,
+            world=world,
         )
     finally:
         bar.close()
@@ -254,53 +258,19 @@ def _validate(plan, task: Scenario, scene, args: argparse.Namespace) -> Validati
 
 
 def solve_validated(task: Scenario, scene, args: argparse.Namespace):
-    """Solve and validate; a plan unsafe between nodes is re-solved with a larger margin.
+    """Plan (checks, audit, repairs: :func:`tasks.pushing.plan`), then run it in MuJoCo.
 
-    Up to :data:`MAX_REPAIRS` times (none with --no-repair) the planned margin grows by the
-    depth the audit found plus :data:`REPAIR_SLACK`.
+    A plan unsafe between nodes is re-solved with a larger margin (none with --no-repair).
 
     Returns:
-        (the scenario finally solved, plan, Ipopt's status, validation, repairs made).
+        (the scenario finally solved, plan, its status before the audit, validation, repairs).
     """
     opts = solve_options(progress=homotopy_printer(), reformulation=args.reformulation)
-    repairs, last = [], None
-    while True:
-        plan = plan_push(task, scene, opts)
-        if last is not None and not plan.success:  # keep the unsafe plan, say what happened
-            repairs[-1]["outcome"] = plan.status
-            print(f"repair not solved ({plan.status}); keeping the previous plan", flush=True)
-            return (*last, repairs)
-        solver_status = plan.status
-        val = _validate(plan, task, scene, args)
-        last = (task, plan, solver_status, val)
-        if repairs:
-            repairs[-1]["outcome"] = plan.status
-        audit = val.report.get("audit")
-        if audit is None or audit["passed"]:
-            return (*last, repairs)
-        print(f"audit failed: {audit['reason']}", flush=True)
-        margin = task.margin - audit["min_clearance_m"] + REPAIR_SLACK
-        if audit["status"] != "unsafe_between_nodes" or args.no_repair:
-            return (*last, repairs)
-        if len(repairs) == MAX_REPAIRS or not _fits(task, margin, scene):
-            return (*last, repairs)
-        repairs.append({"margin_m": margin, "found": audit["reason"]})
-        print(
-            f"re-solving with a {margin * 1e3:.1f} mm margin (repair {len(repairs)} of "
-            f"{MAX_REPAIRS}; --no-repair keeps the first plan)",
-            flush=True,
-        )
-        task = replace(task, margin=margin)
-
-
-def _fits(task: Scenario, margin: float, scene) -> bool:
-    """Whether the start and goal keep ``margin`` [m] from the obstacles (else say so)."""
-    try:
-        check_feasible(replace(task, margin=margin), scene.params)
-    except InfeasibleError as exc:
-        print(f"no repair: a {margin * 1e3:.1f} mm margin does not fit ({exc})", flush=True)
-        return False
-    return True
+    plan = plan_push(task, scene, options=opts, repair=not args.no_repair,
+                     log=lambda line: print(line, flush=True))  # fmt: skip
+    task = replace(task, margin=plan.stats["margin_m"])
+    val = _validate(plan, task, scene, args)
+    return task, plan, plan.stats["solver_status"], val, plan.stats["repairs"]
 
 
 def run(args: argparse.Namespace) -> int:

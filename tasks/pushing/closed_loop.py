@@ -8,13 +8,14 @@ the new plan's contact point. Between re-plans it follows the latest plan. When 
 or runs over its time budget it keeps following the previous plan (a "fallback").
 
 As a real cell meets it (``ClosedLoopOptions``): the controller sees the slider pose only
-through a camera model (Gaussian noise, latency; :mod:`tasks.pushing.estimation`) and plans
-from a Kalman filter's estimate; MuJoCo's slider may have other friction and mass than the
-planner assumes; and every control tick gets its command at once: a re-plan that overruns
-its wall budget misses its deadline, and its plan is used from the tick it would have been
-ready (``late_policy="next_period"``) or dropped (see :class:`toolkit.control.mpc.
-RecedingHorizon`). The controller reads of MuJoCo only the pusher's position (the robot's
-joints) and the simulated time.
+through a camera model (Gaussian noise, latency; :class:`tasks.pushing.estimation.Sensing`)
+and plans from a Kalman filter's estimate; every control tick gets its command at once: a
+re-plan that overruns its wall budget misses its deadline, and its plan is used from the
+tick it would have been ready (``late_policy="next_period"``) or dropped (see
+:class:`toolkit.control.Deadline`). MuJoCo's slider may have other friction and mass than
+the planner assumes (:class:`tasks.pushing.sim.Mismatch`, a property of the simulated world
+given to :func:`run_closed_loop`). The controller reads of MuJoCo only the pusher's position
+(the robot's joints) and the simulated time.
 """
 
 from __future__ import annotations
@@ -26,26 +27,31 @@ from functools import partial
 import numpy as np
 
 from tasks.pushing.closed_loop_options import (
-    FEWEST_INTERVALS,
-    HORIZON_INTERVALS,
-    WARM_START,
     ClosedLoopOptions,
-    interval_levels,
+    closed_loop_defaults,
     mpc_solve_options,
 )
 from tasks.pushing.estimation import SliderEstimator
 from tasks.pushing.geometry import face
 from tasks.pushing.model import PushingScene, SliderParams
-from tasks.pushing.problem import build_problem
-from tasks.pushing.reference import pusher_reference
+from tasks.pushing.problem import GOAL_ROWS, build_problem
+from tasks.pushing.reference import PushReference, pusher_reference
 from tasks.pushing.replay import OpenLoopController, replay_report
 from tasks.pushing.scenarios import Scenario
-from tasks.pushing.sim import PusherCommand, PushingSim, Rollout, SimState, mismatched_scene
-from toolkit.control.mpc import HorizonRequest, RecedingHorizon
+from tasks.pushing.sim import (
+    Mismatch,
+    PusherCommand,
+    PushingSim,
+    Rollout,
+    SimState,
+    mismatched_scene,
+)
+from toolkit.control.mpc import HorizonRequest, RecedingHorizon, ReplanRecord
+from toolkit.control.replanning import Deadline
 from toolkit.plan import Plan
 
 __all__ = ["ClosedLoopOptions", "PushMPC", "contact_coordinate", "mpc_solve_options",
-           "run_closed_loop", "FEWEST_INTERVALS", "HORIZON_INTERVALS", "WARM_START"]  # fmt: skip
+           "run_closed_loop"]  # fmt: skip
 
 
 def contact_coordinate(state_pose, pusher_xy, face_name: str, params: SliderParams) -> float:
@@ -72,8 +78,13 @@ class PushMPC:
         task: the pushing task (one face with fixed or free duration, or a mode sequence).
         params: slider parameters of the planner's model.
         nominal: the nominal plan of ``task`` (the first reference and warm start).
-        options: controller settings.
+        options: controller settings (None: :func:`closed_loop_defaults`).
         on_tick: called at every control tick with (simulated time [s], :meth:`summary`).
+
+    What a caller may read (the public seams): :attr:`options`, :attr:`records` (one
+    :class:`~toolkit.control.ReplanRecord` per re-plan), :attr:`reference` and
+    :attr:`reference_t0` (the followed pusher reference and the simulated time it starts
+    at), :attr:`deadline`, :meth:`ipopt_options`, :meth:`summary` and :attr:`estimator`.
     """
 
     def __init__(
@@ -86,51 +97,56 @@ class PushMPC:
     ):
         self.task, self.params = task, params
         self.on_tick = on_tick
-        self.opt = (options or ClosedLoopOptions()).resolved(
-            WARM_START, HORIZON_INTERVALS, FEWEST_INTERVALS
-        )
+        self.options = closed_loop_defaults() if options is None else options
+        self.grid = self.options.grid
         self.nominal_duration = nominal.duration
         self.stages = [self._stage_task(i) for i in range(len(task.faces))]
         self.stage = 0
         self.stage_heading0 = float(task.start[2])
-        window = self.opt.late_window_s if self.opt.late_policy == "next_period" else 0.0
-        self.rh = RecedingHorizon(self._request, self.opt.solve_options,
-                                  time_budget_s=self.opt.time_budget_s,
-                                  late_policy=self.opt.late_policy, clock=self.opt.clock,
-                                  late_window_s=window,
-                                  warm_start=self.opt.warm_start)  # fmt: skip
+        self.rh = RecedingHorizon(self._request, self.options.replanning)
         self.rh.set_plan(nominal, 0.0, key=(0, None))
-        self.levels = interval_levels(self.opt.N, self.opt.fewest_intervals)
-        o = self.opt
-        self.estimator = SliderEstimator(params, task.start, o.pose_noise, o.latency, o.seed,
-                                         o.estimator, o.frame_period, o.filter_tuning)  # fmt: skip
+        self.levels = self.grid.levels()
+        self.estimator = SliderEstimator(params, task.start, self.options.sensing)
         self._ready = -np.inf  # simulated time the followed plan became available [s]
         self.commands = self.late_commands = 0
         self._follow(nominal, task, 0.0)
-        self._next_replan = self.opt.replan_period
+        self._next_replan = self.grid.replan_period
         self._switch_guess: tuple[dict, float] | None = None
         self._primed = False
 
+    # ------------------------------------------------------------------ public seams
+    @property
+    def records(self) -> list[ReplanRecord]:
+        """One record per timed re-plan, in order (the priming solve is not one)."""
+        return self.rh.records
+
+    @property
+    def deadline(self) -> Deadline:
+        """The re-plans' deadline (budget, late policy)."""
+        return self.options.deadline
+
+    def ipopt_options(self) -> list[dict]:
+        """The Ipopt options the re-plan Solvers ran with ("cold" and "warm" per set)."""
+        return self.rh.ipopt_options()
+
     # ------------------------------------------------------------------ problems
     def _stage_task(self, i: int) -> Scenario:
-        t = self.task
+        t, N = self.task, self.grid.N
         if t.duration is not None:
-            return replace(t, N=self.opt.N, horizon_constant=True)
+            return replace(t, N=N, horizon_constant=True)
         if len(t.faces) == 1:
             # minimum time: track the nominal's end time (re-minimising the time from every
             # measured state costs 2-4x more per re-plan and changes the goal time each step)
             return replace(
                 t,
-                N=self.opt.N,
+                N=N,
                 duration=self.nominal_duration,
                 minimize_time=False,
                 horizon_constant=True,
             )
         bounds = tuple((min(lo, 0.2), hi) for lo, hi in t.duration_bounds[i:])
         turns = None if t.phase_turns is None else t.phase_turns[i:]
-        return replace(
-            t, N=self.opt.N, faces=t.faces[i:], duration_bounds=bounds, phase_turns=turns
-        )
+        return replace(t, N=N, faces=t.faces[i:], duration_bounds=bounds, phase_turns=turns)
 
     def intervals(self, t: float) -> int:
         """Grid intervals of a re-plan at time t [s] (the current stage's).
@@ -139,13 +155,13 @@ class PushMPC:
         longer than ``coarsest_interval_s`` (``N`` while none is); others keep ``N``.
         """
         if not self.stages[self.stage].horizon_constant:
-            return self.opt.N
-        h, dt = self._horizon(t), self.opt.coarsest_interval_s
-        return next((n for n in self.levels if h / n <= dt * (1 + 1e-9)), self.opt.N)
+            return self.grid.N
+        h, dt = self._horizon(t), self.grid.coarsest_interval_s
+        return next((n for n in self.levels if h / n <= dt * (1 + 1e-9)), self.grid.N)
 
     def _horizon(self, t: float) -> float:
         """The remaining plan time a re-plan at time t [s] covers [s]."""
-        return max(self.t_end - t, self.opt.min_horizon)
+        return max(self.t_end - t, self.grid.min_horizon)
 
     def _request(self, t: float, state: dict) -> HorizonRequest:
         constants = {}
@@ -171,18 +187,18 @@ class PushMPC:
 
     def _problem(self, stage: int, n: int):
         prob, _ = build_problem(replace(self.stages[stage], N=n), self.params)
-        if self.opt.goal_weight is not None:
-            w = np.zeros(sum(e.numel() for e, _, _ in prob.terminal_constraints))
-            w[:3] = self.opt.goal_weight
-            prob.soften_terminal(w)
+        if self.grid.goal_weight is not None:  # the goal's rows weighed, the others dropped
+            prob.soften_terminal({GOAL_ROWS: self.grid.goal_weight})
         return prob
 
     # ------------------------------------------------------------------ following
     def _follow(self, plan: Plan, task: Scenario, t0: float) -> None:
         """Follow a plan of ``task`` that starts at sim time t0 [s]."""
-        self.reference = pusher_reference(plan, task, self.params)
-        self.ref_t0 = t0
-        self.ol = OpenLoopController(self.reference, press=self.opt.press)
+        self.reference: PushReference = pusher_reference(plan, task, self.params)
+        """The pusher reference followed now (its time runs from :attr:`reference_t0`)."""
+        self.reference_t0 = t0
+        """Simulated time at which :attr:`reference` starts [s]."""
+        self.ol = OpenLoopController(self.reference, press=self.options.execution.press)
         self.followed, self.followed_task = plan, task
         later = sum(plan.durations[p] for p in plan.phases[1:])
         self.phase_end = t0 + plan.durations[plan.phases[0]]
@@ -261,7 +277,7 @@ class PushMPC:
         last = self.stage == len(self.stages) - 1
         if not last and t >= self.phase_end - 1e-9:
             if t < self.next_stage_start - 1e-9:
-                return self.ol(replace(st, t=t - self.ref_t0))  # relocating to the next face
+                return self.ol(replace(st, t=t - self.reference_t0))  # relocating to the next face
             self.stage += 1
             self.stage_heading0 = float(st.slider_pose[2])
             self._switch_guess = self._next_stage_guess()
@@ -269,12 +285,12 @@ class PushMPC:
         if self.rh.adopt_late(t) and self.rh.plan_key[0] == self.stage:
             self._follow(self.rh.plan, self.stages[self.stage], self.rh.plan_t0)
         end = self.t_end if last else self.phase_end
-        if t >= self._next_replan - 1e-9 and end - t > self.opt.min_horizon:
-            self._next_replan = t + self.opt.replan_period
+        if t >= self._next_replan - 1e-9 and end - t > self.grid.min_horizon:
+            self._next_replan = t + self.grid.replan_period
             rec = self.rh.replan(t, self.measured_state(st))
             if not rec.fallback and self.rh.plan_key[0] == self.stage:
                 self._follow(self.rh.plan, self.stages[self.stage], t)
-        return self.ol(replace(st, t=t - self.ref_t0))
+        return self.ol(replace(st, t=t - self.reference_t0))
 
     def summary(self) -> dict:
         """The re-plan counts of :meth:`RecedingHorizon.summary`, commands, late_commands."""
@@ -289,40 +305,46 @@ def run_closed_loop(
     options: ClosedLoopOptions | None = None,
     params: SliderParams | None = None,
     progress: Callable[[float, float, dict], None] | None = None,
+    world: Mismatch | None = None,
 ) -> tuple[Rollout, dict, PushMPC]:
     """Roll the push out in MuJoCo under the re-planning controller.
 
     Args:
         task: the pushing task.
-        scene: the MuJoCo scene (it may differ from the planner's model, e.g. perturbed);
-            ``options.friction_scale`` and ``mass_scale`` other than 1 change its copy.
+        scene: the MuJoCo scene (it may differ from the planner's model, e.g. perturbed).
         nominal: the nominal plan of the task.
-        options: controller settings.
+        options: controller settings (None: :func:`closed_loop_defaults`).
         params: the planner's slider parameters (default: the scene's).
         progress: called at every control tick with (simulated time [s], the rollout's
             length [s], the re-plan summary: replans, fallbacks, ...).
+        world: how MuJoCo's slider differs from the planner's (None: ``Mismatch()``, not at
+            all); scales other than 1 change a copy of ``scene``.
 
     Returns:
         The rollout, the report (the fields of the open-loop ``sim`` report against the nominal
         plan's goal, plus replans, replan_time_median_s, replan_time_max_s, fallbacks,
         deadline_misses, late_plans_used, late_plans_dropped, commands, late_commands
-        (counted by the rollout), the conditions pose_noise, latency_s, friction_scale,
-        mass_scale, seed, late_policy, and the estimate's errors of
+        (counted by the rollout), the settings of :meth:`ClosedLoopOptions.report`, the
+        world's friction_scale and mass_scale, ``replan_ipopt_options`` (the options of
+        every re-plan Ipopt instance) and the estimate's errors of
         :meth:`SliderEstimator.report`) and the controller.
     """
     params = params or scene.params
-    opt = options or ClosedLoopOptions()
-    scene = mismatched_scene(scene, opt.friction_scale, opt.mass_scale)
+    opt = closed_loop_defaults() if options is None else options
+    world = Mismatch() if world is None else world
+    scene = mismatched_scene(scene, world)
     ref = pusher_reference(nominal, task, params)
-    length = ref.duration + opt.settle_s
+    length = ref.duration + opt.execution.settle_s
     tick = None if progress is None else (lambda t, summ: progress(t, length, summ))
     ctrl = PushMPC(task, params, nominal, opt, on_tick=tick)
     sim = PushingSim(scene)
     sim.reset(ref.slider_pose[0], ref.pusher_xy[0])
-    rollout = sim.rollout(ctrl, length, control_period=opt.control_period)
+    rollout = sim.rollout(ctrl, length, control_period=opt.execution.control_period)
     report = replay_report(ref, rollout)
     report.update(ctrl.summary())
     report["late_commands"] = rollout.late_commands
-    report.update(ctrl.opt.report())
+    report.update(opt.report())
+    report.update(world.report())
+    report["replan_ipopt_options"] = ctrl.ipopt_options()
     report.update(ctrl.estimator.report())
     return rollout, report, ctrl

@@ -10,7 +10,8 @@ are fused at their own time and the steps since are predicted again.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -18,9 +19,10 @@ from tasks.pushing.model import SliderParams
 from tasks.pushing.quasi_static import simulate_quasi_static
 from toolkit.control.filter import KalmanFilter, wrap
 from toolkit.control.measurement import PoseMeasurement
+from toolkit.errors import ProblemError
 
 ESTIMATORS = ("auto", "ekf", "none")
-"""How the controller turns measurements into the pose it plans from (see ClosedLoopOptions)."""
+"""How the controller turns measurements into the pose it plans from (see :class:`Sensing`)."""
 
 
 @dataclass(frozen=True)
@@ -38,6 +40,53 @@ class FilterTuning:
     per_metre: tuple[float, float, float] = (3e-4, 3e-4, 3e-2)
     per_tick: tuple[float, float, float] = (1e-10, 1e-10, 1e-8)
     prior_sigma: tuple[float, float, float] = (0.002, 0.002, 0.0175)
+
+
+@dataclass(frozen=True)
+class Sensing:
+    """How the closed loop sees the slider: a camera model and what it makes of the frames.
+
+    Attributes:
+        pose_noise: standard deviations of the measured slider position (each axis) and
+            heading [m, rad].
+        latency: age of a measurement when it reaches the controller [s].
+        frame_period: time between camera frames [s] (None: one per control tick).
+        seed: seed of the measurement noise (None: not reproducible).
+        estimator: "auto" (a Kalman filter when there is noise or latency, else the exact
+            pose), "ekf" or "none" (the latest measurement as it is).
+        filter_tuning: process noise of the filter.
+    """
+
+    pose_noise: tuple[float, float] = (0.0, 0.0)
+    latency: float = 0.0
+    frame_period: float | None = None
+    seed: int | None = 0
+    estimator: str = "auto"
+    filter_tuning: FilterTuning = field(default_factory=FilterTuning)
+
+    def __post_init__(self) -> None:
+        noise = tuple(float(v) for v in self.pose_noise)
+        if len(noise) != 2 or not all(math.isfinite(v) and v >= 0 for v in noise):
+            raise ProblemError(
+                f"pose_noise must be two finite sigmas >= 0 [m, rad], got {self.pose_noise}"
+            )
+        object.__setattr__(self, "pose_noise", noise)
+        if not (math.isfinite(self.latency) and self.latency >= 0):
+            raise ProblemError(f"latency must be a finite delay >= 0 [s], got {self.latency}")
+        fp = self.frame_period
+        if fp is not None and not (math.isfinite(fp) and fp > 0):
+            raise ProblemError(f"frame_period must be a finite period > 0 [s] or None, got {fp}")
+        if self.seed is not None and not (isinstance(self.seed, int) and self.seed >= 0):
+            raise ProblemError(f"seed must be an integer >= 0 or None, got {self.seed!r}")
+        if self.estimator not in ESTIMATORS:
+            raise ProblemError(f"estimator must be one of {ESTIMATORS}, got {self.estimator!r}")
+        if not isinstance(self.filter_tuning, FilterTuning):
+            raise ProblemError("filter_tuning must be a FilterTuning")
+
+    def report(self) -> dict:
+        """``pose_noise`` [m, rad], ``latency_s`` and ``seed`` (JSON-ready)."""
+        return {"pose_noise": list(self.pose_noise), "latency_s": float(self.latency),
+                "seed": self.seed}  # fmt: skip
 
 
 def pushing_process(params: SliderParams, c: float | None = None, mu: float | None = None):
@@ -73,32 +122,19 @@ class SliderEstimator:
     Args:
         params: The planner's slider parameters (the filter's process model).
         start: The nominal start pose (the filter's prior) [m, m, rad].
-        sigma: Measurement noise (σ_x = σ_y, σ_θ) [m, rad].
-        latency: Measurement latency [s].
-        seed: Seed of the measurement noise.
-        mode: "ekf" (filter), "none" (the latest measurement as it is) or "auto" (the
-            filter when there is noise or latency, else the exact measurement: the clean
-            closed loop of earlier versions).
-        period: Time between camera frames [s] (None: one per control tick).
-        tuning: Process noise of the filter.
+        sensing: The camera model and the estimator (None: ``Sensing()``, exact poses).
     """
 
-    def __init__(
-        self,
-        params: SliderParams,
-        start,
-        sigma: tuple[float, float] = (0.0, 0.0),
-        latency: float = 0.0,
-        seed: int | None = 0,
-        mode: str = "auto",
-        period: float | None = None,
-        tuning: FilterTuning | None = None,
-    ) -> None:
-        s_pos, s_th = (float(v) for v in sigma)
-        self.sensor = PoseMeasurement((s_pos, s_pos, s_th), latency, period, seed, angles=(2,))
+    def __init__(self, params: SliderParams, start, sensing: Sensing | None = None) -> None:
+        sensing = Sensing() if sensing is None else sensing
+        s_pos, s_th = sensing.pose_noise
+        latency = sensing.latency
+        self.sensor = PoseMeasurement((s_pos, s_pos, s_th), latency, sensing.frame_period,
+                                      sensing.seed, angles=(2,))  # fmt: skip
         clean = s_pos == 0 and s_th == 0 and latency == 0
+        mode = sensing.estimator
         self.mode = ("none" if clean else "ekf") if mode == "auto" else mode
-        self.tuning = tuning or FilterTuning()
+        self.tuning = sensing.filter_tuning
         self.filter: KalmanFilter | None = None
         self.pose = np.asarray(start, float).copy()
         self._pusher: np.ndarray | None = None

@@ -12,6 +12,7 @@ from tasks.pushing.outputs import COLORS, footprint
 from tasks.pushing.reference import PushReference
 from tasks.pushing.scenarios import Scenario
 from tasks.pushing.sim import Rollout
+from toolkit.control.replanning import Deadline
 from toolkit.plan import Plan
 
 FOOTPRINTS = 8
@@ -167,12 +168,13 @@ def _series(plan: Plan, task: Scenario, runs: dict, ref: PushReference) -> dict:
     return series
 
 
-def _replan_panel(ax, replans, budget_s: float | None) -> None:
-    """Re-plan wall times against the budget and Ipopt's step limit, fallbacks by cause."""
+def _replan_panel(ax, replans, deadline: Deadline | None) -> None:
+    """Re-plan wall times against the budget and a homotopy step's share, fallbacks by cause."""
     from toolkit.viz.plots import draw_replans
 
-    late = [r.fallback and r.reason in ("over budget", "solve time_limit") for r in replans]
+    late = [r.fallback and r.reason.missed_deadline for r in replans]
     failed = [r.fallback and not lt for r, lt in zip(replans, late, strict=True)]
+    budget_s = None if deadline is None else deadline.time_budget_s
     draw_replans(
         ax,
         [r.t for r in replans],
@@ -181,16 +183,9 @@ def _replan_panel(ax, replans, budget_s: float | None) -> None:
         None if budget_s is None else 1e3 * budget_s,
         {"fallback: out of time": late, "fallback: solve failed": failed},
     )
-    if budget_s is not None:  # Ipopt's own wall-time limit of one homotopy step
-        from toolkit.control.mpc import STEP_SHARE
-
-        ax.axhline(
-            1e3 * STEP_SHARE * budget_s,
-            color="tab:red",
-            lw=0.8,
-            ls=":",
-            label=f"Ipopt step limit {1e3 * STEP_SHARE * budget_s:.0f}",
-        )
+    if budget_s is not None:  # the share of the budget one homotopy step may use
+        step = 1e3 * deadline.step_budget_s
+        ax.axhline(step, color="tab:red", lw=0.8, ls=":", label=f"Ipopt step limit {step:.0f}")
         ax.legend(fontsize="small", loc="upper left", ncol=2)
 
 
@@ -202,7 +197,7 @@ def pushing_figure(
     rollout: Rollout | None = None,
     closed: Rollout | None = None,
     replans=None,
-    budget_s: float | None = None,
+    deadline: Deadline | None = None,
     table_half=(1.5, 1.5),
     title: str | None = None,
     audit: dict | None = None,
@@ -220,8 +215,8 @@ def pushing_figure(
         ref: The plan's pusher reference.
         rollout: The MuJoCo open-loop rollout, or None.
         closed: The MuJoCo closed-loop rollout, or None.
-        replans: Re-plan records (``t``, ``solve_time_s``, ``fallback``), or None.
-        budget_s: Wall-time budget of a re-plan [s], or None.
+        replans: Re-plan records (:class:`toolkit.control.ReplanRecord`), or None.
+        deadline: The re-plans' deadline (its budget is drawn), or None.
         table_half: Half sizes of the table [m].
         title: Figure title.
         audit: The plan's audit (:func:`tasks.pushing.validate.audit`); a failed clearance
@@ -249,7 +244,7 @@ def pushing_figure(
     rest = cells[len(series) :]
     if replans:
         ax = rest.pop(0)
-        _replan_panel(ax, replans, budget_s)
+        _replan_panel(ax, replans, deadline)
         ax.set_xlabel("t [s]")
     if len(log) > 1:
         plot_residuals(
@@ -270,7 +265,7 @@ def write_plots(
     rollout: Rollout | None = None,
     closed: Rollout | None = None,
     replans=None,
-    budget_s: float | None = None,
+    deadline: Deadline | None = None,
     table_half=(1.5, 1.5),
     audit: dict | None = None,
     title: str | None = None,
@@ -286,7 +281,7 @@ def write_plots(
         rollout,
         closed,
         replans,
-        budget_s,
+        deadline,
         table_half,
         title or f"pusher-slider: {task.name}",
         audit,

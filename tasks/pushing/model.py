@@ -251,12 +251,24 @@ class PushingScene:
         return atomic_write_text(path, self.to_xml())
 
 
-def load_model(scenario, **kwargs) -> PushingScene:
+def load_model(
+    scenario,
+    *,
+    path: str | os.PathLike | None = None,
+    mu_pusher: float | None = None,
+    mu_ground: float | None = None,
+    support_grid: int | None = None,
+) -> PushingScene:
     """The MuJoCo scene of a scenario (its obstacles added); ``.params`` holds its numbers.
 
     Args:
         scenario: The scenario (:class:`tasks.pushing.scenarios.Scenario`; this module does
-            not import it: the scenarios draw random tasks on this module's scene).
-        **kwargs: Passed to :class:`PushingScene` (path, mu_pusher, mu_ground, support_grid...).
+            not import it: the scenarios draw random tasks on this module's scene). Only its
+            ``obstacles`` are read.
+        path: Another scene file (default: the shipped ``models/pushing/scene.xml``).
+        mu_pusher: Pusher-slider friction replacing the file's [-].
+        mu_ground: Slider-table friction replacing the file's [-].
+        support_grid: Support points per side under the slider replacing the file's.
     """
-    return PushingScene(obstacles=scenario.obstacles, **kwargs)
+    return PushingScene(path, scenario.obstacles, mu_pusher=mu_pusher, mu_ground=mu_ground,
+                        support_grid=support_grid)  # fmt: skip

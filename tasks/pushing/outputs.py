@@ -141,8 +141,9 @@ def report(
 
     The first fields are those of earlier versions; then ``goal``, ``start``,
     ``obstacles`` (rows [x, y, half size] [m]), ``faces``, ``N``, ``durations_s`` (per
-    phase, None for a failed solve), ``audit``, and whatever ``extra`` holds (the runner
-    adds variant, verdict, command line and versions).
+    phase, None for a failed solve), ``audit``, whatever ``extra`` holds (the runner
+    adds variant, verdict, command line and versions), and last ``ipopt_options`` (per
+    solve attempt, the options of every Ipopt instance it ran).
     """
     st = plan.stats
     out = {
@@ -168,4 +169,5 @@ def report(
         "audit": checks.get("audit"),
     }
     out.update(extra or {})
+    out["ipopt_options"] = st.get("ipopt_options_by_attempt")
     return out

@@ -23,24 +23,24 @@ V_REF = 0.1
 """Slider speed [m/s] at which the planner's contact force equals f_max (force scale)."""
 
 
-def solve_options(progress=None, reformulation: str = "penalty", **ipopt) -> SolveOptions:
+GOAL_ROWS = "goal"
+"""Name of the terminal constraint on the final slider pose (x, y, θ) = the goal."""
+
+
+def solve_options(progress=None, reformulation: str = "penalty") -> SolveOptions:
     """Solve options that suit the pushing problems (used by the scripts and benchmark).
 
     The penalty form (cost += sum a*b / delta) reaches the complementarity tolerance in one
-    to three homotopy steps where the per-pair relaxation needs nine or ten steps of 30-200
-    Ipopt iterations each (corridor: 0.1 s instead of 3-5 s). The barrier update is stated
-    (adaptive) rather than taken from the toolkit's default; :func:`tasks.pushing.solve.plan`
-    changes it where another one works better.
+    to three homotopy steps where the per-pair relaxation needs many more
+    (``scripts/benchmark_mpcc.py``). Other Ipopt settings: ``solve_options().with_ipopt(...)``;
+    :func:`tasks.pushing.solve.plan` changes the barrier update per attempt.
 
     Args:
         progress: Callable receiving one dict per homotopy step.
         reformulation: "penalty" (default), "per_pair" or "per_step".
-        **ipopt: Ipopt options overriding the defaults.
     """
-    opts = {"max_iter": 3000, "mu_strategy": "adaptive", "print_level": 0, "sb": "yes"}
-    opts.update(ipopt)
-    return SolveOptions(reformulation=reformulation, homotopy=Homotopy(), ipopt=opts,
-                        progress=progress)  # fmt: skip
+    return SolveOptions(reformulation=reformulation, homotopy=Homotopy(),
+                        ipopt={"max_iter": 3000}, progress=progress)  # fmt: skip
 
 
 def check_feasible(task: Scenario, params: SliderParams) -> None:
@@ -203,8 +203,9 @@ def _slider_corners(q, params: SliderParams) -> list:
 
 def _terminal(prob: Problem, task: Scenario, v: _Vars, durations: list, dilation: bool) -> None:
     """Goal pose, per-phase turn bounds, dilated clocks and the minimum-time objective."""
-    free = [np.inf] * len(v.s_of)
-    prob.terminal(v.xs, list(task.goal) + [-f for f in free], list(task.goal) + free)
+    prob.terminal(v.xs[:3], list(task.goal), name=GOAL_ROWS)
+    free = np.full(len(v.s_of), np.inf)
+    prob.terminal(v.xs[3:], -free, free, name="contact")  # the contact coordinates: free
     if v.turn is not None:
         lo, hi = np.array(task.phase_turns, dtype=float).T
         prob.terminal(v.turn, lo, hi)

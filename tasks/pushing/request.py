@@ -5,12 +5,15 @@ from __future__ import annotations
 import argparse
 import math
 
-import numpy as np
-
+from tasks.pushing import checks
+from tasks.pushing.checks import reach_reason  # noqa: F401 (the runner imports it here)
+from tasks.pushing.estimation import Sensing
 from tasks.pushing.geometry import as_row
-from tasks.pushing.model import TABLE_GEOM, PushingScene
+from tasks.pushing.model import PushingScene
 from tasks.pushing.scenarios import Scenario
+from tasks.pushing.sim import Mismatch
 from toolkit.cli import ArgParser, RequestError, check_out  # noqa: F401 (the runners import them here)
+from toolkit.errors import InfeasibleError, ToolkitError
 
 MIN_N = 2
 """Fewest grid intervals per phase the runner accepts (the plan and its figures need 2)."""
@@ -44,43 +47,55 @@ def check_args(args: argparse.Namespace) -> None:
     check_conditions(args)
 
 
-CONDITIONS = {"pose_noise": (0.0, 0.0), "latency": 0.0, "friction_scale": 1.0,
-              "mass_scale": 1.0, "seed": 0}  # fmt: skip
-"""Closed-loop conditions of the command line at their defaults (a clean simulation)."""
+CONDITION_FLAGS = {"pose_noise": "--pose-noise", "latency": "--latency",
+                   "friction_scale": "--friction-scale", "mass_scale": "--mass-scale",
+                   "seed": "--seed"}  # fmt: skip
+"""The closed-loop condition flags by the field they set (of Sensing or Mismatch)."""
 
 
 def check_conditions(args: argparse.Namespace) -> None:
-    """Refuse noise, latency or scales that are not finite, negative or zero where needed.
+    """Refuse noise, latency, scales or seeds that their settings refuse.
 
     Raises:
         RequestError: Naming the flag.
     """
-    noise = getattr(args, "pose_noise", None)
-    if noise is not None:
-        _finite("--pose-noise", ("SIGMA_M", "SIGMA_RAD"), noise)
-        if min(noise) < 0:
-            raise RequestError(f"noise {noise[0]:g} m, {noise[1]:g} rad: give sigmas >= 0",
-                               "--pose-noise")  # fmt: skip
-    lat = getattr(args, "latency", None)
-    if lat is not None:
-        _finite("--latency", ("SECONDS",), [lat])
-        if lat < 0:
-            raise RequestError(f"latency {lat:g} s: give a delay >= 0", "--latency")
-    for flag, key in (("--friction-scale", "friction_scale"), ("--mass-scale", "mass_scale")):
-        v = getattr(args, key, None)
-        if v is not None:
-            _finite(flag, ("F",), [v])
-            if v <= 0:
-                raise RequestError(f"scale {v:g}: give a factor > 0", flag)
-    if getattr(args, "seed", None) is not None and args.seed < 0:
-        raise RequestError(f"seed {args.seed}: give an integer >= 0", "--seed")
+    conditions(args)
+
+
+def _given(args: argparse.Namespace, key: str):
+    v = getattr(args, key, None)
+    if v is not None and key == "pose_noise":
+        return tuple(float(x) for x in v)
+    return v
+
+
+def conditions(args: argparse.Namespace) -> tuple[Sensing, Mismatch]:
+    """The closed-loop conditions asked for: what the controller senses, what MuJoCo simulates.
+
+    Each value is checked once, by the dataclass it belongs to (:class:`Sensing`,
+    :class:`Mismatch`); flags not given keep their defaults.
+
+    Raises:
+        RequestError: Naming the flag whose value is refused.
+    """
+    parts = {Sensing: ("pose_noise", "latency", "seed"), Mismatch: ("friction_scale", "mass_scale")}
+    out = []
+    for kind, keys in parts.items():
+        given = {k: v for k in keys if (v := _given(args, k)) is not None}
+        for key, v in given.items():  # one at a time: the error names its flag
+            try:
+                kind(**{key: v})
+            except ToolkitError as exc:
+                raise RequestError(str(exc), CONDITION_FLAGS[key]) from exc
+        out.append(kind(**given))
+    return out[0], out[1]
 
 
 def add_condition_flags(ap: argparse.ArgumentParser) -> None:
     """Add --pose-noise, --latency, --friction-scale, --mass-scale and --seed to a parser.
 
     Any runner with a pushing closed loop can share them (with :func:`check_conditions` and
-    :func:`conditions`, whose keys are :class:`tasks.pushing.ClosedLoopOptions` fields).
+    :func:`conditions`, which turns them into a :class:`Sensing` and a :class:`Mismatch`).
     """
     cl = ap.add_argument_group("closed-loop conditions (a real cell)")
     cl.add_argument(
@@ -107,16 +122,6 @@ def add_condition_flags(ap: argparse.ArgumentParser) -> None:
         "--mass-scale", type=float, metavar="F", help="MuJoCo's slider mass over the planner's"
     )
     cl.add_argument("--seed", type=int, metavar="S", help="seed of the measurement noise (0)")
-
-
-def conditions(args: argparse.Namespace) -> dict:
-    """The closed-loop conditions asked for, defaults filled in (keys of CONDITIONS)."""
-    out = {}
-    for key, default in CONDITIONS.items():
-        v = getattr(args, key, None)
-        out[key] = default if v is None else (tuple(float(x) for x in v) if key == "pose_noise"
-                                              else v)  # fmt: skip
-    return out
 
 
 def check_scenario(task: Scenario, base: Scenario) -> None:
@@ -160,15 +165,17 @@ def variant_name(args: argparse.Namespace, defaults: dict) -> str:
         val = getattr(args, key)
         if val != default:
             parts.append(key if isinstance(val, bool) else f"{key}_{val}")
-    cond = conditions(args)
-    short = {"latency": "latency", "friction_scale": "friction", "mass_scale": "mass"}
-    if cond["pose_noise"] != CONDITIONS["pose_noise"]:
-        parts.append("noise_" + "_".join(_num(v) for v in cond["pose_noise"]))
-    for key, word in short.items():
-        if cond[key] != CONDITIONS[key]:
-            parts.append(f"{word}_{_num(cond[key])}")
-    if cond["seed"] != CONDITIONS["seed"]:
-        parts.append(f"seed_{cond['seed']}")
+    sensing, world = conditions(args)
+    base_sensing, base_world = Sensing(), Mismatch()
+    if sensing.pose_noise != base_sensing.pose_noise:
+        parts.append("noise_" + "_".join(_num(v) for v in sensing.pose_noise))
+    if sensing.latency != base_sensing.latency:
+        parts.append(f"latency_{_num(sensing.latency)}")
+    for key, word in (("friction_scale", "friction"), ("mass_scale", "mass")):
+        if getattr(world, key) != getattr(base_world, key):
+            parts.append(f"{word}_{_num(getattr(world, key))}")
+    if sensing.seed != base_sensing.seed:
+        parts.append(f"seed_{sensing.seed}")
     return "-".join([args.scenario, *parts])
 
 
@@ -176,36 +183,12 @@ def check_on_table(task: Scenario, scene: PushingScene) -> None:
     """Refuse a start or goal whose slider footprint is not on the table.
 
     Raises:
-        RequestError: Naming --goal.
+        RequestError: Naming --goal (the words of :func:`tasks.pushing.checks.check_on_table`).
     """
-    half = scene.model.geom(TABLE_GEOM).size[:2]
-    reach = float(np.hypot(scene.params.half_x, scene.params.half_y))
-    for what, pose in (("goal", task.goal), ("start", task.start)):
-        if abs(pose[0]) + reach > half[0] or abs(pose[1]) + reach > half[1]:
-            raise RequestError(
-                f"the {what} ({pose[0]:g}, {pose[1]:g}) m puts the slider off the table "
-                f"(|x| <= {half[0] - reach:.2f} m, |y| <= {half[1] - reach:.2f} m)",
-                "--goal",
-            )
-
-
-def reach_reason(task: Scenario) -> str | None:
-    """Why the goal cannot be reached in the allowed time at the pusher's speed, or None.
-
-    The slider moves no faster than the pusher, so it travels at most v_max times the
-    longest allowed duration.
-    """
-    dist = float(np.hypot(task.goal[0] - task.start[0], task.goal[1] - task.start[1]))
-    longest = (
-        task.duration if task.duration is not None else sum(hi for _, hi in task.duration_bounds)
-    )
-    most = task.v_max * longest
-    if dist <= most:
-        return None
-    return (
-        f"the goal is {dist:.2f} m from the start but the pusher covers at most "
-        f"{task.v_max:g} m/s x {longest:g} s = {most:.2f} m"
-    )
+    try:
+        checks.check_on_table(task, scene)
+    except InfeasibleError as exc:
+        raise RequestError(str(exc), "--goal") from exc
 
 
 def request_record(task: Scenario, args: argparse.Namespace) -> dict:
@@ -220,5 +203,12 @@ def request_record(task: Scenario, args: argparse.Namespace) -> dict:
         "reformulation": args.reformulation,
         "calibration": args.calibration,
         "repair": not getattr(args, "no_repair", False),
-        **{k: list(v) if k == "pose_noise" else v for k, v in conditions(args).items()},
+        **_condition_record(*conditions(args)),
     }
+
+
+def _condition_record(sensing: Sensing, world: Mismatch) -> dict:
+    """The conditions as the request records them: pose_noise, latency, scales, seed."""
+    return {"pose_noise": list(sensing.pose_noise), "latency": sensing.latency,
+            "friction_scale": world.friction_scale, "mass_scale": world.mass_scale,
+            "seed": sensing.seed}  # fmt: skip

@@ -103,35 +103,49 @@ class Rollout:
     late_commands: int = 0
 
 
-def scales_differ(friction_scale: float, mass_scale: float) -> bool:
-    """Whether a friction or mass scale differs from 1 (each checked to be a number > 0).
+@dataclass(frozen=True)
+class Mismatch:
+    """How MuJoCo's slider differs from the planner's: a property of the simulated world.
 
-    Raises:
-        ModelError: On a scale that is not a finite number > 0.
+    It changes the physics that the plan is run in (the open-loop replay, the closed loop's
+    rollout), never what the planner or the controller assume.
+
+    Attributes:
+        friction_scale: MuJoCo's slider-table and pusher-slider friction over the planner's.
+        mass_scale: MuJoCo's slider mass (and inertia) over the planner's.
     """
-    for name, v in (("friction_scale", friction_scale), ("mass_scale", mass_scale)):
-        if not (np.isfinite(v) and v > 0):
-            raise ModelError(f"{name} must be a finite number > 0, got {v}")
-    return friction_scale != 1.0 or mass_scale != 1.0
+
+    friction_scale: float = 1.0
+    mass_scale: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name in ("friction_scale", "mass_scale"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and np.isfinite(v) and v > 0):
+                raise ModelError(f"{name} must be a finite number > 0, got {v}")
+
+    @property
+    def differs(self) -> bool:
+        """Whether either scale differs from 1."""
+        return self.friction_scale != 1.0 or self.mass_scale != 1.0
+
+    def report(self) -> dict:
+        """``friction_scale`` and ``mass_scale`` (JSON-ready)."""
+        return {"friction_scale": float(self.friction_scale), "mass_scale": float(self.mass_scale)}
 
 
-def mismatched_scene(
-    scene: PushingScene, friction_scale: float = 1.0, mass_scale: float = 1.0
-) -> PushingScene:
+def mismatched_scene(scene: PushingScene, world: Mismatch) -> PushingScene:
     """A copy of the scene whose slider has other friction and mass than the planner assumes.
 
     Both the slider-table friction and the pusher-slider pair friction are scaled by
-    ``friction_scale``; the mass of every geom of the slider's subtree (box and support legs)
-    by ``mass_scale`` (MuJoCo then scales the inertia with it). Scales of 1 return ``scene``
-    itself. The copy is rebuilt from ``scene.path`` and its obstacles (other
+    ``world.friction_scale``; the mass of every geom of the slider's subtree (box and support
+    legs) by ``world.mass_scale`` (MuJoCo then scales the inertia with it). Scales of 1 return
+    ``scene`` itself. The copy is rebuilt from ``scene.path`` and its obstacles (other
     :class:`PushingScene` edits, e.g. a support grid, are not carried over).
-
-    Raises:
-        ModelError: On a scale that is not a finite number > 0.
     """
-    if not scales_differ(friction_scale, mass_scale):
+    if not world.differs:
         return scene
-    p = scene.params
+    p, friction_scale, mass_scale = scene.params, world.friction_scale, world.mass_scale
     out = PushingScene(scene.path, scene.obstacles, mu_pusher=p.mu_pusher * friction_scale,
                        mu_ground=p.mu_ground * friction_scale)  # fmt: skip
     if mass_scale != 1.0:

@@ -18,11 +18,14 @@ from tasks.arm_pushing.clearance import (
     geom_placements,
     linearise,
 )
+from tasks.arm_pushing.control import closed_loop_defaults
 from tasks.arm_pushing.model import TIP_SITE
 from tasks.arm_pushing.validate import audit, run_closed_loop, run_open_loop
-from tasks.pushing.closed_loop import ClosedLoopOptions
+from tasks.pushing import Mismatch
 from toolkit.errors import InfeasibleError
 from toolkit.problem import Problem
+
+UNTIMED = closed_loop_defaults().changed(time_budget_s=None)
 
 
 @pytest.fixture(scope="module")
@@ -127,7 +130,7 @@ def test_a_short_push_plans_in_joint_space_and_runs_in_mujoco_open_and_closed_lo
     _, ol = run_open_loop(plan, sc, m)
     assert ol["arm_collisions"] == 0 and ol["max_joint_limit_violation_rad"] == 0.0
     assert ol["max_torque_ratio"] < 1.0
-    _, cl, _ = run_closed_loop(plan, sc, m, ClosedLoopOptions(time_budget_s=None))
+    _, cl, _ = run_closed_loop(plan, sc, m, UNTIMED)
     assert cl["final_position_error_m"] < 0.01 and cl["final_heading_error_rad"] < np.radians(3)
     assert cl["arm_collisions"] == 0 and cl["max_torque_ratio"] < 1.0
     assert cl["replans"] > 5 and cl["replans_arm_unsafe"] == 0
@@ -142,8 +145,9 @@ def test_a_noisy_late_mismatched_short_push_stays_near_target_and_reports_the_co
     sc, m, plan = short_push
     args = parse(["--pose-noise", "0.002", "0.02", "--latency", "0.05", "--friction-scale",
                   "0.8", "--mass-scale", "1.2", "--seed", "3"])  # fmt: skip
-    opt = replace(ClosedLoopOptions(**conditions(args)), time_budget_s=None)
-    _, cl, ctrl = run_closed_loop(plan, sc, m, opt)
+    sensing, world = conditions(args)
+    opt = replace(UNTIMED, sensing=sensing)
+    _, cl, ctrl = run_closed_loop(plan, sc, m, opt, world)
     assert cl["pose_noise"] == [0.002, 0.02] and cl["latency_s"] == 0.05 and cl["seed"] == 3
     assert cl["friction_scale"] == 0.8 and cl["mass_scale"] == 1.2
     assert cl["warm_start"] == "shifted"  # the arm's choice when the options leave it open
@@ -157,7 +161,7 @@ def test_a_noisy_late_mismatched_short_push_stays_near_target_and_reports_the_co
     from tasks.arm_pushing.sim import mismatched
     from tasks.pushing.model import read_slider_params
 
-    real = read_slider_params(mismatched(m, 0.8, 1.2).model)
+    real = read_slider_params(mismatched(m, Mismatch(0.8, 1.2)).model)
     assert real.mass == pytest.approx(1.2 * m.params.mass)
     assert real.mu_ground == pytest.approx(0.8 * m.params.mu_ground)
     assert real.mu_pusher == pytest.approx(0.8 * m.params.mu_pusher)
@@ -170,7 +174,7 @@ def test_the_free_push_and_the_corridor_end_within_1_cm_and_3_degrees_in_closed_
     m = ap.load_model(sc)
     plan = ap.plan(sc, m)
     assert plan.success and audit(plan, sc, m)["passed"]
-    _, cl, _ = run_closed_loop(plan, sc, m, ClosedLoopOptions(time_budget_s=None))
+    _, cl, _ = run_closed_loop(plan, sc, m, UNTIMED)
     assert cl["final_position_error_m"] < 0.01 and cl["final_heading_error_rad"] < np.radians(3)
     assert cl["arm_collisions"] == 0 and cl["max_joint_limit_violation_rad"] == 0.0
     assert cl["max_torque_ratio"] <= 1.0 and cl["max_penetration_m"] < 1e-3
@@ -183,7 +187,7 @@ def test_the_mode_sequence_carries_the_tool_round_the_corner_and_ends_on_target(
     plan = ap.plan(sc, m)
     assert plan.success and plan.stats["relocation_clearance_m"] > -1e-3
     assert audit(plan, sc, m)["passed"]
-    _, cl, _ = run_closed_loop(plan, sc, m, ClosedLoopOptions(time_budget_s=None))
+    _, cl, _ = run_closed_loop(plan, sc, m, UNTIMED)
     assert cl["final_position_error_m"] < 0.01 and cl["final_heading_error_rad"] < np.radians(3)
     assert cl["arm_collisions"] == 0 and cl["max_torque_ratio"] <= 1.0
 
@@ -234,7 +238,7 @@ def test_the_link_obstacle_closed_loop_keeps_the_forearm_clear_of_the_post_and_e
     m = ap.load_model(sc)
     plan = ap.plan(sc, m)
     assert plan.success and audit(plan, sc, m)["passed"]
-    _, cl, _ = run_closed_loop(plan, sc, m, ClosedLoopOptions(time_budget_s=None))
+    _, cl, _ = run_closed_loop(plan, sc, m, UNTIMED)
     assert cl["arm_collisions"] == 0 and cl["min_link_clearance_m"] > 0
     assert cl["replans_arm_unsafe"] == 0 and cl["replan_arm_min_clearance_m"] > 0
     assert cl["final_position_error_m"] < 0.01 and cl["final_heading_error_rad"] < np.radians(3)

@@ -4,15 +4,9 @@ import numpy as np
 import pytest
 
 import tasks.pushing as pushing
-from toolkit.errors import ProblemError
 from toolkit.task import check_task
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=ProblemError,
-    reason="lead: validate(**kwargs), load_model(**kwargs), plan(options, retry) positional",
-)
 def test_pushing_follows_the_task_contract():
     check_task(pushing)
     assert callable(pushing.validate) and callable(pushing.plan)

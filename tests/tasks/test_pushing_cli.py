@@ -16,6 +16,8 @@ REPORT_FIELDS = [
     # added by issue 14: what was asked and what produced it
     "goal", "start", "obstacles", "faces", "N", "durations_s", "audit", "variant",
     "solver_status", "verdict", "request", "margin_m", "repairs", "command", "versions",
+    # added by issue 23: the options every Ipopt instance of each solve attempt ran with
+    "ipopt_options",
 ]  # fmt: skip
 
 STRAIGHT = ["--scenario", "straight", "--goal", "0.1", "0", "0", "--N", "20"]

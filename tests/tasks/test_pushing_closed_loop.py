@@ -1,28 +1,24 @@
 """Closed-loop pushing in MuJoCo, without wall-time budgets: re-planning beats open loop."""
 
-from dataclasses import replace
-
 import numpy as np
 import pytest
 
 from tasks.pushing.closed_loop import (
-    ClosedLoopOptions,
     contact_coordinate,
     mpc_solve_options,
     run_closed_loop,
 )
-from tasks.pushing.closed_loop_options import MULT_BOUND_PUSH
+from tasks.pushing.closed_loop_options import ReplanGrid, closed_loop_defaults
 from tasks.pushing.geometry import face
 from tasks.pushing.model import load_model
 from tasks.pushing.reference import pusher_reference
 from tasks.pushing.replay import replay
 from tasks.pushing.scenarios import scenario
 from tasks.pushing.solve import plan
+from toolkit.control import ReplanReason
 from toolkit.errors import ProblemError
-from toolkit.options import ipopt_options
-from toolkit.solve import SolveOptions
 
-UNTIMED = ClosedLoopOptions(time_budget_s=None)
+UNTIMED = closed_loop_defaults().changed(time_budget_s=None)
 
 
 def nominal(name, **overrides):
@@ -44,7 +40,7 @@ def corridor_untimed(corridor):
     return run_closed_loop(task, model, p, UNTIMED)
 
 
-FIXED_GRID = replace(UNTIMED, fewest_intervals=30)
+FIXED_GRID = UNTIMED.changed(fewest_intervals=30)
 """Every re-plan on 30 intervals (no coarsening as the horizon shrinks)."""
 
 
@@ -67,42 +63,42 @@ def test_closed_loop_beats_open_loop_on_the_rotating_corridor_push(corridor, cor
     assert closed["max_penetration_m"] == 0.0
     assert closed["replans"] >= 80 and closed["control_rate_hz"] == 10.0
     assert closed["fallbacks"] == 0
-    iters = [r.iterations for r in ctrl.rh.records if r.status == "solved"]
+    iters = [r.iterations for r in ctrl.records if r.status == "solved"]
     assert np.median(iters) < 30  # warm starts: a median 13 Ipopt iterations per re-plan
 
 
 def test_without_a_budget_every_corridor_replan_converges(corridor_untimed):
     _, closed, ctrl = corridor_untimed
-    assert closed["fallbacks"] == 0, [(r.t, r.status) for r in ctrl.rh.records if r.fallback]
-    assert all(r.status == "solved" for r in ctrl.rh.records)
+    assert closed["fallbacks"] == 0, [(r.t, r.status) for r in ctrl.records if r.fallback]
+    assert all(r.status == "solved" for r in ctrl.records)
 
 
 def test_re_plans_from_the_previous_solution_cost_less_than_from_it_interpolated(
     corridor, corridor_fixed_grid
 ):
-    """Interpolating the last plan onto the new grid breaks its complementarity (measured on
-    the clean corridor, 30 intervals throughout: 2154 iterations in all instead of 1874,
-    median 19 instead of 15; 3472 instead of 1734 before re-plans lifted their warm bound
-    multipliers to 1e-3, MULT_BOUND_PUSH)."""
+    """Interpolating the last plan onto the new grid breaks its complementarity."""
     task, model, p = corridor
     _, closed, ctrl = corridor_fixed_grid
-    _, shifted, _ = run_closed_loop(task, model, p, replace(FIXED_GRID, warm_start="shifted"))
+    _, shifted, _ = run_closed_loop(task, model, p, FIXED_GRID.changed(warm_start="shifted"))
     assert closed["replan_iterations_total"] < 0.9 * shifted["replan_iterations_total"]
     assert closed["replan_iterations_median"] < shifted["replan_iterations_median"]
     assert shifted["final_position_error_m"] <= 0.01  # both land; one costs less
     assert closed["warm_start"] == "previous" and shifted["warm_start"] == "shifted"
     with pytest.raises(ProblemError, match="warm_start"):
-        ClosedLoopOptions(warm_start="extrapolated")
+        closed_loop_defaults().changed(warm_start="extrapolated")
 
 
-def test_warm_re_plans_lift_their_bound_multipliers_off_zero():
-    """The pusher's warm Ipopt instance takes MULT_BOUND_PUSH over the toolkit's warm 1e-6."""
-    warm = ipopt_options(mpc_solve_options(), False, True, warm=True)
-    assert warm["warm_start_mult_bound_push"] == MULT_BOUND_PUSH == 1e-3
-    assert warm["warm_start_bound_push"] == 1e-6  # the primal point is not moved
-    assert warm["warm_start_init_point"] == "yes"
-    toolkit_warm = ipopt_options(SolveOptions(), False, True, warm=True)
-    assert toolkit_warm["warm_start_mult_bound_push"] == 1e-6
+def test_the_report_records_the_options_every_re_plan_ipopt_instance_ran_with(corridor_untimed):
+    _, closed, ctrl = corridor_untimed
+    (sets,) = [closed["replan_ipopt_options"]]
+    assert sets == ctrl.ipopt_options() and len(sets) == 1  # one option set for every level
+    cold, warm = sets[0]["cold"], sets[0]["warm"]
+    assert "max_wall_time" not in cold  # untimed
+    assert warm["warm_start_init_point"] == "yes" and "warm_start_init_point" not in cold
+    assert warm["max_iter"] == cold["max_iter"] == 200
+    timed = closed_loop_defaults()
+    wall = timed.replanning.solver_options().ipopt["max_wall_time"]
+    assert wall == pytest.approx(timed.deadline.ipopt_wall_limit_s)
 
 
 def test_re_plans_coarsen_as_the_horizon_shrinks_and_cost_less_for_the_same_landing(
@@ -122,19 +118,21 @@ def test_re_plans_coarsen_as_the_horizon_shrinks_and_cost_less_for_the_same_land
     assert coarse["final_position_error_m"] <= 0.01 and coarse["max_penetration_m"] == 0.0
     assert fixed["final_position_error_m"] <= 0.01
     with pytest.raises(ProblemError, match="fewest_intervals"):
-        ClosedLoopOptions(N=20, fewest_intervals=25)
+        ReplanGrid(N=20, fewest_intervals=25)
     with pytest.raises(ProblemError, match="coarsest_interval_s"):
-        ClosedLoopOptions(coarsest_interval_s=0.0)
+        closed_loop_defaults().changed(coarsest_interval_s=0.0)
+    with pytest.raises(ProblemError, match="no field"):
+        closed_loop_defaults().changed(friction_scale=0.8)  # the world's, not the controller's
 
 
 def test_failed_replans_fall_back_to_the_plan_being_followed_and_the_run_goes_on(corridor):
     task, model, p = corridor
-    failing = replace(mpc_solve_options(), ipopt={"max_iter": 1, "print_level": 0, "sb": "yes"})
-    opts = ClosedLoopOptions(time_budget_s=None, solve_options=failing)
+    failing = mpc_solve_options().with_ipopt(max_iter=1)
+    opts = UNTIMED.changed(solve_options=failing)
     rollout, report, ctrl = run_closed_loop(task, model, p, opts)
     assert report["replans"] >= 80
     assert report["fallbacks"] == report["replans"]
-    assert all(r.fallback and r.reason.startswith("solve") for r in ctrl.rh.records)
+    assert all(r.fallback and r.reason is ReplanReason.FAILED for r in ctrl.records)
     assert rollout.t[-1] >= p.duration  # the rollout ran to the end on the nominal plan
     ol_rollout, open_loop = replay(model, pusher_reference(p, task, model.params))
     np.testing.assert_allclose(rollout.slider_pose, ol_rollout.slider_pose, atol=1e-9)
@@ -145,7 +143,7 @@ def test_failed_replans_fall_back_to_the_plan_being_followed_and_the_run_goes_on
 
 def test_the_closed_loop_is_deterministic_without_a_wall_time_budget():
     task, model, p = nominal("slipping", N=40)
-    opts = ClosedLoopOptions(time_budget_s=None, replan_period=0.5)
+    opts = UNTIMED.changed(replan_period=0.5)
     a, ra, _ = run_closed_loop(task, model, p, opts)
     b, rb, _ = run_closed_loop(task, model, p, opts)
     np.testing.assert_array_equal(a.slider_pose, b.slider_pose)

@@ -2,6 +2,7 @@
 
 import pytest
 
+from tasks.pushing import Mismatch, closed_loop_defaults
 from tasks.pushing.cli import DEFAULTS, closed_loop_options, main, parse
 from tasks.pushing.request import request_record, variant_name
 from tasks.pushing.scenarios import scenario
@@ -10,9 +11,11 @@ from tasks.pushing.scenarios import scenario
 def test_condition_flags_reach_the_closed_loop_options_the_variant_and_the_record():
     args = parse(["--pose-noise", "0.002", "0.01745", "--latency", "0.1",
                   "--friction-scale", "0.8", "--mass-scale", "1.2", "--seed", "3"])  # fmt: skip
-    opts = closed_loop_options(args)
-    assert opts.pose_noise == (0.002, 0.01745) and opts.latency == 0.1
-    assert (opts.friction_scale, opts.mass_scale, opts.seed) == (0.8, 1.2, 3)
+    opts, world = closed_loop_options(args)
+    sensing = opts.sensing
+    assert sensing.pose_noise == (0.002, 0.01745) and sensing.latency == 0.1
+    assert (world.friction_scale, world.mass_scale, sensing.seed) == (0.8, 1.2, 3)
+    assert opts.grid == closed_loop_defaults().grid  # the rest are the defaults
     name = variant_name(args, DEFAULTS)
     assert name == "corridor-noise_0.002_0.01745-latency_0.1-friction_0.8-mass_1.2-seed_3"
     rec = request_record(scenario("corridor"), args)
@@ -22,9 +25,8 @@ def test_condition_flags_reach_the_closed_loop_options_the_variant_and_the_recor
 
 def test_without_condition_flags_the_options_and_the_name_are_the_clean_ones():
     args = parse([])
-    opts = closed_loop_options(args)
-    assert opts.pose_noise == (0.0, 0.0) and opts.latency == 0.0
-    assert (opts.friction_scale, opts.mass_scale, opts.seed) == (1.0, 1.0, 0)
+    opts, world = closed_loop_options(args)
+    assert opts == closed_loop_defaults() and world == Mismatch()
     assert variant_name(args, DEFAULTS) == "corridor"
 
 

@@ -22,7 +22,7 @@ from tasks.pushing.validate import audit
 def two_intervals():
     task = scenario("slipping", N=2, obstacles=())
     scene = load_model(task)
-    p = plan_push(task, scene, solve_options(reformulation="per_pair"))
+    p = plan_push(task, scene, options=solve_options(reformulation="per_pair"))
     assert p.success, p.summary()
     ref = pusher_reference(p, task, scene.params)
     rollout, _ = replay(scene, ref)
@@ -68,13 +68,15 @@ def test_one_homotopy_step_draws_no_homotopy_panel_and_a_failed_audit_is_marked(
 
 
 def test_the_replan_panel_shows_the_budget_the_step_limit_and_fallbacks_by_cause(two_intervals):
-    from toolkit.control.mpc import STEP_SHARE, ReplanRecord
+    from toolkit.control import Deadline, ReplanReason, ReplanRecord
+    from toolkit.control.replanning import STEP_SHARE
 
     task, scene, p, ref, rollout = two_intervals
     recs = [ReplanRecord(0.1, "solved", 0.03, 9, False), ReplanRecord(0.2, "time_limit", 0.1, 30,
-            True, "solve time_limit"), ReplanRecord(0.3, "infeasible", 0.05, 12, True,
-            "solve infeasible")]  # fmt: skip
-    fig = pushing_figure(p, task, scene.params, ref, rollout, None, recs, budget_s=0.14)
+            True, ReplanReason.TIME_LIMIT), ReplanRecord(0.3, "infeasible", 0.05, 12, True,
+            ReplanReason.FAILED)]  # fmt: skip
+    deadline = Deadline(time_budget_s=0.14)
+    fig = pushing_figure(p, task, scene.params, ref, rollout, None, recs, deadline=deadline)
     ax = [a for a in fig.axes if a.get_ylabel() == "re-plan time [ms]"][0]
     labels = ax.get_legend_handles_labels()[1]
     assert "budget 140" in labels and f"Ipopt step limit {1e3 * STEP_SHARE * 0.14:.0f}" in labels

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from toolkit.control.mpc import HorizonRequest, RecedingHorizon, plan_controls
+from toolkit.control.replanning import Deadline, Replanning, ReplanReason
 from toolkit.errors import ProblemError
 from toolkit.solve import SolveOptions, Solver
 
@@ -57,7 +58,9 @@ def run_closed_loop(cartpole, f, nominal_plan, every=3, options=None, N=50):
             constants={"H": max(T_END - t, 0.3)},
         )
 
-    rh = RecedingHorizon(builder, options=options, control_names=["u"])
+    rh = RecedingHorizon(
+        builder, Replanning(solve_options=options or SolveOptions()), control_names=["u"]
+    )
     rh.set_plan(nominal_plan, 0.0)
 
     def policy(t, x, k):
@@ -89,7 +92,7 @@ def test_failed_re_plans_fall_back_to_the_previous_plan(cartpole, real_system, n
     s = rh.summary()
     assert s["replans"] >= 25
     assert s["fallbacks"] == s["replans"] == s["failed_solves"]
-    assert all(r.reason.startswith("solve ") for r in rh.records)
+    assert all(r.reason is ReplanReason.FAILED and not r.reason.missed_deadline for r in rh.records)
     # the run went on with the nominal controls: same as open loop
     x_ol = simulate(real_system, lambda t, xx, k: float(plan_controls(plan, t)["u"][0]))
     np.testing.assert_allclose(x, x_ol, atol=1e-9)
@@ -118,7 +121,7 @@ def shrinking(cartpole, plan, warm_start, N=20):
         prob = lambda: cartpole.swing_up(N=N, dt=T_END / N, horizon_constant=True)  # noqa: E731
         return HorizonRequest("shrink", prob, state, constants={"H": T_END - t})
 
-    rh = RecedingHorizon(builder, warm_start=warm_start)
+    rh = RecedingHorizon(builder, Replanning(warm_start=warm_start))
     rh.set_plan(plan, 0.0)
     return rh, builder, {"q": np.zeros(2), "v": np.zeros(2)}
 
@@ -166,9 +169,9 @@ def test_a_nearest_warm_start_moves_the_plan_in_time_with_rows_of_the_last_solut
 
 def test_a_non_positive_budget_and_a_missing_plan_are_refused():
     with pytest.raises(ProblemError, match="warm_start"):
-        RecedingHorizon(lambda t, s: None, warm_start="extrapolated")
+        Replanning(warm_start="extrapolated")
     with pytest.raises(ProblemError, match="time_budget_s"):
-        RecedingHorizon(lambda t, s: None, time_budget_s=0.0)
+        Deadline(time_budget_s=0.0)
     with pytest.raises(ProblemError, match="no plan"):
         RecedingHorizon(lambda t, s: None).control(0.0)
 
@@ -183,11 +186,13 @@ def test_a_budget_bounds_each_ipopt_call_and_a_slow_re_plan_is_not_followed(
     def builder(t, state):
         return HorizonRequest("shrink", lambda: cartpole.swing_up(N=20, dt=T_END / 20), state)
 
-    rh = RecedingHorizon(builder, time_budget_s=0.5, control_names=["u"])
+    rh = RecedingHorizon(builder, Replanning(deadline=Deadline(0.5)), control_names=["u"])
     rh.set_plan(plan, 0.0)
     clock = iter(np.arange(0.0, 100.0, 1.0))  # every reading 1 s later: each re-plan "takes" 1 s
     monkeypatch.setattr(mpc, "time", SimpleNamespace(perf_counter=lambda: float(next(clock))))
     rec = rh.replan(0.0, {"q": np.zeros(2), "v": np.zeros(2)})
     assert rh.solvers["shrink"].options.ipopt["max_wall_time"] == pytest.approx(0.35)
-    assert rec.status == "solved" and rec.fallback and rec.reason == "over budget"
+    assert rec.status == "solved" and rec.fallback and rec.reason is ReplanReason.OVER_BUDGET
+    assert rec.reason.missed_deadline
+    assert rh.ipopt_options()[0]["cold"]["max_wall_time"] == pytest.approx(0.35)
     assert rh.plan is plan  # the nominal plan is still followed

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from toolkit.control.mpc import HorizonRequest, RecedingHorizon, SolveTimeClock
+from toolkit.control.replanning import Deadline, Replanning
 from toolkit.errors import ProblemError
 from toolkit.solve import Solver
 
@@ -23,7 +24,8 @@ def horizon(cartpole, nominal, wall, **kw):
     def builder(t, state):
         return HorizonRequest("shrink", lambda: cartpole.swing_up(N=20, dt=T_END / 20), state)
 
-    rh = RecedingHorizon(builder, time_budget_s=BUDGET, clock=SolveTimeClock(wall), **kw)
+    deadline = Deadline(time_budget_s=BUDGET, clock=SolveTimeClock(wall), **kw)
+    rh = RecedingHorizon(builder, Replanning(deadline=deadline))
     rh.set_plan(nominal, 0.0)
     return rh
 
@@ -47,7 +49,7 @@ def test_a_late_solve_is_followed_from_the_first_tick_after_it_would_have_finish
 def test_a_late_solve_is_dropped_once_a_newer_plan_is_followed_or_by_policy(cartpole, nominal):
     rh = horizon(cartpole, nominal, BUDGET + 0.5, late_policy="next_period")
     first = rh.replan(0.0, STATE)  # available at 0.5 s
-    rh.clock.wall = BUDGET + 0.05
+    rh.deadline.clock.wall = BUDGET + 0.05
     second = rh.replan(0.1, STATE)  # available at 0.15 s
     assert rh.adopt_late(0.2) and rh.plan_t0 == 0.1
     assert not rh.adopt_late(0.55)  # the first is older than the plan followed: dropped
@@ -67,9 +69,11 @@ def test_a_solve_within_its_budget_is_followed_at_its_deadline(cartpole, nominal
 
 def test_a_negative_late_window_and_an_unknown_policy_are_refused():
     with pytest.raises(ProblemError, match="late_policy"):
-        RecedingHorizon(lambda t, s: None, late_policy="wait")
+        Deadline(late_policy="wait")
     with pytest.raises(ProblemError, match="late_window_s"):
-        RecedingHorizon(lambda t, s: None, late_window_s=-1.0)
+        Deadline(late_window_s=-1.0)
+    with pytest.raises(ProblemError, match="replanning"):
+        RecedingHorizon(lambda t, s: None, Deadline())
 
 
 def test_the_solve_time_clock_reads_wall_seconds_apart_per_solve_and_refuses_a_bad_wall():

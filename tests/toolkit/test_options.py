@@ -10,6 +10,7 @@ from toolkit.options import (
     RELAXATION_DELTA0,
     RELAXATION_FACTOR,
     SolveOptions,
+    WarmStart,
     ipopt_options,
     one_blas_thread,
 )
@@ -38,7 +39,49 @@ def test_the_ipopt_set_depends_on_pairs_externals_and_warm_starts_and_user_optio
     assert smooth["max_iter"] == 7 and smooth["linear_solver"] == "mumps"
     ext = ipopt_options(opts, has_externals=True, has_pairs=True, warm=True)
     assert "mu_strategy" not in ext and ext["constr_viol_tol"] == 1e-10
-    assert ext["warm_start_init_point"] == "yes" and ext["mu_init"] == 0.5
+    assert ext["warm_start_init_point"] == "yes" and ext["max_iter"] == 7
+    assert ext["mu_init"] == WarmStart().mu_init  # the warm instance's own barrier start
+    cold = ipopt_options(opts, has_externals=True, has_pairs=True, warm=False)
+    assert cold["mu_init"] == 0.5 and "warm_start_init_point" not in cold
+
+
+def test_warm_start_settings_are_typed_and_refused_among_the_plain_ipopt_options():
+    warm = WarmStart(mult_bound_push=1e-2, bound_push=1e-5, mu_init=1e-3)
+    ip = ipopt_options(SolveOptions(warm=warm), False, True, warm=True)
+    assert ip["warm_start_mult_bound_push"] == 1e-2 and ip["warm_start_bound_push"] == 1e-5
+    assert ip["mu_init"] == 1e-3
+    with pytest.raises(SolverOptionError, match="WarmStart"):
+        SolveOptions(ipopt={"warm_start_mult_bound_push": 1e-3})
+    with pytest.raises(SolverOptionError, match="warm_start_duals"):
+        SolveOptions(ipopt={"warm_start_init_point": "yes"})
+    with pytest.raises(SolverOptionError, match="mult_bound_push"):
+        WarmStart(mult_bound_push=0.0)
+    with pytest.raises(SolverOptionError, match="WarmStart"):
+        SolveOptions(warm={"mu_init": 1e-3})
+
+
+def test_with_ipopt_merges_checked_options_into_a_copy():
+    base = SolveOptions(ipopt={"max_iter": 7})
+    more = base.with_ipopt(mu_strategy="monotone", max_iter=9)
+    assert more.ipopt == {"max_iter": 9, "mu_strategy": "monotone"}
+    assert base.ipopt == {"max_iter": 7}
+    with pytest.raises(SolverOptionError, match="pardiso"):
+        base.with_ipopt(linear_solver="pardiso")
+
+
+def test_a_plan_records_the_options_of_every_ipopt_instance_it_ran():
+    prob = Problem("walls")
+    x = prob.state("x", 1, initial=0.0)
+    u = prob.control("u", 1, lb=-1, ub=1)
+    ph = prob.phase("move", N=5, duration=1.0)
+    ph.ode(x, u)
+    ph.complementarity(x + 1, 1 - x)
+    ph.running_cost(u**2 + (x - 0.5) ** 2)
+    opts = SolveOptions(warm_start_duals=True, warm=WarmStart(mult_bound_push=1e-2))
+    plan = Solver(prob, opts).solve()
+    rec = plan.stats["ipopt_options"]
+    assert rec["cold"]["constr_viol_tol"] == 1e-10 and "warm_start_init_point" not in rec["cold"]
+    assert rec["warm"]["warm_start_mult_bound_push"] == 1e-2
 
 
 def test_the_default_schedule_depends_on_the_reformulation_and_a_given_one_is_kept():

@@ -10,15 +10,19 @@ from toolkit.control.mpc import (
     SolveTimeClock,
     plan_controls,
 )
+from toolkit.control.replanning import Deadline, Replanning, ReplanReason
 
 __all__ = [
+    "Deadline",
     "HorizonRequest",
     "KalmanFilter",
     "LinearFeedback",
     "Measurement",
     "PoseMeasurement",
     "RecedingHorizon",
+    "ReplanReason",
     "ReplanRecord",
+    "Replanning",
     "SolveTimeClock",
     "plan_controls",
 ]

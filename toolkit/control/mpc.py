@@ -4,22 +4,16 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Hashable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from time import process_time
 
 import numpy as np
 
+from toolkit.control.replanning import Deadline, Replanning, ReplanReason
 from toolkit.errors import ProblemError
 from toolkit.plan import Plan
 from toolkit.problem import Problem
-from toolkit.solve import SolveOptions, Solver
-
-STEP_SHARE = 0.7
-"""Share of a re-plan's time budget one homotopy step (one Ipopt call) may use."""
-LATE_POLICIES = ("drop", "next_period")
-"""What :class:`RecedingHorizon` does with a solve that misses its deadline."""
-WARM_STARTS = ("shifted", "previous", "nearest")
-"""How :class:`RecedingHorizon` warm starts a re-plan from the last iterate."""
+from toolkit.solve import Solver
 
 
 @dataclass
@@ -56,7 +50,8 @@ class ReplanRecord:
         solve_time_s: wall time of the solve [s].
         iterations: Ipopt iterations (all homotopy steps).
         fallback: True when the previous plan was kept at the deadline (failed or late).
-        reason: why a fallback happened ("" otherwise).
+        reason: why the result was not followed at its deadline
+            (:attr:`ReplanReason.FOLLOWED` when it was).
         deadline_miss: the solve did not finish within the budget (it ran over it, or was
             stopped by its wall-time limit).
         overrun_s: wall time past the budget [s] (0 when on time).
@@ -72,7 +67,7 @@ class ReplanRecord:
     solve_time_s: float
     iterations: int
     fallback: bool
-    reason: str = ""
+    reason: ReplanReason = ReplanReason.FOLLOWED
     deadline_miss: bool = False
     overrun_s: float = 0.0
     ready_t: float | None = None
@@ -84,95 +79,47 @@ class RecedingHorizon:
     """Re-plans every control period from the measured state; falls back to the last plan.
 
     Each call to :meth:`replan` solves the problem given by ``builder(t, state)`` warm-started
-    from the previous plan shifted to the current time (primal; duals too with
+    from the last iterate (``replanning.warm_start``; multipliers too with
     ``SolveOptions(warm_start_duals=True)``). Controls between re-plans come from the current
     plan (:meth:`control`), so the caller may re-plan every k simulation steps. When a solve
-    fails or takes longer than ``time_budget_s``, the previous plan is kept and its next
-    controls are applied; the event is recorded in :attr:`records`.
+    fails or misses its deadline, the previous plan is kept and its next controls are
+    applied; the event is recorded in :attr:`records`.
 
-    Hard deadlines, on the caller's simulated timeline: a re-plan at time t is due at t (its
-    wall-time budget is the computation allowed before that deadline), so the command at t
-    never waits for a solve. A solve that runs ``o`` seconds over its budget missed its
-    deadline (``deadline_miss``); with ``late_policy="next_period"`` its plan becomes
-    available at t + o and :meth:`adopt_late` installs it at the caller's first control tick
-    at or after that, unless a plan of a later re-plan is followed by then (the newest
-    available plan wins; each re-plan is taken to run on its own, as on a solver thread per
-    re-plan); with ``"drop"`` it is never used. Either way the command at t comes from the
-    plan already held, and :attr:`plan_ready_t` (when the followed plan became available)
-    never exceeds the time of a command taken from it: a caller can count late commands
-    against it. The budget is
-    measured with ``clock`` (wall time); the simulated timeline depends on the machine only
-    through which re-plans miss and by how much.
+    Hard deadlines, on the caller's simulated timeline (:class:`Deadline`): a re-plan at time
+    t is due at t, so the command at t never waits for a solve. A solve that runs ``o``
+    seconds over its budget missed its deadline (``deadline_miss``); with
+    ``late_policy="next_period"`` its plan becomes available at t + o and :meth:`adopt_late`
+    installs it at the caller's first control tick at or after that, unless a plan of a
+    later re-plan is followed by then (the newest available plan wins; each re-plan is taken
+    to run on its own, as on a solver thread per re-plan); with ``"drop"`` it is never used.
+    Either way the command at t comes from the plan already held, and :attr:`plan_ready_t`
+    (when the followed plan became available) never exceeds the time of a command taken from
+    it: a caller can count late commands against it. The simulated timeline depends on the
+    machine only through which re-plans miss and by how much.
 
     Args:
         builder: ``builder(t, state) -> HorizonRequest``; ``state`` maps state-block names to
             measured values.
-        options: solve options for every Solver built (the homotopy, Ipopt options, ...).
-        time_budget_s: wall-time budget per re-plan [s] (None: unlimited). ``STEP_SHARE`` of it
-            is Ipopt's ``max_wall_time`` per homotopy step, and no new step starts that would
-            end past the budget if it took as long as the step before (warm re-plans mostly
-            need one homotopy step; when its pairs are not yet complementary, a second one
-            at a smaller δ: stopping after 30 % of the budget instead, as a first version
-            did, made 17 of a noisy push's 96 re-plans miss their deadline after 45-65 ms).
+        replanning: how every re-plan is solved (solve options, warm start, deadline; None:
+            ``Replanning()``, shifted warm starts and no budget).
         control_names: control blocks returned by :meth:`control` (default: all).
-        warm_from_unfinished: warm start the next re-plan from the last iterate even when it
-            did not converge (time limit, iteration limit); otherwise from the last success.
-        late_policy: what becomes of a solve that misses its deadline: "drop" (never used) or
-            "next_period" (used from the first control tick after it would have finished).
-        clock: wall clock [s] that measures each solve against the budget (None:
-            ``time.perf_counter``; tests may pass a fake one to force misses).
-        late_window_s: how long past its deadline a late result is still of use [s] (e.g.
-            the re-plan period, with ``late_policy="next_period"``): Ipopt's per-step wall
-            limit grows by it, so a slow solve can finish late instead of being cut off.
-        warm_start: "shifted" (the last iterate interpolated onto the new grid at the new
-            time, its multipliers as they were) or "previous" (the solution of the solve
-            just before, of the same problem structure, as it is, primal and multipliers,
-            with the measured initial state; after a failed solve the last success is
-            shifted, a problem of another structure always). For a shrinking horizon with a
-            fixed end, whose nodes keep their share of the remaining time, "previous" keeps
-            the pairs complementary and the multipliers consistent where interpolating
-            breaks both: the clean corridor push re-planned in a median 13 Ipopt
-            iterations instead of 18 (1734 in all instead of 3472) and every re-plan
-            converged; with noise it saves less and can lead to another local solution.
-            A fast system re-planned rarely may need the interpolation: a cart-pole
-            swing-up re-planned every 0.2 s found another swing from the previous solution
-            as it is and fell (every 0.1 s it lands either way).
-            "nearest" moves the last iterate in time like "shifted" but takes each new
-            node's values from the old node nearest in time (whole nodes: their pairs stay
-            complementary); on a shrinking horizon whose intervals are longer than twice the
-            re-plan period it equals "previous". Measured on the noisy pushing benchmark
-            (42 runs untimed) it cost 10-20 % more iterations than "previous" and landed the
-            same runs.
     """
 
     def __init__(
         self,
         builder: Callable[[float, dict], HorizonRequest],
-        options: SolveOptions | None = None,
-        time_budget_s: float | None = None,
+        replanning: Replanning | None = None,
         control_names: list[str] | None = None,
-        warm_from_unfinished: bool = False,
-        late_policy: str = "drop",
-        clock: Callable[[], float] | None = None,
-        late_window_s: float = 0.0,
-        warm_start: str = "shifted",
     ):
-        if warm_start not in WARM_STARTS:
-            raise ProblemError(f"warm_start must be one of {WARM_STARTS}, got {warm_start!r}")
-        self.warm_start = warm_start
+        replanning = Replanning() if replanning is None else replanning
+        if not isinstance(replanning, Replanning):
+            raise ProblemError("replanning must be a toolkit.control.Replanning")
+        self.replanning = replanning
+        self.deadline: Deadline = replanning.deadline
         self._last_solve_t: float | None = None
-        if time_budget_s is not None and not time_budget_s > 0:
-            raise ProblemError(f"time_budget_s must be positive, got {time_budget_s}")
-        if late_policy not in LATE_POLICIES:
-            raise ProblemError(f"late_policy must be one of {LATE_POLICIES}, got {late_policy!r}")
-        if not late_window_s >= 0:
-            raise ProblemError(f"late_window_s must be >= 0, got {late_window_s}")
-        self.late_policy, self.clock, self.late_window_s = late_policy, clock, late_window_s
         self.plan_ready_t = -np.inf
         self.pending: list[tuple[Plan, float, Hashable, ReplanRecord]] = []
         self.builder = builder
-        self.options = options or SolveOptions()
-        self.time_budget_s = time_budget_s
         self.control_names = control_names
         self.solvers: dict[Hashable, Solver] = {}
         self.plan: Plan | None = None
@@ -181,22 +128,29 @@ class RecedingHorizon:
         self.records: list[ReplanRecord] = []
         # the last iterate of any re-plan (converged or not): the next warm start
         self.warm: tuple[Plan, float, Hashable] | None = None
-        self.warm_from_unfinished = warm_from_unfinished
 
     # ------------------------------------------------------------------ solving
     def _now(self) -> float:
-        return self.clock() if self.clock is not None else time.perf_counter()
+        clock = self.deadline.clock
+        return clock() if clock is not None else time.perf_counter()
 
     def _solver(self, req: HorizonRequest) -> Solver:
         if req.key not in self.solvers:
-            opts = self.options
-            if self.time_budget_s is not None:
-                ip = dict(opts.ipopt)
-                wall = STEP_SHARE * float(self.time_budget_s) + float(self.late_window_s)
-                ip.setdefault("max_wall_time", wall)
-                opts = replace(opts, ipopt=ip)
-            self.solvers[req.key] = Solver(req.problem(), opts)
+            self.solvers[req.key] = Solver(req.problem(), self.replanning.solver_options())
         return self.solvers[req.key]
+
+    def ipopt_options(self) -> list[dict]:
+        """The Ipopt options of the re-plan Solvers' instances ("cold", "warm"), each set once.
+
+        Every structure (key) has its own Solver; those built with the same options give one
+        entry.
+        """
+        out: list[dict] = []
+        for solver in self.solvers.values():
+            opts = {k: dict(v) for k, v in solver.instance_options.items()}
+            if opts not in out:
+                out.append(opts)
+        return out
 
     def prepare(self, key: Hashable, problem: Callable) -> None:
         """Build the Solver of a problem structure now, outside the timed re-plans.
@@ -239,9 +193,7 @@ class RecedingHorizon:
             if src.signature == solver.signature and src.lam_x is not None:
                 duals = (src.lam_x, src.lam_g)
         t0 = self._now()
-        limit = None
-        if self.time_budget_s is not None and budget:
-            limit = self.time_budget_s
+        limit = self.deadline.time_budget_s if budget else None
         plan = solver.solve(
             guess=guess,
             initial=req.initial,
@@ -252,7 +204,7 @@ class RecedingHorizon:
             duals=duals,
         )
         usable = plan.success or (
-            self.warm_from_unfinished
+            self.replanning.warm_from_unfinished
             and plan.status
             in ("time_limit", "max_iterations", "complementarity_not_reached", "acceptable")
         )
@@ -270,11 +222,11 @@ class RecedingHorizon:
         plan, wall = self._solve(t, state)
         cpu = process_time() - cpu0
         key = self.warm[2] if self.warm is not None else None
-        budget = self.time_budget_s
+        budget = self.deadline.time_budget_s
         overrun = max(0.0, wall - budget) if budget is not None else 0.0
         miss = budget is not None and (overrun > 0 or plan.status == "time_limit")
         ok = plan.success and overrun == 0
-        reason = "" if ok else ("over budget" if plan.success else f"solve {plan.status}")
+        reason = _reason(ok, plan)
         fallback = not ok and self.plan is not None
         rec = ReplanRecord(float(t), plan.status, wall, int(plan.stats.get("iterations", 0)),
                            fallback, reason, miss, overrun, cpu_time_s=cpu)  # fmt: skip
@@ -282,7 +234,7 @@ class RecedingHorizon:
             rec.available_t = float(t) + overrun
         if ok or self.plan is None:
             self._install(plan, float(t), key, rec, float(t))
-        elif plan.success and self.late_policy == "next_period":
+        elif plan.success and self.deadline.late_policy == "next_period":
             self.pending.append((plan, float(t), key, rec))
         self.records.append(rec)
         return rec
@@ -313,8 +265,9 @@ class RecedingHorizon:
         if self.warm is None:
             return None
         prev, prev_t0, _ = self.warm
+        warm_start = self.replanning.warm_start
         if (
-            self.warm_start == "previous"
+            warm_start == "previous"
             and prev.signature == solver.signature
             and prev_t0 == self._last_solve_t
         ):
@@ -341,7 +294,7 @@ class RecedingHorizon:
                 continue  # same name, another size: a problem of another structure
             src_t = t_prev_nodes if kind == "state" else t_prev_int
             at = t_new if kind == "state" else t_new[1:]
-            guess[name] = _resample(at, src_t, vals, self.warm_start == "nearest")
+            guess[name] = _resample(at, src_t, vals, warm_start == "nearest")
         for key, val in prev.arrays.items():
             if key.startswith("p/"):
                 guess[key[2:]] = val
@@ -412,6 +365,15 @@ class SolveTimeClock:
             self.start += 100.0 + self.wall
             return self.start
         return self.start + self.wall
+
+
+def _reason(ok: bool, plan: Plan) -> ReplanReason:
+    """Why a re-plan's result is not followed at its deadline (FOLLOWED when it is)."""
+    if ok:
+        return ReplanReason.FOLLOWED
+    if plan.success:
+        return ReplanReason.OVER_BUDGET
+    return ReplanReason.TIME_LIMIT if plan.status == "time_limit" else ReplanReason.FAILED
 
 
 def _resample(at: np.ndarray, src_t: np.ndarray, vals: np.ndarray, nearest: bool) -> np.ndarray:
