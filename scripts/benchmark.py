@@ -245,7 +245,8 @@ def page_sections(result: dict) -> list[tuple[str, str]]:
          markdown_table(fhead, frows)),
         ("Cart-pole swing-up at growing N (3.3 s)", scaling),
         ("Other sections", (f"Run here and kept in the JSON only: {', '.join(extra)}; each "
-         "script's own run writes its page in this folder.") if extra else "None run."),
+         "script's own run writes its page in this folder.") if extra
+         else "None run here: each `scripts/benchmark_<name>.py` writes its own page."),
     ]  # fmt: skip
 
 
