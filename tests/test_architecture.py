@@ -356,3 +356,15 @@ def test_task_packages_that_build_on_each_other_form_no_cycle():
     assert "pushing" in graph["arm_pushing"]  # the graph sees the arm built on the pusher
     cycle = _cycle(graph)
     assert cycle is None, "task packages import each other: " + " -> ".join(cycle)
+
+
+@pytest.mark.parametrize("path", _py_files("toolkit/sim"), ids=lambda p: str(p.relative_to(ROOT)))
+def test_the_simulator_only_rolls_out_it_neither_plans_nor_builds_controllers(path):
+    for node in ast.walk(ast.parse(path.read_text())):
+        names = []
+        if isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.module:
+            names = [node.module]
+        for n in names:
+            assert not n.startswith(("toolkit.solve", "toolkit.control")), f"{path.name}: {n}"

@@ -7,9 +7,9 @@ import numpy as np
 from tasks.acrobot.model import AcrobotModel
 from tasks.acrobot.problem import build
 from tasks.acrobot.scenarios import Scenario
+from toolkit.control.tracking import track_plan
 from toolkit.plan import Plan
 from toolkit.sim.tracking import report as tracking_report
-from toolkit.sim.tracking import track_plan
 
 #: TVLQR weights on (q1, q2 [rad], v1, v2 [rad/s]) and u [N·m].
 Q, R = (100.0, 100.0, 10.0, 10.0), (1.0,)

@@ -7,8 +7,9 @@ import numpy as np
 from tasks.cartpole.model import CartPoleModel
 from tasks.cartpole.problem import build
 from tasks.cartpole.scenarios import Scenario
+from toolkit.control.tracking import track_plan
 from toolkit.plan import Plan
-from toolkit.sim.tracking import contact_agreement, track_plan
+from toolkit.sim.tracking import contact_agreement
 from toolkit.sim.tracking import report as tracking_report
 
 #: TVLQR weights on (x [m], θ [rad], ẋ [m/s], θ̇ [rad/s]) and u [N].

@@ -7,8 +7,9 @@ import numpy as np
 from tasks.pendulum.model import PendulumModel
 from tasks.pendulum.problem import build
 from tasks.pendulum.scenarios import Scenario
+from toolkit.control.tracking import track_plan
 from toolkit.plan import Plan
-from toolkit.sim.tracking import contact_agreement, track_plan
+from toolkit.sim.tracking import contact_agreement
 from toolkit.sim.tracking import report as tracking_report
 
 #: TVLQR weights on (θ [rad], ω [rad/s]) and u [N·m].

@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 
 from toolkit.control.feedback import LinearFeedback
+from toolkit.control.tracking import track_plan
 from toolkit.errors import SimulationError
 from toolkit.problem import Problem
-from toolkit.sim.tracking import report, track, track_plan
+from toolkit.sim.tracking import report, track
 from toolkit.solve import Solver
 
 M, L, B, G = 0.5, 0.4, 0.02, 9.81  # point mass [kg], arm [m], damping [N m s/rad], [m/s²]

@@ -1,24 +1,38 @@
-"""Tracking a plan in MuJoCo with a linear feedback, and contact forces compared with the plan.
+"""A plan tracked in MuJoCo by a feedback controller, and contact forces compared with the plan.
 
 Generic (any model whose ``(qpos, qvel)`` is the problem's stacked state and whose ``ctrl``
-is its stacked controls).
+is its stacked controls). The simulator only rolls out: the feedback is made by
+:mod:`toolkit.control` (:func:`toolkit.control.tracking.track_plan` builds one and runs it here).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import mujoco
 import numpy as np
 
-from toolkit.control.feedback import LinearFeedback
 from toolkit.errors import SimulationError
 from toolkit.plan import Plan
-from toolkit.problem import Problem
 from toolkit.sim.contacts import normal_force
 from toolkit.sim.rollout import run, steps_per
-from toolkit.solve import Solver
+
+
+class Tracker(Protocol):
+    """What :func:`track` needs of a feedback: the nominal trajectory and its control law.
+
+    :class:`toolkit.control.LinearFeedback` is one.
+    """
+
+    t_nodes: np.ndarray
+    """(K,) node times of the nominal plan [s]."""
+    x_nom: np.ndarray
+    """(K, nx) nominal stacked states at the nodes."""
+
+    def control(self, t: float, x: np.ndarray) -> dict[str, np.ndarray]:
+        """Controls by block name at time t [s] from the measured stacked state x."""
 
 
 @dataclass
@@ -46,7 +60,7 @@ class Tracking:
 
 def track(
     mj: mujoco.MjModel,
-    feedback: LinearFeedback,
+    feedback: Tracker,
     duration: float,
     control_dt: float = 1e-3,
     watch: Sequence[str] = (),
@@ -89,34 +103,7 @@ def track(
     return Tracking(t, x, x_ref, u, {name: force[:, j] for j, name in enumerate(watch)})
 
 
-def track_plan(
-    mj: mujoco.MjModel,
-    problem: Problem,
-    plan: Plan,
-    Q: Sequence[float],
-    R: Sequence[float],
-    watch: Sequence[str] = (),
-    control_dt: float = 1e-3,
-) -> tuple[Tracking, LinearFeedback]:
-    """Track a plan of ``problem`` in MuJoCo with its planned controls plus TVLQR.
-
-    Args:
-        mj: the model (``(qpos, qvel)`` = the stacked state, ``ctrl`` = the stacked controls).
-        problem: the problem the plan solves (its step is linearised for the gains).
-        plan: the nominal plan.
-        Q: state weights of the TVLQR (one per state entry).
-        R: control weights (one per control entry).
-        watch: geom names whose contact normal force is recorded.
-        control_dt: control period [s].
-
-    Returns:
-        The tracking run and the feedback that produced it.
-    """
-    fb = LinearFeedback(Solver(problem), plan, Q, R)
-    return track(mj, fb, plan.duration, control_dt=control_dt, watch=watch), fb
-
-
-def report(tr: Tracking, fb: LinearFeedback, plan: Plan, controller: str) -> dict:
+def report(tr: Tracking, fb: Tracker, plan: Plan, controller: str) -> dict:
     """The fields every tracking validation reports (JSON-ready).
 
     Returns:
