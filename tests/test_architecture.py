@@ -239,9 +239,6 @@ ALLOWED_EDGES = {
     # annotation only (TYPE_CHECKING): a Phase keeps a back-reference to its Problem; the
     # owner of toolkit/phase.py removes it (e.g. a Protocol of what a Phase reads of it).
     ("toolkit.phase", "toolkit.problem"),
-    # deferred import of the optional Ray backend, which imports Done / call / WORKER_ENV
-    # back; the owner of toolkit/batch/ moves those into a module both import.
-    ("toolkit.batch.backends", "toolkit.batch.ray_backend"),
 }
 
 

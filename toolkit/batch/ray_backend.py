@@ -7,7 +7,7 @@ import socket
 import sys
 from collections.abc import Callable, Iterator
 
-from toolkit.batch.backends import WORKER_ENV, Done, call
+from toolkit.batch.calls import WORKER_ENV, Done, call
 from toolkit.errors import SolverOptionError
 
 #: Environment Ray needs before it is imported: bind and advertise 127.0.0.1 only, no token.
