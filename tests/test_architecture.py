@@ -235,11 +235,7 @@ def _cycle(graph: dict[str, set[str]]) -> list[str] | None:
 
 
 #: Import edges a cycle may still use, each with why it is there and who removes it.
-ALLOWED_EDGES = {
-    # annotation only (TYPE_CHECKING): a Phase keeps a back-reference to its Problem; the
-    # owner of toolkit/phase.py removes it (e.g. a Protocol of what a Phase reads of it).
-    ("toolkit.phase", "toolkit.problem"),
-}
+ALLOWED_EDGES: set[tuple[str, str]] = set()
 
 
 def test_the_import_cycle_finder_finds_a_cycle_and_accepts_a_tree():

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import casadi as ca
 import numpy as np
@@ -13,10 +13,22 @@ from toolkit.blocks import Block, as_column
 from toolkit.complementarity import Pair, Side, lift_expression_pair, pairs_from_bounds
 from toolkit.errors import ProblemError, ShapeError
 
-if TYPE_CHECKING:
-    from toolkit.problem import Problem
-
 SCHEMES = ("implicit_euler", "radau3")
+
+
+class Declarations(Protocol):
+    """What a phase reads of the problem it belongs to (a :class:`toolkit.problem.Problem`)."""
+
+    blocks: dict[str, Block]
+
+    def block_of(self, sym, kinds: tuple[str, ...]) -> Block:
+        """The block a symbol or name stands for, of one of ``kinds``."""
+
+    def check_expr(self, expr, what: str, allow_der: bool) -> ca.SX:
+        """The expression as SX, checked to use only the problem's symbols."""
+
+    def declare(self, name, kind, size, lb, ub, guess, phase) -> Block:
+        """Declare a block of variables."""
 
 
 @dataclass
@@ -40,7 +52,7 @@ class Phase:
         initial: initial values per state block of a phase that is not continuous.
     """
 
-    problem: Problem
+    problem: Declarations
     name: str
     N: int
     duration: float | None
@@ -215,7 +227,7 @@ class Phase:
 
 
 def new_phase(
-    problem: Problem, name: str, N: int, duration, duration_guess: float | None, scheme: str
+    problem: Declarations, name: str, N: int, duration, duration_guess: float | None, scheme: str
 ) -> Phase:
     """A new Phase of a problem (see :meth:`Problem.phase` for the arguments).
 
