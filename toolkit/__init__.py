@@ -20,8 +20,8 @@ Quick start::
 
 Contact is a complementarity pair between bounded algebraic variables
 (``ph.complementarity(("lam", "lower"), ("s", "lower"))``), solved through a relaxation
-homotopy. Robots: ``Robot.from_mjcf(path)``. Ready-made tasks (pushing, reach, belt drive,
-swing-ups) are packages under ``tasks`` with one contract (``toolkit.task``).
+homotopy. Robots: ``Robot.from_mjcf(path)``. Ready-made tasks are packages under ``tasks``
+with one contract (``toolkit.task``).
 
 The names here are what a first program needs; everything else lives in the submodules
 (``toolkit.geometry``, ``toolkit.sim``, ``toolkit.control``, ``toolkit.viz``, ...). Apart from

@@ -15,11 +15,11 @@ A task package (``tasks/<name>/``) exposes six names, the same in every task
   (JSON-serialisable), so that every plan is checked in physics it was not derived from.
 
 Settings a task has beyond these belong in its ``Scenario`` or in a settings dataclass passed
-to a builder of its own (e.g. ``tasks.belt_drive.build_stage``), not in extra ``build``
-parameters; a function may take further keyword-only parameters with defaults (the run
-settings of ``plan``), never ``*args`` or ``**kwargs``. :func:`check_task` verifies the names
-and these signatures; the benchmark and the tests loop over tasks through them instead of
-matching names.
+to a builder of its own (a staged task's ``build_stage(scenario, model, stage)``), not in
+extra ``build`` parameters; a function may take further keyword-only parameters with
+defaults (the run settings of ``plan``), never ``*args`` or ``**kwargs``. :func:`check_task`
+verifies the names and these signatures; the benchmark and the tests loop over tasks through
+them instead of matching names.
 """
 
 from __future__ import annotations
