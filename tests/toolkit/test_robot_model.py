@@ -168,3 +168,22 @@ def test_wrong_input_sizes_raise_shape_errors():
         robot.mass_matrix(np.zeros(2))
     with pytest.raises(ShapeError, match="v has 4"):
         robot.rnea(np.zeros(3), np.zeros(4), np.zeros(3))
+
+
+ONE_HINGE = """
+<mujoco><worldbody><body name="bob"><joint name="swing" axis="0 1 0" armature="0.02"/>
+  <geom type="sphere" pos="0 0 -0.5" size="0.05" mass="1"/></body></worldbody></mujoco>"""
+
+
+def test_a_one_dof_robot_returns_a_1_by_1_mass_matrix_and_a_6_by_1_jacobian():
+    robot = Robot.from_mjcf(ONE_HINGE)
+    m, d = robot.mj_model, mujoco.MjData(robot.mj_model)
+    d.qpos[:] = 0.3
+    mujoco.mj_forward(m, d)
+    M_ref = np.zeros((1, 1))
+    mujoco.mj_fullM(m, d, M_ref)
+    M = robot.mass_matrix([0.3])
+    assert M.shape == (1, 1) and abs(M[0, 0] - M_ref[0, 0]) < 1e-12
+    assert robot.frame_jacobian("bob", [0.3]).shape == (6, 1)
+    assert robot.frame_position("bob", [0.3]).shape == (3,)
+    assert robot.rnea([0.3], [0.0], [0.0]).shape == (1,)

@@ -27,6 +27,9 @@ from toolkit.robot.validate import (
 
 Array = np.ndarray | ca.SX | ca.MX
 
+#: Outputs (by function kind) that are matrices even when they have one column (one-dof robots).
+_MATRIX_OUTPUTS = {"mass_matrix": (0,), "frame_jacobian": (0,), "frame_placement": (0,)}
+
 
 def _is_symbolic(x: object) -> bool:
     return isinstance(x, ca.SX | ca.MX)
@@ -344,10 +347,11 @@ class Robot:
         out = list(out) if isinstance(out, tuple | list) else [out]
         if symbolic:
             return out
+        matrices = _MATRIX_OUTPUTS.get(name.partition(":")[0], ())
         res = []
-        for o in out:
+        for k, o in enumerate(out):
             arr = np.array(o)
-            res.append(arr.reshape(-1) if arr.shape[1] == 1 else arr)
+            res.append(arr.reshape(-1) if arr.shape[1] == 1 and k not in matrices else arr)
         return res
 
     def frame_placement(self, name: str, q: Array) -> Array:
