@@ -13,13 +13,6 @@ ROOT = Path(__file__).resolve().parents[1]
 # regex is copied rather than imported): keep the two in step.
 TASK_WORDS = re.compile(r"slider|pusher|belt|pulley|cart_?pole", re.IGNORECASE)
 
-OWNED_ELSEWHERE = {
-    "toolkit/__init__.py": "owned by lead/structure helper",
-    "toolkit/options.py": "owned by lead/structure helper",
-    "toolkit/task.py": "owned by lead/structure helper",
-}
-"""Files whose prose others are rewriting in this wave: expected to fail until they do."""
-
 
 def prose(source: str) -> list[tuple[int, str]]:
     """(line, text) of every comment and every bare string statement (docstrings included)."""
@@ -45,16 +38,8 @@ def task_words(source: str) -> list[str]:
 
 
 def _cases() -> list:
-    cases = []
-    for path in sorted((ROOT / "toolkit").rglob("*.py")):
-        rel = path.relative_to(ROOT).as_posix()
-        marks = (
-            [pytest.mark.xfail(strict=False, reason=OWNED_ELSEWHERE[rel])]
-            if rel in OWNED_ELSEWHERE
-            else []
-        )
-        cases.append(pytest.param(path, id=rel, marks=marks))
-    return cases
+    paths = sorted((ROOT / "toolkit").rglob("*.py"))
+    return [pytest.param(p, id=p.relative_to(ROOT).as_posix()) for p in paths]
 
 
 def test_the_prose_scanner_finds_task_words_in_comments_docstrings_and_attribute_docs():
