@@ -36,6 +36,8 @@ ROOT = Path(__file__).resolve().parents[1]
 SYSTEMS = ("pendulum", "acrobot", "cartpole")
 IPOPT = {"print_level": 0, "sb": "yes", "linear_solver": "mumps", "mu_strategy": "adaptive"}
 """The toolkit's default Ipopt options, so that the floor solves the same NLP the same way."""
+IPOPT_DEFAULTS = {"print_level": 0, "sb": "yes", "linear_solver": "mumps"}
+"""Ipopt's own defaults (monotone mu): the floor as a casadi user writes it without tuning."""
 
 
 def timed(fn, repeats: int):
@@ -46,6 +48,13 @@ def timed(fn, repeats: int):
         out = fn()
         times.append(time.perf_counter() - t0)
     return statistics.median(times), out
+
+
+def cpu_timed(fn):
+    """Wall and CPU time [s] of one call fn(), and its result."""
+    w0, c0 = time.perf_counter(), time.process_time()
+    out = fn()
+    return time.perf_counter() - w0, time.process_time() - c0, out
 
 
 def task_problems():
@@ -95,8 +104,14 @@ def task_rows(repeats: int) -> list[dict]:
     return rows
 
 
-def floor_solver(N: int = 100, dt: float = 0.033):
-    """Hand-written casadi implicit-Euler cart-pole swing-up (the same NLP, no toolkit)."""
+def floor_solver(N: int = 100, dt: float = 0.033, ipopt: dict | None = None):
+    """Hand-written casadi implicit-Euler cart-pole swing-up (the same NLP, no toolkit).
+
+    Args:
+        N: intervals.
+        dt: interval [s].
+        ipopt: Ipopt options (None: :data:`IPOPT`, the toolkit's own for this class).
+    """
     par = cartpole_swing_up(N, dt)[1].params
     X = ca.SX.sym("X", 4, N + 1)
     U = ca.SX.sym("U", 1, N)
@@ -109,7 +124,7 @@ def floor_solver(N: int = 100, dt: float = 0.033):
         J += dt * U[0, k] ** 2
     w = ca.vertcat(ca.vec(X), ca.vec(U))
     nlp = {"x": w, "f": J, "g": ca.vertcat(*g)}
-    solver = ca.nlpsol("floor", "ipopt", nlp, {"ipopt": IPOPT, "print_time": False})
+    solver = ca.nlpsol("floor", "ipopt", nlp, {"ipopt": ipopt or IPOPT, "print_time": False})
     lbx = np.full(w.numel(), -np.inf)
     ubx = np.full(w.numel(), np.inf)
     Xlo = np.tile([[-par.x_max], [-np.inf], [-np.inf], [-np.inf]], N + 1)
@@ -128,35 +143,51 @@ def floor_solver(N: int = 100, dt: float = 0.033):
 
 
 def floor_row(repeats: int, N: int = 100) -> dict:
-    """Toolkit vs hand-written floor on the cart-pole swing-up over 3.3 s (solve times).
+    """Toolkit vs hand-written floor on the cart-pole swing-up over 3.3 s (wall and CPU times).
 
-    The two solves alternate (the machine's load is shared); each keeps its median time.
+    Two floors: the same NLP with the toolkit's Ipopt options, and with Ipopt's own defaults.
+    The three solves alternate (the machine's load is shared); each keeps its median times.
     """
     dt = 3.3 / N
-    solver, args = floor_solver(N, dt)
+    floors = {"floor": floor_solver(N, dt), "floor_defaults": floor_solver(N, dt, IPOPT_DEFAULTS)}
     sc, model = cartpole_swing_up(N, dt)
     tk = Solver(tasks.get("cartpole").build(sc, model).problem)
-    floor_times, tk_times = [], []
+    wall: dict[str, list[float]] = {k: [] for k in ("toolkit", *floors)}
+    cpu: dict[str, list[float]] = {k: [] for k in wall}
+    sols = {}
     for _ in range(repeats):
-        t, sol = timed(lambda: solver(**args), 1)
-        floor_times.append(t)
-        t, plan = timed(tk.solve, 1)
-        tk_times.append(t)
-    it_floor = solver.stats()["iter_count"]
-    floor_s, tk_s = statistics.median(floor_times), statistics.median(tk_times)
+        for name, (solver, args) in floors.items():
+            t, c, sols[name] = cpu_timed(lambda s=solver, a=args: s(**a))
+            wall[name].append(t)
+            cpu[name].append(c)
+        t, c, plan = cpu_timed(tk.solve)
+        wall["toolkit"].append(t)
+        cpu["toolkit"].append(c)
+    med = {k: statistics.median(v) for k, v in wall.items()}
+    mcpu = {k: statistics.median(v) for k, v in cpu.items()}
     row = {
         "N": N,
-        "toolkit_s": tk_s,
-        "floor_s": floor_s,
-        "ratio": tk_s / floor_s,
+        "toolkit_s": med["toolkit"],
+        "floor_s": med["floor"],
+        "ratio": med["toolkit"] / med["floor"],
         "toolkit_iterations": plan.stats["iterations"],
-        "floor_iterations": it_floor,
+        "floor_iterations": floors["floor"][0].stats()["iter_count"],
         "objective_toolkit": plan.stats["objective"],
-        "objective_floor": float(sol["f"]),
+        "objective_floor": float(sols["floor"]["f"]),
+        "toolkit_cpu_s": mcpu["toolkit"],
+        "floor_cpu_s": mcpu["floor"],
+        "cpu_ratio": mcpu["toolkit"] / mcpu["floor"],
+        "floor_defaults_s": med["floor_defaults"],
+        "floor_defaults_cpu_s": mcpu["floor_defaults"],
+        "floor_defaults_iterations": floors["floor_defaults"][0].stats()["iter_count"],
+        "cpu_ratio_to_defaults": mcpu["toolkit"] / mcpu["floor_defaults"],
     }
     print(
-        f"  floor N={N}: toolkit {tk_s:.4f}s ({row['toolkit_iterations']} it) vs hand-written "
-        f"{floor_s:.4f}s ({it_floor} it): ratio {row['ratio']:.2f}"
+        f"  floor N={N}: toolkit {med['toolkit']:.4f}s wall / {mcpu['toolkit']:.4f}s CPU "
+        f"({row['toolkit_iterations']} it) vs hand-written {med['floor']:.4f}s / "
+        f"{mcpu['floor']:.4f}s ({row['floor_iterations']} it), with Ipopt's defaults "
+        f"{mcpu['floor_defaults']:.4f}s CPU ({row['floor_defaults_iterations']} it): CPU ratios "
+        f"{row['cpu_ratio']:.2f} / {row['cpu_ratio_to_defaults']:.2f}"
     )
     return row
 
@@ -227,10 +258,14 @@ def page_sections(result: dict) -> list[tuple[str, str]]:
     rows = [(r["task"], r["N"], r["variables"], r["constraints"], r["pairs"], r["iterations"],
              r["homotopy_steps"], f"{r['build_s']:.3f}", f"{r['solve_s']:.3f}",
              f"{r['eval_share']:.0%}", r["status"]) for r in result["tasks"]]  # fmt: skip
-    fhead = ("N", "toolkit [s]", "hand-written [s]", "ratio", "toolkit iterations",
-             "hand-written iterations", "cost toolkit / hand-written")  # fmt: skip
-    frows = [(r["N"], f"{r['toolkit_s']:.4f}", f"{r['floor_s']:.4f}", f"{r['ratio']:.2f}",
-              r["toolkit_iterations"], r["floor_iterations"],
+    fhead = ("N", "toolkit wall / CPU [s]", "hand-written wall / CPU [s]", "CPU ratio",
+             "iterations toolkit / hand-written", "Ipopt defaults CPU [s] (iterations)",
+             "CPU ratio to defaults", "cost toolkit / hand-written")  # fmt: skip
+    frows = [(r["N"], f"{r['toolkit_s']:.4f} / {r['toolkit_cpu_s']:.4f}",
+              f"{r['floor_s']:.4f} / {r['floor_cpu_s']:.4f}", f"{r['cpu_ratio']:.2f}",
+              f"{r['toolkit_iterations']} / {r['floor_iterations']}",
+              f"{r['floor_defaults_cpu_s']:.4f} ({r['floor_defaults_iterations']})",
+              f"{r['cpu_ratio_to_defaults']:.2f}",
               f"{r['objective_toolkit']:.6g} / {r['objective_floor']:.6g}")
              for r in result["floor_by_N"]]  # fmt: skip
     srows = [(r["N"], f"{r['build_s']:.3f}", f"{r['solve_s']:.3f}", r["iterations"], r["status"])
@@ -242,7 +277,9 @@ def page_sections(result: dict) -> list[tuple[str, str]]:
     return [
         ("Benchmark systems (median build and solve times)", markdown_table(head, rows)),
         ("Cart-pole swing-up over 3.3 s: the toolkit against the same NLP written by hand",
-         markdown_table(fhead, frows)),
+         "The hand-written NLP solved with the toolkit's Ipopt options for its class, and with "
+         "Ipopt's own defaults (`mu_strategy` monotone); CPU time is the process's, medians "
+         "of alternating solves.\n\n" + markdown_table(fhead, frows)),
         ("Cart-pole swing-up at growing N (3.3 s)", scaling),
         ("Other sections", (f"Run here and kept in the JSON only: {', '.join(extra)}; each "
          "script's own run writes its page in this folder.") if extra
