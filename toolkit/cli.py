@@ -1,12 +1,18 @@
-"""What every runner shares: a request error naming the argument, a one-line parser, --out."""
+"""What every runner shares: its errors, common flags, the verdict line, the file list, units."""
 
 from __future__ import annotations
 
 import argparse
 import os
+import sys
+import time
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 
 from toolkit.errors import ToolkitError
+
+EXIT_ACHIEVED, EXIT_NOT_ACHIEVED, EXIT_BAD_INPUT = 0, 1, 2
+"""A runner's exit codes: request achieved, a valid request not achieved, bad input."""
 
 
 class RequestError(ToolkitError):
@@ -27,6 +33,24 @@ class ArgParser(argparse.ArgumentParser):
         raise RequestError(message, "command line; see --help")
 
 
+def add_common_flags(
+    ap: argparse.ArgumentParser, out_help: str, html: bool = True, out_default=None
+) -> None:
+    """Add the flags every runner takes: --out DIR, --debug and (if ``html``) --no-html.
+
+    Args:
+        ap: The runner's parser.
+        out_help: What the output folder defaults to (words for --help).
+        html: Whether the runner writes a playback HTML (then --no-html skips it).
+        out_default: The folder when --out is not given (None: the runner decides).
+    """
+    ap.add_argument("--out", type=Path, default=out_default, metavar="DIR",
+                    help=f"output folder (default {out_help})")  # fmt: skip
+    if html:
+        ap.add_argument("--no-html", action="store_true", help="do not write playback.html")
+    ap.add_argument("--debug", action="store_true", help="show the traceback of an error")
+
+
 def check_out(out: Path, flag: str = "--out") -> None:
     """Create the output folder and check it can be written, before any solve.
 
@@ -44,3 +68,89 @@ def check_out(out: Path, flag: str = "--out") -> None:
         probe.unlink()
     except OSError as exc:
         raise RequestError(f"cannot write to {out}: {exc.strerror or exc}", flag) from exc
+
+
+def one_line(exc: BaseException) -> str:
+    """An exception as one line: its message and, for files, which file."""
+    if isinstance(exc, OSError) and exc.filename is not None:
+        return f"{exc.strerror or exc} ({exc.filename})"
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    if isinstance(exc, ToolkitError):
+        return text
+    return f"{text} ({type(exc).__name__})"
+
+
+def run_main(run: Callable[[Sequence[str]], int], argv: Sequence[str] | None = None) -> int:
+    """Run a runner's body with the shared error convention; its exit code.
+
+    Bad input (:class:`ToolkitError`, :class:`OSError`) ends in one line ``error: ...`` on
+    stderr and exit 2; any other exception (a bug) in one line ``error: internal: ...`` and
+    exit 1. With ``--debug`` on the command line the traceback is shown instead.
+
+    Args:
+        run: The runner's body: parses ``argv`` and returns the exit code.
+        argv: The command line (None: ``sys.argv[1:]``).
+    """
+    argv = sys.argv[1:] if argv is None else list(argv)
+    try:
+        return run(argv)
+    except (ToolkitError, OSError) as exc:
+        if "--debug" in argv:
+            raise
+        print(f"error: {one_line(exc)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except Exception as exc:  # a bug, not the user's input: still one line
+        if "--debug" in argv:
+            raise
+        print(f"error: internal: {one_line(exc)}; --debug shows the traceback", file=sys.stderr)
+        return EXIT_NOT_ACHIEVED
+
+
+def result_line(code: int, reason: str) -> str:
+    """The verdict line: ``result: achieved (why)`` or ``result: not achieved (why)``."""
+    return f"result: {'achieved' if code == EXIT_ACHIEVED else 'not achieved'} ({reason})"
+
+
+def print_result(code: int, reason: str) -> int:
+    """Print :func:`result_line` and return ``code`` (the runner's exit code)."""
+    print(result_line(code, reason), flush=True)
+    return code
+
+
+def files_line(out: Path, files: Iterable[str], started: float | None = None) -> str:
+    """``wrote DIR/{a, b, c}`` (every file written) and, if ``started``, the wall time.
+
+    Args:
+        out: The output folder.
+        files: Names of the files written, relative to ``out``.
+        started: ``time.perf_counter()`` at the runner's start (None: no time).
+    """
+    names = list(dict.fromkeys(files))
+    inner = names[0] if len(names) == 1 else "{" + ", ".join(names) + "}"
+    tail = "" if started is None else f" in {seconds(time.perf_counter() - started)}"
+    return f"wrote {out}/{inner}{tail}"
+
+
+def seconds(t: float | None) -> str:
+    """A duration with its unit: ms below 1 s ("84 ms"), else s ("1.25 s", "25.3 s")."""
+    if t is None:
+        return "n/a"
+    if abs(t) < 1.0:
+        return f"{t * 1e3:.0f} ms"
+    return f"{t:.2f} s" if abs(t) < 10 else f"{t:.1f} s"
+
+
+def metres(d: float | None) -> str:
+    """A length with its unit: mm below 10 cm ("3.2 mm"), else cm ("12.40 cm"), m from 1 m."""
+    if d is None:
+        return "n/a"
+    if abs(d) < 0.1:
+        return f"{d * 1e3:.1f} mm"
+    return f"{d * 100:.2f} cm" if abs(d) < 1 else f"{d:.3f} m"
+
+
+def count(n: float | None, word: str) -> str:
+    """A count as an integer with its noun ("61 iterations"; None: "n/a")."""
+    if n is None:
+        return f"n/a {word}"
+    return f"{int(round(float(n)))} {word}"

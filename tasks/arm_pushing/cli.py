@@ -3,17 +3,19 @@
 Usage: python scripts/plan_arm_pushing.py [--scenario corridor] [--goal X Y THETA] ...
 The goal and obstacles are relative to the slider's start (0.05, -0.55) in the arm's base
 frame, as in plan_pushing.py. By default the plan runs in MuJoCo open loop (computed torque
-on the joint plan) and in closed loop (the push re-planned at 10 Hz from the simulated state,
-the arm through its kinematics); --open-loop or --closed-loop run one of them.
+on the joint plan) and in closed loop (the push re-planned at --replan-rate, 10 Hz, from the
+simulated state, the arm through its kinematics); --open-loop or --closed-loop run one of them.
 Writes DIR/{plan.npz, report.json, playback.html, plots.png} (DIR = out/arm_pushing/<name>
 or --out). Exit codes: 0 solved, audited and (closed loop) on target; 1 a valid request not
-achieved (the last line says why); 2 bad input (one `error: ...` line on stderr).
+achieved (the last line, ``result: ...``, says why); 2 bad input (one ``error: ...`` line on
+stderr; --debug shows the traceback).
 """
 
 from __future__ import annotations
 
 import argparse
-import sys
+import math
+import time
 from dataclasses import replace
 from pathlib import Path
 
@@ -22,16 +24,31 @@ import numpy as np
 from tasks.arm_pushing.control import closed_loop_defaults
 from tasks.arm_pushing.model import load_model
 from tasks.arm_pushing.outputs import make_report, write_outputs
-from tasks.arm_pushing.scenarios import SCENARIOS, check_reachable
+from tasks.arm_pushing.problem import push_task
+from tasks.arm_pushing.scenarios import SCENARIOS, Scenario, check_reachable
 from tasks.arm_pushing.solve import plan as plan_push
 from tasks.arm_pushing.validate import run_validation
-from tasks.pushing import (
-    add_condition_flags,
-    check_conditions,
-    conditions,
-    print_conditions,
+from tasks.pushing import add_condition_flags, check_conditions, conditions
+from tasks.pushing.checks import reach_reason
+from tasks.pushing.cli import print_conditions
+from tasks.pushing.cli_flags import (
+    add_push_flags,
+    closed_loop_line,
+    longer_horizon,
+    replan_options,
 )
-from toolkit.errors import ToolkitError
+from toolkit.cli import (
+    ArgParser,
+    RequestError,
+    add_common_flags,
+    check_out,
+    count,
+    files_line,
+    print_result,
+    run_main,
+    seconds,
+)
+from toolkit.fileio import write_json
 
 OBSTACLE_HEIGHT = 0.1
 """Height [m] of an obstacle given on the command line (as the point pusher's)."""
@@ -39,117 +56,170 @@ TARGET = (0.01, np.radians(3.0))
 """Closed-loop target: final position [m] and heading [rad] errors."""
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # argparse's own errors: one line, exit 2
-        print(f"error: {message}", file=sys.stderr)
-        raise SystemExit(2)
-
-
 def parse(argv=None) -> argparse.Namespace:
-    """Parse the command line."""
-    ap = _Parser(description=__doc__.splitlines()[0])
+    """Parse the command line (errors: :class:`RequestError`)."""
+    ap = ArgParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", default="corridor", choices=sorted(SCENARIOS))
-    ap.add_argument("--goal", nargs=3, type=float, metavar=("X", "Y", "THETA"))
-    ap.add_argument("--obstacle", nargs=3, type=float, action="append",
-                    metavar=("X", "Y", "HALF_SIZE"), help="square obstacle")  # fmt: skip
-    ap.add_argument("--no-obstacles", action="store_true")
+    add_push_flags(ap, start="the slider's start (0.05, -0.55) in the base frame")
     ap.add_argument(
         "--no-link-clearance",
         action="store_true",
         help="plan without the arm's clearances (the slider still avoids obstacles)",
     )
-    ap.add_argument("--open-loop", action="store_true")
-    ap.add_argument("--closed-loop", action="store_true")
-    ap.add_argument("--out", type=Path)
-    ap.add_argument("--no-html", action="store_true")
+    ap.add_argument("--open-loop", action="store_true", help="MuJoCo open loop only")
+    ap.add_argument("--closed-loop", action="store_true", help="MuJoCo closed loop only")
+    add_common_flags(ap, "out/arm_pushing/<scenario>[-<what changed>]")
     add_condition_flags(ap)
-    ap.add_argument("--debug", action="store_true")
     return ap.parse_args(argv)
 
 
-def scenario_of(args):
-    """The scenario the arguments ask for (its name tells a variant from a built-in)."""
+def _rows(flag: str, given) -> tuple:
+    rows = []
+    for x, y, h in given or ():
+        if not (np.all(np.isfinite([x, y, h])) and h > 0):
+            raise RequestError(f"{flag} {x:g} {y:g} {h:g}: needs finite X, Y and HALF_SIZE > 0",
+                               flag)  # fmt: skip
+        rows.append((x, y, h, OBSTACLE_HEIGHT))
+    return tuple(rows)
+
+
+def scenario_of(args) -> Scenario:
+    """The scenario the arguments ask for (its name tells a variant from a built-in).
+
+    --obstacle replaces the scenario's obstacles, --add-obstacle adds to them (as in
+    plan_pushing.py); --no-obstacles removes them.
+    """
     sc = SCENARIOS[args.scenario]
     changes, tags = {}, []
     if args.goal is not None:
         if not np.all(np.isfinite(args.goal)):
-            raise ToolkitError("--goal must be finite numbers")
+            raise RequestError("--goal must be finite numbers", "--goal")
         changes["goal"] = tuple(args.goal)
         tags.append("goal_" + "_".join(f"{v:g}" for v in args.goal))
+    if args.no_obstacles and (args.obstacle or args.add_obstacle):
+        raise RequestError("--obstacle and --no-obstacles contradict each other", "--obstacle")
     if args.no_obstacles:
         changes["obstacles"], tags = (), [*tags, "no_obstacles"]
     if args.obstacle:
-        rows = []
-        for x, y, h in args.obstacle:
-            if not (np.all(np.isfinite([x, y, h])) and h > 0):
-                raise ToolkitError(f"--obstacle {x} {y} {h}: needs finite X, Y and HALF_SIZE > 0")
-            rows.append((x, y, h, OBSTACLE_HEIGHT))
-        changes["obstacles"] = tuple(changes.get("obstacles", sc.obstacles)) + tuple(rows)
-        tags.append(f"obstacles_{len(rows)}")
+        changes["obstacles"] = _rows("--obstacle", args.obstacle)
+        tags.append(f"obstacles_{len(args.obstacle)}")
+    if args.add_obstacle:
+        rows = _rows("--add-obstacle", args.add_obstacle)
+        changes["obstacles"] = tuple(changes.get("obstacles", sc.obstacles)) + rows
+        tags.append(f"add_obstacles_{len(rows)}")
+    if args.duration is not None:
+        if sc.sequence is not None:
+            raise RequestError(f"scenario {sc.name} has free phase durations", "--duration")
+        if not (math.isfinite(args.duration) and args.duration > 0):
+            raise RequestError(f"{args.duration:g} s; give a duration > 0", "--duration")
+        changes["duration"], tags = args.duration, [*tags, f"duration_{args.duration:g}"]
+    if args.N is not None:
+        if args.N < 2:
+            raise RequestError(f"N = {args.N}: a plan needs at least 2 intervals", "--N")
+        changes["N"], tags = args.N, [*tags, f"N{args.N}"]
     if args.no_link_clearance:
         changes["link_clearance"], tags = False, [*tags, "no_link_clearance"]
+    if args.replan_rate != 10.0:
+        tags.append(f"replan_{args.replan_rate:g}hz")
     name = "-".join([sc.name, *tags])
     return replace(sc, name=name, **changes)
 
 
+def _out_of_reach(out: Path, sc: Scenario, why: str, started: float) -> int:
+    """Write the report of a goal the tool cannot reach in time; say the limit and a fix."""
+    task = push_task(sc)
+    hint = longer_horizon(task)
+    rep = {"task": "arm_pushing", "scenario": sc.name, "status": "out_of_reach", "reason": why,
+           "start": list(sc.start), "goal": list(sc.absolute_goal())}  # fmt: skip
+    write_json(out / "report.json", rep)
+    print(f"{sc.name}: not planned, out of reach: {why}")
+    print(files_line(out, ["report.json"], started))
+    return print_result(1, f"out of reach: {why}{hint}")
+
+
+def _print_runs(report: dict) -> None:
+    """The open- and closed-loop lines: errors, arm figures, re-plans and what went wrong."""
+    for key, label in (("sim", "MuJoCo open loop"), ("closed_loop", "MuJoCo closed loop")):
+        r = report.get(key)
+        if not r:
+            print(f"{label}: not run")
+            continue
+        print(f"{label}: final error {r['final_position_error_m'] * 100:.2f} cm / "
+              f"{np.degrees(r['final_heading_error_rad']):.2f} deg, arm collisions "
+              f"{r['arm_collisions']}, torque / limit {r['max_torque_ratio']:.2f}")  # fmt: skip
+    cl = report.get("closed_loop")
+    if cl:
+        print(closed_loop_line(cl))
+        print_conditions(cl)
+
+
 def run(args) -> int:
     """Plan, validate, write the outputs; return the exit code."""
+    started = time.perf_counter()
     check_conditions(args)
     sc = scenario_of(args)
     check_reachable(sc)
+    options = replan_options(closed_loop_defaults(), args.replan_rate)
     out = args.out or Path("out") / "arm_pushing" / sc.name
+    check_out(out)
+    why = reach_reason(push_task(sc))
+    if why is not None:
+        return _out_of_reach(out, sc, why, started)
     model = load_model(sc)
-    print(f"planning {sc.name}: goal {np.round(sc.absolute_goal(), 3).tolist()} ...")
+    print(f"planning {sc.name}: goal {np.round(sc.absolute_goal(), 3).tolist()} [m, m, rad], "
+          f"N = {sc.N}, {sc.duration:g} s ...", flush=True)  # fmt: skip
     plan = plan_push(sc, model)
     st = plan.stats
-    print(f"  {plan.status} in {st.get('total_time_s', 0):.2f} s ({st.get('iterations')} "
-          f"iterations, {st.get('rounds')} rounds)")  # fmt: skip
+    print(f"{sc.name}: {plan.status} in {seconds(st.get('total_time_s', 0))} "
+          f"({count(st.get('iterations'), 'iterations')}, {count(st.get('rounds'), 'rounds')})",
+          flush=True)  # fmt: skip
     both = not (args.open_loop or args.closed_loop)
     sensing, world = conditions(args)
-    options = replace(closed_loop_defaults(), sensing=sensing)
+    options = replace(options, sensing=sensing)
     val = run_validation(plan, sc, model, open_loop=both or args.open_loop,
-                         closed_loop=both or args.closed_loop, options=options, log=print,
-                         world=world)  # fmt: skip
-    report = make_report(sc, model, plan, val.report)
+                         closed_loop=both or args.closed_loop, options=options,
+                         log=lambda line: print(line, flush=True), world=world)  # fmt: skip
+    report = make_report(sc, model, plan, val.report, replan_rate_hz=args.replan_rate)
     roll = val.closed_loop if val.closed_loop is not None else val.open_loop
     label = "closed loop" if val.closed_loop is not None else "open loop"
     recs = val.controller.mpc.records if val.controller is not None else None
-    write_outputs(out, sc, model, plan, report, roll, html=not args.no_html, replans=recs,
-                  label=label)  # fmt: skip
-    for key in ("sim", "closed_loop"):
-        r = report.get(key)
-        if r:
-            print(f"  {key}: {r['final_position_error_m'] * 100:.2f} cm / "
-                  f"{np.degrees(r['final_heading_error_rad']):.2f} deg, arm collisions "
-                  f"{r['arm_collisions']}, torque ratio {r['max_torque_ratio']:.2f}")  # fmt: skip
-    print_conditions(report.get("closed_loop"))
-    print(f"wrote {out}/")
-    return verdict(report)
+    files = write_outputs(out, sc, model, plan, report, roll, html=not args.no_html,
+                          replans=recs, label=label)  # fmt: skip
+    _print_runs(report)
+    print(files_line(out, files, started))
+    code, reason = verdict(report, push_task(sc))
+    return print_result(code, reason)
 
 
-def verdict(report: dict) -> int:
-    """0 when solved, audited and (if run) the closed loop on target; else 1 with a reason."""
+def verdict(report: dict, task=None) -> tuple[int, str]:
+    """0 when solved, audited and (if run) the closed loop on target; else 1; and why.
+
+    Args:
+        report: The run's report.
+        task: The point pusher's scenario of the push (for a longer horizon's hint).
+    """
     if report["status"] != "solved":
-        print(f"not achieved: plan status {report['status']}")
-        return 1
+        audit = report.get("audit") or {}
+        why = f": {audit['reason']}" if audit.get("reason") else ""
+        hint = longer_horizon(task) if task is not None and report["status"] in (
+            "infeasible", "max_iterations") else ""  # fmt: skip
+        return 1, f"plan status {report['status']}{why}{hint}"
     cl = report.get("closed_loop")
     if cl:
         miss = (cl["final_position_error_m"] > TARGET[0]
                 or cl["final_heading_error_rad"] > TARGET[1])  # fmt: skip
         if miss or cl["arm_collisions"] or cl["max_joint_limit_violation_rad"] > 0:
-            print("not achieved: the closed loop missed its target (1 cm / 3 deg, no arm "
-                  "collision, no joint-limit violation)")  # fmt: skip
-            return 1
-    return 0
+            return 1, (
+                f"the closed loop missed its target: it ends "
+                f"{cl['final_position_error_m'] * 100:.2f} cm / "
+                f"{np.degrees(cl['final_heading_error_rad']):.2f} deg from the goal with "
+                f"{cl['arm_collisions']} arm collision steps (target 1 cm / 3 deg, no arm "
+                "collision, no joint-limit violation)"
+            )
+        return 0, "solved, audit passed, closed loop on target"
+    return 0, "solved, audit passed (closed loop not run)"
 
 
 def main(argv=None) -> int:
     """The runner: exit 0 / 1 / 2 (see the module docstring)."""
-    args = parse(argv)
-    try:
-        return run(args)
-    except ToolkitError as exc:
-        if args.debug:
-            raise
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    return run_main(lambda a: run(parse(a)), argv)

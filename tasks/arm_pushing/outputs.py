@@ -19,9 +19,22 @@ from toolkit.plan import Plan
 FILES = ("plan.npz", "report.json", "playback.html", "plots.png")
 
 
-def make_report(sc: Scenario, model: ArmPushingModel, plan: Plan, checks: dict) -> dict:
-    """The run's report: the point pusher's fields plus the arm's (see the README of #17)."""
+def make_report(sc: Scenario, model: ArmPushingModel, plan: Plan, checks: dict,
+                replan_rate_hz: float | None = None) -> dict:  # fmt: skip
+    """The run's report: the point pusher's fields plus the arm's (see the README of #17).
+
+    Args:
+        sc: The scenario.
+        model: Its model.
+        plan: The joint plan.
+        checks: The validation's report (audit, sim, closed_loop).
+        replan_rate_hz: The closed loop's re-plan rate [Hz] the command line asked for,
+            added to ``closed_loop`` as ``replan_rate_hz`` (None: not added).
+    """
     st = plan.stats
+    closed = checks.get("closed_loop")
+    if closed and replan_rate_hz is not None:
+        closed = {**closed, "replan_rate_hz": float(replan_rate_hz)}
     return {
         "task": "arm_pushing",
         "scenario": sc.name,
@@ -47,7 +60,7 @@ def make_report(sc: Scenario, model: ArmPushingModel, plan: Plan, checks: dict) 
         "link_clearance": sc.link_clearance,
         "audit": checks.get("audit"),
         "sim": checks.get("sim"),
-        "closed_loop": checks.get("closed_loop"),
+        "closed_loop": closed,
     }
 
 
@@ -70,8 +83,8 @@ def write_playback(path: Path, sc: Scenario, model: ArmPushingModel, plan: Plan,
     from toolkit.viz.scene import load_scene
 
     scene = load_scene(model.model)
-    path = joint_path(plan, sc, model)
-    trajs = [BodyTrajectory.from_qpos(scene, path.t, world_qpos(model, path.x, path.q),
+    joints = joint_path(plan, sc, model)
+    trajs = [BodyTrajectory.from_qpos(scene, joints.t, world_qpos(model, joints.x, joints.q),
                                       name="plan")]  # fmt: skip
     legend = [("plan", (0.6, 0.6, 0.6))]
     if roll is not None:
@@ -117,8 +130,12 @@ def _series(sc: Scenario, model: ArmPushingModel, plan: Plan, roll: ArmRollout |
 
 def write_outputs(out: Path, sc: Scenario, model: ArmPushingModel, plan: Plan, report: dict,
                   roll: ArmRollout | None, html: bool = True, replans=None,
-                  label: str = "closed loop") -> None:  # fmt: skip
-    """Write plan.npz, report.json, playback.html (unless ``html`` False) and plots.png."""
+                  label: str = "closed loop") -> list[str]:  # fmt: skip
+    """Write plan.npz, report.json, playback.html (unless ``html`` False) and plots.png.
+
+    Returns:
+        The names of the files written (plots and playback only for a plan with values).
+    """
     from toolkit.viz.plots import plot_time_series
 
     out = Path(out)
@@ -126,10 +143,12 @@ def write_outputs(out: Path, sc: Scenario, model: ArmPushingModel, plan: Plan, r
     plan.meta.update(task="arm_pushing", scenario=sc.name)
     plan.save(out / "plan.npz")
     write_json(out / "report.json", report)
+    files = ["plan.npz", "report.json"]
     if plan.w is None:
-        return
+        return files
     if html:
         write_playback(out / "playback.html", sc, model, plan, roll, label)
+        files.append("playback.html")
     kw = {}
     if replans:
         kw = {"replan_times": [r.t for r in replans],
@@ -141,6 +160,7 @@ def write_outputs(out: Path, sc: Scenario, model: ArmPushingModel, plan: Plan, r
     plot_time_series(out / "plots.png", _series(sc, model, plan, roll), t,
                      title=f"arm pushing: {sc.name} (MuJoCo: {label})", panel_height=2.2,
                      **kw)  # fmt: skip
+    return [*files, "plots.png"]
 
 
 def mj_version() -> str:
