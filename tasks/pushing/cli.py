@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -27,9 +26,10 @@ from pathlib import Path
 import numpy as np
 
 from tasks.pushing.calibration import Calibration, calibrate
+from tasks.pushing.cli_flags import add_push_flags, duration_hint, longer_horizon, replan_options
 from tasks.pushing.closed_loop import ClosedLoopOptions
 from tasks.pushing.closed_loop_options import closed_loop_defaults
-from tasks.pushing.geometry import FACES, squares
+from tasks.pushing.geometry import FACES, as_row, squares
 from tasks.pushing.model import TABLE_GEOM, PushingScene, load_model
 from tasks.pushing.outputs import plan_meta, report, write_estimate, write_playback
 from tasks.pushing.problem import check_feasible, solve_options
@@ -52,6 +52,7 @@ from tasks.pushing.sim import Mismatch
 from tasks.pushing.solve import plan as plan_push
 from tasks.pushing.summary import print_summary, verdict
 from tasks.pushing.validate import Validation, run_validation
+from toolkit.cli import add_common_flags, files_line, print_result, run_main
 from toolkit.errors import InfeasibleError, ToolkitError
 from toolkit.fileio import write_json
 from toolkit.provenance import command_line, versions
@@ -65,18 +66,8 @@ def parse(argv=None) -> argparse.Namespace:
     """Parse the command line of plan_pushing (errors: :class:`RequestError`)."""
     ap = ArgParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", default="corridor", choices=sorted(SCENARIOS))
-    ap.add_argument("--goal", nargs=3, type=float, metavar=("X", "Y", "THETA"))
-    ap.add_argument(
-        "--obstacle",
-        nargs=3,
-        type=float,
-        action="append",
-        metavar=("X", "Y", "HALF_SIZE"),
-        help="square obstacle (repeatable)",
-    )
-    ap.add_argument("--no-obstacles", action="store_true")
+    add_push_flags(ap, start="the table origin (the slider starts at the scenario's start)")
     ap.add_argument("--face", choices=FACES, help="pushed face (single-phase scenarios)")
-    ap.add_argument("--N", type=int, help="grid intervals per phase (>= 2)")
     ap.add_argument(
         "--reformulation",
         default=DEFAULTS["reformulation"],
@@ -89,33 +80,33 @@ def parse(argv=None) -> argparse.Namespace:
         help="planner c, mu: from the scene (default), fitted to MuJoCo now, or "
         "from out/pushing/calibration.json",
     )
-    ap.add_argument("--out", type=Path, help="output folder (default out/pushing/<variant>)")
     ap.add_argument("--no-sim", action="store_true", help="plan only")
     mode = ap.add_mutually_exclusive_group()
     mode.add_argument("--open-loop", action="store_true", help="MuJoCo replay open loop only")
     mode.add_argument(
         "--closed-loop",
         action="store_true",
-        help="MuJoCo run in closed loop only (re-planning at 10 Hz)",
+        help="MuJoCo run in closed loop only (re-planning at --replan-rate)",
     )
-    ap.add_argument("--no-html", action="store_true", help="do not write playback.html")
     ap.add_argument(
         "--no-repair",
         action="store_true",
         help="keep a plan unsafe between nodes (default: re-solve with a margin)",
     )
     add_condition_flags(ap)
-    ap.add_argument("--debug", action="store_true", help="show tracebacks of errors")
+    add_common_flags(ap, "out/pushing/<variant>")
     return ap.parse_args(argv)
 
 
 def closed_loop_options(args: argparse.Namespace) -> tuple[ClosedLoopOptions, Mismatch]:
     """The closed loop's settings and the simulated world's mismatch the command line asks for.
 
-    The settings are the point pusher's defaults with the command line's sensing.
+    The settings are the point pusher's defaults with the command line's sensing and
+    re-plan rate (--replan-rate).
     """
     sensing, world = conditions(args)
-    return replace(closed_loop_defaults(), sensing=sensing), world
+    options = replan_options(closed_loop_defaults(), getattr(args, "replan_rate", 10.0))
+    return replace(options, sensing=sensing), world
 
 
 def make_scenario(args: argparse.Namespace) -> Scenario:
@@ -123,10 +114,16 @@ def make_scenario(args: argparse.Namespace) -> Scenario:
     over = {}
     if args.goal is not None:
         over["goal"] = tuple(args.goal)
+    base = SCENARIOS[args.scenario]
     if args.no_obstacles:
         over["obstacles"] = ()
     elif args.obstacle:
         over["obstacles"] = squares(args.obstacle)
+    if args.add_obstacle:
+        given = [as_row(ob) for ob in over.get("obstacles", base.obstacles)]
+        over["obstacles"] = squares([*given, *args.add_obstacle])
+    if args.duration is not None:
+        over["duration"] = args.duration
     if args.face is not None:
         over["faces"] = (args.face,)
     if args.N is not None:
@@ -227,9 +224,8 @@ def _not_attempted(out: Path, task: Scenario, name: str, args, why: str) -> int:
     }
     write_json(out / "report.json", rep)
     print(f"{name}: not solved, out of reach: {why}")
-    print(f"wrote {out}/report.json")
-    print(f"result: not achieved (out of reach): {why}")
-    return 1
+    print(files_line(out, ["report.json"]))
+    return print_result(1, f"out of reach: {why}{duration_hint(task)}")
 
 
 def _validate(plan, task: Scenario, scene, args: argparse.Namespace) -> Validation:
@@ -254,6 +250,8 @@ def _validate(plan, task: Scenario, scene, args: argparse.Namespace) -> Validati
     audit = val.report.get("audit")
     if audit is not None and not audit["passed"]:
         plan.status = audit["status"]
+    if val.report.get("closed_loop"):
+        val.report["closed_loop"]["replan_rate_hz"] = float(args.replan_rate)
     return val
 
 
@@ -319,9 +317,10 @@ def run(args: argparse.Namespace) -> int:
         files.append(write_estimate(out / "estimate.npz", val.controller.estimator.arrays()).name)
     print_summary(name, task, plan, rep, solver_status)
     print_conditions(rep.get("closed_loop"))
-    print(f"wrote {out}/{{{', '.join(files)}}} in {time.perf_counter() - t_start:.1f} s")
-    print(f"result: {'achieved' if code == 0 else 'not achieved'} ({reason})")
-    return code
+    print(files_line(out, files, t_start))
+    if solver_status in ("infeasible", "max_iterations"):
+        reason += longer_horizon(task)
+    return print_result(code, reason)
 
 
 def print_conditions(cl: dict | None) -> None:
@@ -340,36 +339,15 @@ def print_conditions(cl: dict | None) -> None:
     )
 
 
+def _run(argv: list[str]) -> int:
+    args = parse(argv)
+    args.argv = argv
+    return run(args)
+
+
 def main(argv=None) -> int:
     """Run plan_pushing; exit 0 achieved, 1 valid but not achieved, 2 bad input.
 
     Errors end in one line ``error: <what> (<where>)`` on stderr (``--debug``: traceback).
     """
-    argv = sys.argv[1:] if argv is None else list(argv)
-    try:
-        args = parse(argv)
-        args.argv = argv
-        return run(args)
-    except RequestError as exc:
-        if "--debug" in argv:
-            raise
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    except (ToolkitError, OSError) as exc:
-        if "--debug" in argv:
-            raise
-        print(f"error: {one_line(exc)}", file=sys.stderr)
-        return 2
-    except Exception as exc:  # a bug, not the user's input: still one line, exit 1
-        if "--debug" in argv:
-            raise
-        print(f"error: internal: {one_line(exc)}; --debug shows the traceback", file=sys.stderr)
-        return 1
-
-
-def one_line(exc: BaseException) -> str:
-    """An exception as one line: its message and, for files, which file."""
-    if isinstance(exc, OSError) and exc.filename is not None:
-        return f"{exc.strerror or exc} ({exc.filename})"
-    text = " ".join(str(exc).split()) or type(exc).__name__
-    return f"{text} ({type(exc).__name__})"
+    return run_main(_run, argv)

@@ -71,23 +71,36 @@ def replan_options(options: ClosedLoopOptions, rate_hz: float) -> ClosedLoopOpti
     return options.changed(replan_period=1.0 / rate_hz)
 
 
-def longer_horizon(task: Scenario, factor: float = 1.5) -> str:
-    """A hint naming the reach limit and a --duration that would cover the distance, or "".
+def duration_hint(task: Scenario, factor: float = 1.5) -> str:
+    """A hint "; try --duration S" for a push too short for its distance at v_max, or "".
 
-    The slider moves no faster than the pusher (v_max), so a push of duration T covers at
-    most v_max x T; the hint proposes ``factor`` times the shortest duration that covers the
-    straight distance (turns and detours need more), rounded up to whole seconds.
+    S is ``factor`` times the shortest duration that covers the straight distance at the
+    pusher's speed bound (turns and detours need more), rounded up to whole seconds.
+    Free-duration scenarios and mode sequences get no hint (their duration is free).
     """
     if task.duration is None or len(task.faces) > 1:
         return ""
     dist = float(np.hypot(task.goal[0] - task.start[0], task.goal[1] - task.start[1]))
-    most = task.v_max * task.duration
     need = math.ceil(factor * dist / task.v_max)
     if need <= task.duration:
         return ""
+    return f"; try --duration {need} (a longer horizon)"
+
+
+def longer_horizon(task: Scenario, factor: float = 1.5) -> str:
+    """The reach limit of a push and a --duration that would cover it, or "".
+
+    The slider moves no faster than the pusher (v_max), so a push of duration T covers at
+    most v_max x T; see :func:`duration_hint` for the duration proposed.
+    """
+    hint = duration_hint(task, factor)
+    if not hint:
+        return ""
+    dist = float(np.hypot(task.goal[0] - task.start[0], task.goal[1] - task.start[1]))
     return (
-        f"; the goal is {dist:.2f} m from the start, the tool covers at most "
-        f"{task.v_max:g} m/s x {task.duration:g} s = {most:.2f} m: try --duration {need}"
+        f"; the goal is {dist:.2f} m from the start and the tool covers at most "
+        f"{task.v_max:g} m/s x {task.duration:g} s = {task.v_max * task.duration:.2f} m"
+        f"{hint}"
     )
 
 

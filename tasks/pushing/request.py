@@ -7,10 +7,12 @@ import math
 
 from tasks.pushing import checks
 from tasks.pushing.checks import reach_reason  # noqa: F401 (the runner imports it here)
+from tasks.pushing.cli_flags import REPLAN_RATE_HZ, replan_options
+from tasks.pushing.closed_loop_options import closed_loop_defaults
 from tasks.pushing.estimation import Sensing
 from tasks.pushing.geometry import as_row
 from tasks.pushing.model import PushingScene
-from tasks.pushing.scenarios import Scenario
+from tasks.pushing.scenarios import SCENARIOS, Scenario
 from tasks.pushing.sim import Mismatch
 from toolkit.cli import ArgParser, RequestError, check_out  # noqa: F401 (the runners import them here)
 from toolkit.errors import InfeasibleError, ToolkitError
@@ -33,18 +35,31 @@ def check_args(args: argparse.Namespace) -> None:
     """
     if args.goal is not None:
         _finite("--goal", ("X", "Y", "THETA"), args.goal)
-    for ob in args.obstacle or ():
-        _finite("--obstacle", ("X", "Y", "HALF_SIZE"), ob)
-        if ob[2] <= 0:
-            raise RequestError(f"HALF_SIZE is {ob[2]:g} m; give a size > 0", "--obstacle")
+    for flag, rows in (("--obstacle", args.obstacle), ("--add-obstacle", args.add_obstacle)):
+        for ob in rows or ():
+            _finite(flag, ("X", "Y", "HALF_SIZE"), ob)
+            if ob[2] <= 0:
+                raise RequestError(f"HALF_SIZE is {ob[2]:g} m; give a size > 0", flag)
+    if args.duration is not None:
+        _finite("--duration", ("SECONDS",), (args.duration,))
+        if args.duration <= 0:
+            raise RequestError(f"{args.duration:g} s; give a duration > 0", "--duration")
+        base = SCENARIOS[args.scenario]
+        if base.duration is None or len(base.faces) > 1:
+            raise RequestError(
+                f"scenario {base.name} has a free duration (bounds "
+                f"{list(base.duration_bounds)} s); --duration fixes a single-phase push's",
+                "--duration",
+            )
     if args.N is not None and args.N < MIN_N:
         raise RequestError(f"N = {args.N}: a plan needs at least {MIN_N} intervals", "--N")
-    if args.no_obstacles and args.obstacle:
+    if args.no_obstacles and (args.obstacle or args.add_obstacle):
         raise RequestError("--obstacle and --no-obstacles contradict each other", "--obstacle")
     if args.no_sim and (args.open_loop or args.closed_loop):
         which = "--open-loop" if args.open_loop else "--closed-loop"
         raise RequestError(f"--no-sim runs no MuJoCo, {which} asks for one", which)
     check_conditions(args)
+    replan_options(closed_loop_defaults(), args.replan_rate)
 
 
 CONDITION_FLAGS = {"pose_noise": "--pose-noise", "latency": "--latency",
@@ -157,6 +172,10 @@ def variant_name(args: argparse.Namespace, defaults: dict) -> str:
         parts.append("no_obstacles")
     elif args.obstacle:
         parts.append("obstacles_" + "_".join(_num(v) for ob in args.obstacle for v in ob))
+    if getattr(args, "add_obstacle", None):
+        parts.append("add_" + "_".join(_num(v) for ob in args.add_obstacle for v in ob))
+    if getattr(args, "duration", None) is not None:
+        parts.append(f"duration_{_num(args.duration)}")
     if args.face is not None:
         parts.append(f"face_{args.face}")
     if args.N is not None:
@@ -176,6 +195,9 @@ def variant_name(args: argparse.Namespace, defaults: dict) -> str:
             parts.append(f"{word}_{_num(getattr(world, key))}")
     if sensing.seed != base_sensing.seed:
         parts.append(f"seed_{sensing.seed}")
+    rate = getattr(args, "replan_rate", REPLAN_RATE_HZ)
+    if rate != REPLAN_RATE_HZ:
+        parts.append(f"replan_{_num(rate)}hz")
     return "-".join([args.scenario, *parts])
 
 
@@ -204,6 +226,8 @@ def request_record(task: Scenario, args: argparse.Namespace) -> dict:
         "calibration": args.calibration,
         "repair": not getattr(args, "no_repair", False),
         **_condition_record(*conditions(args)),
+        "duration": task.duration,
+        "replan_rate_hz": float(getattr(args, "replan_rate", REPLAN_RATE_HZ)),
     }
 
 

@@ -111,6 +111,8 @@ def print_summary(name: str, task: Scenario, plan: Plan, rep: dict, solver_statu
             f"{cl['max_penetration_m'] * 1000:.1f} mm; {cl['replans']} re-plans at "
             f"{cl['control_rate_hz']:.0f} Hz, median {cl['replan_time_median_s'] * 1e3:.0f} ms, "
             f"max {cl['replan_time_max_s'] * 1e3:.0f} ms, {cl['fallbacks']} fallbacks"
+            + (f", {cl['failed_solves']} failed re-plans" if cl.get("failed_solves") else "")
+            + (f", {cl['deadline_misses']} deadline misses" if cl.get("deadline_misses") else "")
         )
     else:
         print("MuJoCo closed loop: not run")
