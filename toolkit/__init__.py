@@ -45,6 +45,10 @@ _EXPORTS = {
     "Homotopy": "toolkit.complementarity",
     "Plan": "toolkit.plan",
     "TaskProblem": "toolkit.task",
+    "TaskModule": "toolkit.task",
+    "WarmStart": "toolkit.options",
+    "Replanning": "toolkit.control.replanning",
+    "Deadline": "toolkit.control.replanning",
     "Robot": "toolkit.robot",
     "Obstacle": "toolkit.geometry.shapes",
     "distance_function": "toolkit.geometry.distance",
@@ -56,6 +60,7 @@ _EXPORTS = {
 }
 
 __all__ = [
+    "Deadline",
     "Experiment",
     "Homotopy",
     "LinearFeedback",
@@ -64,11 +69,14 @@ __all__ = [
     "Plan",
     "Problem",
     "RecedingHorizon",
+    "Replanning",
     "Robot",
     "SolveOptions",
     "Solver",
+    "TaskModule",
     "TaskProblem",
     "ToolkitError",
+    "WarmStart",
     "distance_function",
     "estimate",
     "solve",
@@ -78,14 +86,16 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from toolkit.complementarity import Homotopy
     from toolkit.control.feedback import LinearFeedback
     from toolkit.control.mpc import RecedingHorizon
+    from toolkit.control.replanning import Deadline, Replanning
     from toolkit.errors import ToolkitError
     from toolkit.estimation import Experiment, estimate
     from toolkit.geometry.distance import distance_function
     from toolkit.geometry.shapes import Obstacle
+    from toolkit.options import WarmStart
     from toolkit.plan import Plan
     from toolkit.problem import Phase, Problem
     from toolkit.robot import Robot
-    from toolkit.task import TaskProblem
+    from toolkit.task import TaskModule, TaskProblem
 
 
 def __getattr__(name: str) -> Any:
