@@ -1,4 +1,12 @@
-"""Plan the belt routing for a layout, replay it in MuJoCo, write plan, report, playback, plots."""
+"""Plan the belt routing for a layout, replay it in MuJoCo, write plan, report, playback, plots.
+
+Usage: python scripts/plan_belt_drive.py [--layout nominal | --x2 X --y2 Y --r1 R --r2 R]
+Writes DIR/{plan.npz, report.json, playback.html, plots.png} (DIR = out/belt_drive/<layout>
+or --out). Exit codes: 0 the plan was solved, audited and routed the belt in MuJoCo; 1 a
+valid request not met (the last line, ``result: ...``, says why); 2 bad input, a layout the
+belt cannot span or one out of its reach (one ``error: ...`` line on stderr; --debug shows
+the traceback).
+"""
 
 from __future__ import annotations
 
@@ -20,7 +28,18 @@ from tasks.belt_drive.seat import seat_forces
 from tasks.belt_drive.solve import plan as make_plan
 from tasks.belt_drive.tuning import MAX_ITER, TOL
 from tasks.belt_drive.validate import keypoint_agreement, plan_belt, replay_path, sim_entry
-from toolkit.errors import InfeasibleError, ProblemError, ToolkitError
+from toolkit.cli import (
+    ArgParser,
+    add_common_flags,
+    check_out,
+    count,
+    files_line,
+    metres,
+    print_result,
+    run_main,
+    seconds,
+)
+from toolkit.errors import InfeasibleError, ProblemError
 from toolkit.fileio import write_json
 from toolkit.plan import Plan
 
@@ -36,7 +55,7 @@ RECORD_DT = 1 / 30
 
 def parse(argv: list[str] | None = None) -> argparse.Namespace:
     """The runner's command line."""
-    ap = argparse.ArgumentParser(description=__doc__)
+    ap = ArgParser(description=__doc__.splitlines()[0])
     named = "a named layout (default nominal; not with the numbers below)"
     ap.add_argument("--layout", default=None, choices=sorted(SCENARIOS), help=named)
     for key, what in (
@@ -50,7 +69,6 @@ def parse(argv: list[str] | None = None) -> argparse.Namespace:
     ap.add_argument("--belt-length", type=float, default=None, help=length)
     guess = "initial guess: from the layout's geometry, or traced in MuJoCo"
     ap.add_argument("--guess", default="geometry", choices=sorted(GUESSES), help=guess)
-    ap.add_argument("--out", default=None, help="output folder (default out/belt_drive/LAYOUT)")
     ap.add_argument("--max-iter", type=int, default=MAX_ITER, help="Ipopt iterations per δ step")
     ap.add_argument(
         "--fallback-scripted",
@@ -60,6 +78,7 @@ def parse(argv: list[str] | None = None) -> argparse.Namespace:
     ap.add_argument("--png", action="store_true", help="also render playback.html to PNG")
     seat = "skip phase 'seat' (the hands let go, the tensioner seats the belt in the plan)"
     ap.add_argument("--no-seat", dest="seat", action="store_false", help=seat)
+    add_common_flags(ap, "out/belt_drive/<layout>")
     return ap.parse_args(argv)
 
 
@@ -161,11 +180,14 @@ def _replay(args, out: Path, model: BeltModel, plan: Plan, accepted: bool, repor
     else:
         report["sim"] = None
         return None
+    print(f"replaying the {source} routing in MuJoCo ...", flush=True)
     rep, rel = replay_path(model, r_times, r_hands, belt.grasp_vertices, record_dt=RECORD_DT)
     report["sim"] = sim_entry(rep, source, rel)
     if accepted:
         report["model_vs_sim"] = keypoint_agreement(belt, times, keys, rep.recording)
     label = "plan" if accepted else "scripted"
+    if args.no_html:
+        return source
     write_belt_playback(
         out / "playback.html", model, belt.grasp_vertices, rep.recording,
         r_times, keys if accepted else None, r_hands, label,
@@ -178,20 +200,70 @@ def _replay(args, out: Path, model: BeltModel, plan: Plan, accepted: bool, repor
     return source
 
 
+def _files(out: Path, report: dict) -> list[str]:
+    """The files a run wrote (plan, report, plots; the playback and its PNG if written)."""
+    files = ["plan.npz", "report.json"]
+    if report.get("playback"):
+        files.append("playback.html")
+        if (out / "playback.png").is_file():
+            files.append("playback.png")
+    return [*files, "plots.png"]
+
+
+def _summary(scen: Scenario, report: dict, rst: dict, audit, source) -> None:
+    """The console lines of a run: plan, MuJoCo replay, the seated belt's contact forces."""
+    print(
+        f"{scen.name}: plan {report['status']} in {seconds(report['solve_time_s'])} "
+        f"({count(report['iterations'], 'iterations')}; residual "
+        f"{rst['max_complementarity_residual']:.1e}, defect {rst['max_dynamics_defect']:.1e}, "
+        f"clearance {metres(audit.min_distance)})"
+    )
+    sim = report.get("sim") or {}
+    if sim:
+        wrap = ", ".join(f"{w:.0f}" for w in sim.get("wrap_angle_deg", []))
+        ratio = sim.get("transmission_ratio")
+        ratio = "n/a" if ratio is None else f"{ratio:.3f}"
+        expected = sim.get("expected_ratio")
+        expected = "" if expected is None else f" (expected {expected:.3f})"
+        print(f"MuJoCo replay ({source}): success {sim.get('success')}, wrap angles [{wrap}] "
+              f"deg, transmission ratio {ratio}{expected}")  # fmt: skip
+    else:
+        print("MuJoCo replay: not run (the plan was not accepted)")
+    forces = ", ".join(f"{f:.2f}" for f in report["planned_contact_force_n"])
+    expected = ", ".join(f"{f:.2f}" for f in report.get("expected_contact_force_n", []))
+    print(f"seat {report.get('seat', {}).get('status', 'not planned')}: planned pulley contact "
+          f"forces [{forces}] N (expected [{expected}] N), at "
+          f"{report['planned_contact_force_source']}")  # fmt: skip
+
+
+def _verdict(report: dict, accepted: bool) -> tuple[int, str]:
+    """0 and why when the plan was accepted and routed the belt in MuJoCo, else 1 and why."""
+    sim = report.get("sim") or {}
+    if not accepted:
+        return 1, (
+            f"plan {report['status']}, not accepted (needs solved, residual and defect <= "
+            f"{TOL:g}, hand clearance > 0)"
+        )
+    if not sim.get("success"):
+        return 1, "the MuJoCo replay did not seat the belt on both pulleys"
+    return 0, "solved, audit passed, the belt routed in MuJoCo"
+
+
 def run(args: argparse.Namespace) -> int:
     """Plan, audit, replay and write the outputs of one layout; the exit code."""
     scen = scenario_from(args)
     out = Path(args.out or f"out/belt_drive/{scen.name}")
-    out.mkdir(parents=True, exist_ok=True)
-    t0 = time.time()
+    check_out(out)
+    t0 = time.perf_counter()
     report: dict = {"task": "belt_drive", "scenario": scen.name, "layout": scen.to_dict()}
     try:
         model = load_model(scen)
         report["layout_numbers"] = layout_numbers(scen, model)
+        print(f"planning the belt routing of {scen.name} (Ipopt, homotopy) ...", flush=True)
         plan = make_plan(scen, model, max_iter=args.max_iter, guess=args.guess, seat=args.seat)
     except InfeasibleError as err:
         report.update(status="infeasible", message=str(err), solve_time_s=0.0, sim=None)
-        report["wall_time_s"] = time.time() - t0
+        report["wall_time_s"] = time.perf_counter() - t0
         write_json(out / "report.json", report)
         print(f"error: {scen.name}: infeasible: {err}", file=sys.stderr)
         return 2
@@ -213,21 +285,13 @@ def run(args: argparse.Namespace) -> int:
     plot_belt_plan(
         out / "plots.png", model, times, hands, keypoint_path(belt, plan),
         plan_forces(belt, plan), f"belt_drive {scen.name}: keypoint plan ({plan.status})",
+        contact_forces=report["planned_contact_force_n"],
     )  # fmt: skip
-    report["wall_time_s"] = time.time() - t0
+    report["wall_time_s"] = time.perf_counter() - t0
     write_json(out / "report.json", report)
-    sim = report.get("sim") or {}
-    print(
-        f"{scen.name}: plan {report['status']} "
-        f"(residual {rst['max_complementarity_residual']:.1e}, "
-        f"defect {rst['max_dynamics_defect']:.1e}, clearance {audit.min_distance * 1e3:.1f} mm, "
-        f"{st['solve_time_s']:.1f} s); sim ({source}): success={sim.get('success')} "
-        f"wrap={np.round(sim.get('wrap_angle_deg', []), 1).tolist()} "
-        f"ratio={sim.get('transmission_ratio')}; seat {report.get('seat', {}).get('status')}, "
-        f"contact {np.round(report['planned_contact_force_n'], 2).tolist()} N "
-        f"({report['wall_time_s']:.1f} s) -> {out}"
-    )
-    return 0 if accepted and sim.get("success") else 1
+    _summary(scen, report, rst, audit, source)
+    print(files_line(out, _files(out, report)) + f" in {seconds(report['wall_time_s'])}")
+    return print_result(*_verdict(report, accepted))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -235,11 +299,6 @@ def main(argv: list[str] | None = None) -> int:
 
     Returns the exit code: 0 the plan was solved, audited and routed the belt in MuJoCo; 1 a
     valid request that was not met; 2 bad input, a layout the belt cannot span or one out of
-    its reach (one line ``error: ...`` on stderr, before any solve).
+    its reach (one line ``error: ...`` on stderr, before any solve; --debug: traceback).
     """
-    args = parse(argv)
-    try:
-        return run(args)
-    except ToolkitError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+    return run_main(lambda a: run(parse(a)), argv)

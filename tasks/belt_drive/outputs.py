@@ -16,18 +16,32 @@ from toolkit.plan import Plan
 def plan_forces(belt: KeypointBelt, plan: Plan) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """Belt tension, table and pulley forces of a plan over time [N] (for :func:`plot_belt_plan`).
 
+    The pulley curves are, per pulley, the sum of the planned normal forces of the belt on
+    it: at the keypoints (``f_n``) and at the segments' midpoints (``f_c``, where a phase has
+    them), the contacts whose resultant the report gives as ``planned_contact_force_n``.
+
     Returns:
         label -> (interval end times (S,) [s], forces (S, n) [N]).
     """
     W = belt.force_unit
     t = plan.t_intervals()
     out = {}
-    for key, label in (("f_el", "belt tension"), ("f_z", "table"), ("f_n", "pulley")):
+    for key, label in (("f_el", "belt tension"), ("f_z", "table")):
         parts = [plan.y(f"{key}_{ph}", ph) for ph in plan.phases]
         width = max(v.shape[1] for v in parts)  # phase "seat" balances the hands' keypoints too
         v = np.vstack([np.pad(v, ((0, 0), (0, width - v.shape[1])), constant_values=np.nan)
                        for v in parts])  # fmt: skip
         out[label] = (t, W * v)
+    rows = []
+    for ph in plan.phases:
+        total = plan.y(f"f_n_{ph}", ph).reshape(len(plan.t_intervals(ph)), -1, 2).sum(axis=1)
+        if f"{ph}/f_c_{ph}" in plan.arrays:
+            fc = plan.y(f"f_c_{ph}", ph)
+            total = total + fc.reshape(len(fc), -1, 2).sum(axis=1)
+        rows.append(total)
+    pulleys = W * np.vstack(rows)
+    for q in range(pulleys.shape[1]):
+        out[f"pulley {q + 1}: sum of normal forces"] = (t, pulleys[:, q])
     return out
 
 
@@ -97,6 +111,7 @@ def plot_belt_plan(
     keypoints: np.ndarray | None = None,
     forces: dict[str, tuple[np.ndarray, np.ndarray]] | None = None,
     title: str = "",
+    contact_forces: list[float] | None = None,
 ) -> Path:
     """Figure: top view (pulleys, keypoint belt snapshots, hand paths), side view, forces.
 
@@ -106,8 +121,11 @@ def plot_belt_plan(
         times: (T,) node times [s].
         hands: (T, 2, 3) hand positions [m].
         keypoints: (T, K, 3) keypoint positions [m] (None: hands only).
-        forces: name -> (times [s], values (S, n) [N]) curves for the third panel.
+        forces: name -> (times [s], values (S, n) [N]) curves for the third panel (the
+            largest column of each; one column: the curve itself).
         title: Figure title.
+        contact_forces: The report's resultant contact force per pulley at the plan's end
+            [N], marked at the forces' last time (the numbers the console prints).
 
     Returns:
         The PNG path.
@@ -147,8 +165,14 @@ def plot_belt_plan(
     if forces:
         for name, (t, v) in forces.items():
             v = np.asarray(v)
-            ax[2].plot(t, v.max(axis=1) if v.ndim == 2 else v, label=name)
-        ax[2].set(xlabel="t [s]", ylabel="force [N]", title="largest force per kind")
+            wide = v.ndim == 2 and v.shape[1] > 1
+            y = np.nanmax(v, axis=1) if wide else v.ravel()
+            ax[2].plot(t, y, label=f"{name} (largest)" if wide else name)
+        t_end = max(float(np.max(t)) for t, _ in forces.values())
+        for q, f in enumerate(contact_forces or ()):
+            ax[2].plot([t_end], [f], "o" if q == 0 else "s", mfc="none", ms=8,
+                       label=f"pulley {q + 1}: resultant at the end {f:.2f} N")  # fmt: skip
+        ax[2].set(xlabel="t [s]", ylabel="force [N]", title="planned forces")
         ax[2].legend(fontsize=7)
     else:
         ax[2].axis("off")

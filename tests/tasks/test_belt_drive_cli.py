@@ -5,7 +5,7 @@ import json
 import pytest
 
 import tasks.belt_drive.cli as cli
-from toolkit.errors import ModelError
+from toolkit.errors import ModelError, ProblemError
 
 
 def test_too_far_layout_gives_a_clear_infeasibility_report_and_exit_code_2(tmp_path, capsys):
@@ -28,17 +28,49 @@ def test_bad_input_prints_one_error_line_and_exits_2(tmp_path, capsys, monkeypat
     assert cli.main(["--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert err == "error: belt scene has no geom 'hand'\n"
-    with pytest.raises(SystemExit) as exc:
-        cli.main(["--layout", "nope"])
-    assert exc.value.code == 2
+    assert cli.main(["--layout", "nope"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: argument --layout: invalid choice")
+
+
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (["--out", "/proc/nope/b"], "cannot write to /proc/nope/b"),
+        (["--layout", "nominal", "--x2", "0.2"], "either --layout or the layout's numbers"),
+        (["--r1", "abc"], "invalid float value"),
+    ],
+)
+def test_careless_input_is_one_error_line_and_exit_2_before_any_solve(args, words, capsys):
+    assert cli.main(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: ") and words in err[0], err
+
+
+def test_debug_shows_the_traceback_and_the_help_gives_units(capsys):
+    with pytest.raises(ProblemError):
+        cli.main(["--layout", "nominal", "--x2", "0.2", "--debug"])
+    with pytest.raises(SystemExit):
+        cli.main(["--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "[m]" in text and "--debug" in text and "--no-html" in text and "--out DIR" in text
 
 
 @pytest.mark.slow
-def test_runner_writes_plan_report_playback_and_plots_for_the_planned_nominal_routing(tmp_path):
+def test_runner_writes_plan_report_playback_and_plots_for_the_planned_nominal_routing(
+    tmp_path, capsys
+):
     from toolkit.plan import Plan
     from toolkit.viz import read_html_commands
 
-    assert cli.main(["--layout", "nominal", "--out", str(tmp_path)]) == 0
+    assert cli.main(["--out", str(tmp_path)]) == 0  # the default layout: nominal
+    out = capsys.readouterr().out.splitlines()
+    assert out[-1] == "result: achieved (solved, audit passed, the belt routed in MuJoCo)"
+    assert out[-2].startswith(f"wrote {tmp_path}/{{plan.npz, report.json, playback.html, "
+                              "plots.png} in ")  # fmt: skip
+    files = sorted(p.name for p in tmp_path.iterdir())
+    assert files == ["plan.npz", "playback.html", "plots.png", "report.json"]
+    assert "ratio=" not in "\n".join(out) and "transmission ratio 2.0" in "\n".join(out)
     rep = json.loads((tmp_path / "report.json").read_text())
     assert rep["task"] == "belt_drive" and rep["scenario"] == "nominal"
     assert rep["status"] == "solved" and rep["accepted"]
