@@ -1,6 +1,8 @@
-"""Replay a saved pushing plan in MuJoCo; write its playback HTML and replay.json next to it.
+"""Replay a saved pushing plan in MuJoCo; write replay.html and replay.json next to it.
 
-Usage: python scripts/playback.py out/pushing/corridor/plan.npz [--out DIR] [--no-sim]
+Usage: python scripts/playback.py out/pushing/corridor/plan.npz [--out DIR] [--no-sim] [--force]
+The run's own playback.html (with the closed loop) is never replaced (see
+tasks/pushing/playback_cli.py).
 """
 
 import sys

@@ -80,7 +80,9 @@ def one_line(exc: BaseException) -> str:
     return f"{text} ({type(exc).__name__})"
 
 
-def run_main(run: Callable[[Sequence[str]], int], argv: Sequence[str] | None = None) -> int:
+def run_main(
+    run: Callable[[Sequence[str]], int], argv: Sequence[str] | None = None, what: str = ""
+) -> int:
     """Run a runner's body with the shared error convention; its exit code.
 
     Bad input (:class:`ToolkitError`, :class:`OSError`) ends in one line ``error: ...`` on
@@ -90,6 +92,7 @@ def run_main(run: Callable[[Sequence[str]], int], argv: Sequence[str] | None = N
     Args:
         run: The runner's body: parses ``argv`` and returns the exit code.
         argv: The command line (None: ``sys.argv[1:]``).
+        what: Words put before the message of bad input (e.g. "cannot replay: ").
     """
     argv = sys.argv[1:] if argv is None else list(argv)
     try:
@@ -97,7 +100,7 @@ def run_main(run: Callable[[Sequence[str]], int], argv: Sequence[str] | None = N
     except (ToolkitError, OSError) as exc:
         if "--debug" in argv:
             raise
-        print(f"error: {one_line(exc)}", file=sys.stderr)
+        print(f"error: {what}{one_line(exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except Exception as exc:  # a bug, not the user's input: still one line
         if "--debug" in argv:

@@ -56,9 +56,9 @@ def test_plan_only_run_writes_plan_and_report_with_its_fields(tmp_path, capsys):
     # --no-html: no playback is written and none is claimed
     assert not (tmp_path / "playback.html").exists()
     assert "playback.html" not in "\n".join(out)
-    # the playback runner rebuilds the scenario from the plan file
+    # the playback runner rebuilds the scenario from the plan file, writes replay.html
     assert playback_main([str(tmp_path / "plan.npz"), "--no-sim"]) == 0
-    assert (tmp_path / "playback.html").is_file()
+    assert (tmp_path / "replay.html").is_file() and not (tmp_path / "playback.html").exists()
 
 
 def test_bad_requests_exit_2_with_one_error_line(tmp_path, capsys):
@@ -217,7 +217,7 @@ def test_playback_writes_replay_json_and_says_so(tmp_path, capsys):
     capsys.readouterr()
     assert playback_main([str(tmp_path / "plan.npz")]) == 0
     out = capsys.readouterr().out
-    assert f"and {tmp_path / 'replay.json'}" in out
+    assert f"wrote {tmp_path}/{{replay.html, replay.json}}" in out
     rep = json.loads((tmp_path / "replay.json").read_text())
     assert rep["final_position_error_m"] < 0.01
     assert np.isfinite(rep["final_heading_error_rad"])
@@ -228,3 +228,22 @@ def test_a_missing_calibration_file_is_one_line_before_solving(tmp_path, monkeyp
     assert main([*STRAIGHT, "--calibration", "file", "--no-sim"]) == 2
     line = one_error_line(capsys)
     assert "calibration.json" in line and line.endswith("(--calibration file)")
+
+
+def test_playback_never_replaces_the_runs_playback_and_asks_before_replacing_its_own(
+    tmp_path, capsys
+):
+    assert main([*STRAIGHT, "--no-sim", "--out", str(tmp_path)]) == 0
+    kept = (tmp_path / "playback.html").read_bytes()
+    assert playback_main([str(tmp_path / "plan.npz"), "--no-sim"]) == 0
+    assert (tmp_path / "playback.html").read_bytes() == kept
+    assert (tmp_path / "replay.html").is_file()
+    capsys.readouterr()
+    assert playback_main([str(tmp_path / "plan.npz"), "--no-sim"]) == 2
+    line = one_error_line(capsys)
+    assert "replay.html exists; --force replaces it" in line
+    assert playback_main([str(tmp_path / "plan.npz"), "--no-sim", "--force"]) == 0
+    other = tmp_path / "elsewhere"
+    assert playback_main([str(tmp_path / "plan.npz"), "--no-sim", "--out", str(other)]) == 0
+    assert sorted(p.name for p in other.iterdir()) == ["replay.html"]
+    assert capsys.readouterr().out.splitlines()[-1].startswith("result: achieved (")
