@@ -102,3 +102,14 @@ def test_runner_writes_plan_report_playback_and_plots_for_the_planned_nominal_ro
     assert plan.status == rep["seat"]["status"] and plan.x("hand_a").shape[1] == 3
     assert len(read_html_commands(tmp_path / "playback.html")) > 10
     assert (tmp_path / "plots.png").stat().st_size > 10_000
+
+
+def test_a_routing_without_seat_and_html_runs_end_to_end_and_lists_its_files(tmp_path, capsys):
+    assert cli.main(["--no-seat", "--no-html", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["plan.npz", "plots.png", "report.json"]
+    assert out[-2].startswith(f"wrote {tmp_path}/{{plan.npz, report.json, plots.png}} in ")
+    assert out[-1] == "result: achieved (solved, audit passed, the belt routed in MuJoCo)"
+    assert out[0].startswith("planning the belt routing of nominal")
+    rep = json.loads((tmp_path / "report.json").read_text())
+    assert rep["sim"]["success"] and "playback" not in rep
