@@ -27,11 +27,11 @@ BAD = {
     "missing_include.xml": r"missing_include.xml.*no_such_file.xml",
     "missing_mesh.xml": r"missing_mesh.xml.*ghost.stl",
     "malformed.xml": r"malformed.xml is not valid XML: mismatched tag",
-    "tendon.xml": r"tendons \['coupling'\] \(ignore=\('tendon',\)",
-    "equality.xml": r"equality constraints \['mirror'\] \(ignore=\('equality',\)",
-    "site_actuator.xml": r"transmission other than a joint.*\['push'\]",
+    "spatial_tendon.xml": r"spatial tendons .*\['string'\] \(ignore=\('tendon',\)",
+    "ball_spring.xml": r"ball/free joint springs.*\['swivel'\] \(ignore=\('stiffness',\)",
+    "muscle.xml": r"muscles.*\['biceps'\] \(ignore=\('actuator',\)",
+    "site_actuator.xml": r"site, body, crank transmissions.*\['push'\]",
     "hfield.xml": r"height-field or SDF geoms \['ground'\] \(ignore=\('hfield',\)",
-    "spring.xml": r"joints with springs \(stiffness\) \['sprung'\]",
     "mocap.xml": r"mocap bodies.*\['target'\] \(ignore=\('mocap',\)",
     "nan_inertia.urdf": r"nan_inertia.urdf: <inertia> ixx='nan' is not finite",
     "zero_mass_chain.urdf": r"zero_mass_chain.urdf: joint 'j1' moves bodies without mass",
@@ -74,8 +74,10 @@ def assert_agrees_with_mujoco(robot: Robot, seed: int = 0) -> None:
         scale = max(np.abs(M_ref).max(), np.abs(d.qfrc_bias).max())
         for M in (robot.mass_matrix(q), np.array(M_sym(q))):
             assert np.abs(T.T @ M @ T - M_ref).max() < 1e-8 * scale
+        passive = robot.passive_force(q, v)
+        assert np.abs(T.T @ passive - d.qfrc_passive).max() < 1e-10 * max(1.0, scale)
         for tau in (robot.rnea(q, v, zero), np.array(rnea_sym(q, v, zero)).ravel()):
-            bias = T.T @ (tau - robot.model.damping * v + robot.mass_matrix(q) @ rate)
+            bias = T.T @ (tau + passive + robot.mass_matrix(q) @ rate)
             assert np.abs(bias - d.qfrc_bias).max() < 1e-8 * scale
 
 
@@ -103,6 +105,21 @@ def test_the_corpus_covers_the_mjcf_features_it_claims():
         "joint_ref": ["ref="],
         "free_ball": ["<freejoint", 'type="ball"'],
         "flags": ['gravity="disable"', 'damper="disable"'],
+        "spring": ["stiffness=", "springref="],
+        "fixed_tendon": ["<fixed"],
+        "joint_equality": ["<equality><joint"],
+        "couplings": [
+            "frictionloss=",
+            "<fixed",
+            "springlength=",
+            "<connect",
+            "<weld",
+            "polycoef=",
+            "<position",
+            "<velocity",
+            "biastype=",
+            "actuatorfrcrange=",
+        ],
     }.items():
         assert all(w in text[stem] for w in words), stem
 
@@ -150,14 +167,14 @@ def test_every_bad_corpus_file_is_refused_with_a_message_naming_the_problem(name
 
 
 def test_ignored_parts_load_with_a_warning_naming_them():
-    with pytest.warns(UserWarning, match=r"ignores tendons \['coupling'\]"):
-        robot = Robot.from_mjcf(DATA / "bad" / "tendon.xml", ignore=("tendon",))
-    assert robot.nv == 2 and "coupling" in repr(robot)
+    with pytest.warns(UserWarning, match=r"ignores spatial tendons .*\['string'\]"):
+        robot = Robot.from_mjcf(DATA / "bad" / "spatial_tendon.xml", ignore=("tendon",))
+    assert robot.nv == 1 and "string" in repr(robot) and robot.tendons == []
     with pytest.warns(UserWarning, match="height-field"):
         robot = Robot.from_mjcf(DATA / "bad" / "hfield.xml", ignore=("hfield",))
     assert [g.name for g in robot.collision_model.geometryObjects] == ["b_geom0"]
     with pytest.raises(ModelError, match="unknown ignore key"):
-        Robot.from_mjcf(DATA / "bad" / "tendon.xml", ignore=("tendons",))
+        Robot.from_mjcf(DATA / "bad" / "spatial_tendon.xml", ignore=("tendons",))
 
 
 def test_repr_names_the_source_sizes_and_joints():

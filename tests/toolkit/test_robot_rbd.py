@@ -58,12 +58,14 @@ def assert_matches_pinocchio(robot: Robot, frames: list[str] | None = None, seed
             assert np.abs(robot.frame_position(name, q) - data.oMf[fid].translation).max() < TOL
             assert np.abs(robot.frame_rotation(name, q) - data.oMf[fid].rotation).max() < TOL
             J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL_WORLD_ALIGNED)
+            J = np.reshape(J, (6, model.nv))  # Pinocchio returns (6,) for one dof
             assert np.abs(robot.frame_jacobian(name, q) - J).max() < TOL
         M = full(pin.crba(model, data, q))
         assert np.abs(robot.mass_matrix(q) - M).max() < TOL * scale(M)
-        ref = pin.rnea(model, data, q, v, a) + model.damping * v
+        passive = robot.passive_force(q, v)  # -damping * v, and MJCF springs
+        ref = pin.rnea(model, data, q, v, a) - passive
         assert np.abs(robot.rnea(q, v, a) - ref).max() < TOL * scale(ref)
-        acc = pin.aba(model, data, q, v, tau - model.damping * v)
+        acc = pin.aba(model, data, q, v, tau + passive)
         assert np.abs(robot.forward_dynamics(q, v, tau) - acc).max() < TOL * scale(acc)
         assert np.abs(robot.integrate(q, v) - pin.integrate(model, q, v)).max() < TOL
         assert np.abs(robot.difference(q, q1) - pin.difference(model, q, q1)).max() < TOL

@@ -11,11 +11,15 @@ import mujoco
 import numpy as np
 
 from toolkit.errors import ModelError
+from toolkit.robot.actuators import unsupported as unsupported_actuators
+from toolkit.robot.equality import KINDS as EQ_KINDS
 from toolkit.robot.source import load_source
+from toolkit.robot.tendons import is_fixed
 from toolkit.robot.validate import check_element_numbers, check_xml_numbers
 
-#: Parts of a MuJoCo model the toolkit's rigid-body dynamics do not represent; each can be
-#: ignored explicitly with ``ignore=(...)`` (MuJoCo still simulates them).
+#: Parts of a MuJoCo model the toolkit's robot model may not represent; unsupported ones are
+#: refused unless ignored with ``ignore=(...)`` (MuJoCo still simulates them). "frictionloss"
+#: is never refused (it is read as data); ignoring it sets the robot's dry friction to zero.
 IGNORABLE = (
     "tendon", "equality", "flex", "actuator", "hfield", "stiffness", "frictionloss", "gravcomp",
     "fluid", "mocap",
@@ -105,25 +109,58 @@ def _names(m: mujoco.MjModel, obj: mujoco.mjtObj, ids) -> list[str]:
     return [mujoco.mj_id2name(m, obj, int(i)) or f"#{int(i)}" for i in ids]
 
 
+def _unsupported_tendons(m: mujoco.MjModel) -> list[int]:
+    return [
+        t
+        for t in range(m.ntendon)
+        if not is_fixed(m, t)
+        or m.tendon_armature[t]
+        or m.tendon_stiffnesspoly[t].any()
+        or m.tendon_dampingpoly[t].any()
+        or m.tendon_springyield[t]
+    ]
+
+
+def _unsupported_springs(m: mujoco.MjModel) -> list[int]:
+    """Springs and dampers beyond linear hinge/slide springs: ball/free springs, polynomials."""
+    scalar = (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE)
+    out = {
+        j
+        for j in range(m.njnt)
+        if (m.jnt_stiffness[j] and int(m.jnt_type[j]) not in scalar)
+        or m.jnt_stiffnesspoly[j].any()
+        or m.jnt_springyield[j]
+    }
+    out |= {int(m.dof_jntid[d]) for d in range(m.nv) if m.dof_dampingpoly[d].any()}
+    return sorted(out)
+
+
 def unsupported_parts(m: mujoco.MjModel) -> dict[str, list[str]]:
-    """Elements of a compiled model outside the toolkit's rigid-body dynamics, by kind."""
+    """Elements of a compiled model outside the toolkit's robot model, by kind.
+
+    Supported (so not listed): fixed tendons, joint/tendon/connect/weld equalities, actuators
+    on hinge and slide joints and fixed tendons (fixed or affine gain and bias), linear joint
+    springs of hinge and slide joints, and dry friction (read, not in the dynamics).
+    """
     O = mujoco.mjtObj
+    fixed = {t for t in range(m.ntendon) if is_fixed(m, t)}
+    bad_act = set(unsupported_actuators(m, fixed))
+    bad_act |= {
+        a for a in range(m.nu)
+        if int(m.actuator_trntype[a]) == int(mujoco.mjtTrn.mjTRN_TENDON)
+        and m.tendon_actfrclimited[int(m.actuator_trnid[a, 0])]
+    }  # fmt: skip
     out: dict[str, list[str]] = {
-        "tendon": _names(m, O.mjOBJ_TENDON, range(m.ntendon)),
-        "equality": _names(m, O.mjOBJ_EQUALITY, range(m.neq)),
-        "flex": _names(m, O.mjOBJ_FLEX, range(m.nflex)),
-        "actuator": _names(
-            m, O.mjOBJ_ACTUATOR, [a for a in range(m.nu) if int(m.actuator_trntype[a]) > 1]
+        "tendon": _names(m, O.mjOBJ_TENDON, _unsupported_tendons(m)),
+        "equality": _names(
+            m, O.mjOBJ_EQUALITY, [e for e in range(m.neq) if int(m.eq_type[e]) not in EQ_KINDS]
         ),
+        "flex": _names(m, O.mjOBJ_FLEX, range(m.nflex)),
+        "actuator": _names(m, O.mjOBJ_ACTUATOR, sorted(bad_act)),
         "hfield": _names(
             m, O.mjOBJ_GEOM, [g for g in range(m.ngeom) if int(m.geom_type[g]) in (1, 8)]
         ),
-        "stiffness": _names(m, O.mjOBJ_JOINT, [j for j in range(m.njnt) if m.jnt_stiffness[j]]),
-        "frictionloss": _names(
-            m,
-            O.mjOBJ_JOINT,
-            sorted({int(m.dof_jntid[d]) for d in range(m.nv) if m.dof_frictionloss[d]}),
-        ),  # fmt: skip
+        "stiffness": _names(m, O.mjOBJ_JOINT, _unsupported_springs(m)),
         "gravcomp": _names(m, O.mjOBJ_BODY, [b for b in range(m.nbody) if m.body_gravcomp[b]]),
         "mocap": _names(m, O.mjOBJ_BODY, [b for b in range(m.nbody) if m.body_mocapid[b] >= 0]),
         "fluid": [
@@ -138,18 +175,18 @@ def unsupported_parts(m: mujoco.MjModel) -> dict[str, list[str]]:
     }
     if m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_SPRING:
         out["stiffness"] = []
-    if m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_FRICTIONLOSS:
-        out["frictionloss"] = []
     return {k: v for k, v in out.items() if v}
 
 
 _WHAT = {
-    "tendon": "tendons",
-    "equality": "equality constraints",
+    "tendon": "spatial tendons (or fixed tendons with armature, polynomial or plastic springs)",
+    "equality": "equality constraints other than joint, tendon, connect and weld",
     "flex": "flex (deformable) objects",
-    "actuator": "actuators with a transmission other than a joint (tendon, site, body, crank)",
+    "actuator": "actuators other than on hinge/slide joints and fixed tendons with fixed or "
+    "affine gain and bias (site, body, crank transmissions, muscles, actuator damping)",
     "hfield": "height-field or SDF geoms",
-    "stiffness": "joints with springs (stiffness)",
+    "stiffness": "joints with springs or dampers other than linear hinge/slide springs "
+    "(ball/free joint springs, stiffnesspoly, dampingpoly, springyield)",
     "frictionloss": "joints with dry friction (frictionloss)",
     "gravcomp": "bodies with gravity compensation (gravcomp)",
     "fluid": "fluid forces (option)",

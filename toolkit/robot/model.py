@@ -15,6 +15,7 @@ import pinocchio as pin
 
 from toolkit.errors import FrameError, GeometryError, ModelError, ShapeError
 from toolkit.robot import coordinates
+from toolkit.robot.elements import Elements, RobotElements, read_elements
 from toolkit.robot.from_mujoco import build_geometry, build_model
 from toolkit.robot.mjcf import compile_spec, load_spec, refuse_unsupported
 from toolkit.robot.mujoco_check import compare_with_mujoco
@@ -28,14 +29,17 @@ from toolkit.robot.validate import (
 Array = np.ndarray | ca.SX | ca.MX
 
 #: Outputs (by function kind) that are matrices even when they have one column (one-dof robots).
-_MATRIX_OUTPUTS = {"mass_matrix": (0,), "frame_jacobian": (0,), "frame_placement": (0,)}
+_MATRIX_OUTPUTS = {
+    "mass_matrix": (0,), "frame_jacobian": (0,), "frame_placement": (0,),
+    "tendon_jacobian": (0,), "equality_jacobian": (0,),
+}  # fmt: skip
 
 
 def _is_symbolic(x: object) -> bool:
     return isinstance(x, ca.SX | ca.MX)
 
 
-class Robot:
+class Robot(RobotElements):
     """A kinematic tree with casadi kinematics and dynamics (see toolkit.robot.rbd for conventions).
 
     Every method takes numpy arrays (and returns numpy arrays) or casadi SX/MX column vectors
@@ -50,6 +54,9 @@ class Robot:
         mj_model: MuJoCo's compiled model for MJCF robots, else None.
         spec: the MjSpec it was compiled from (MJCF robots), else None.
         ignored: parts of the MJCF left out of the robot model on request (ignore=...).
+        elements: joint springs, dry friction, fixed tendons, actuators and equalities read
+            from the MJCF (toolkit.robot.elements; see the tendons, actuators, equalities and
+            frictionloss properties).
         source: where the model came from, for messages.
     """
 
@@ -79,6 +86,7 @@ class Robot:
         self.source = "a pin.Model"
         self.tree = RigidBodyTree(model)
         self.jit = jit
+        self.elements = Elements()
         self._functions: dict[str, ca.Function] = {}
 
     # ------------------------------------------------------------------ loading
@@ -139,6 +147,7 @@ class Robot:
             )
         robot = cls(model, collision, visual, mj_model, jit=jit)
         robot.spec, robot.ignored, robot.source = spec, ignored, what
+        robot.elements = read_elements(mj_model, model, tuple(ignore))
         return robot
 
     @classmethod
@@ -294,7 +303,9 @@ class Robot:
         """The cached casadi Function behind a method, for Function.map and code generation.
 
         Names: "mass_matrix", "rnea", "forward_dynamics", "integrate", "difference",
-        "frame_placement:<frame>" (outputs R, p), "frame_jacobian:<frame>".
+        "frame_placement:<frame>" (outputs R, p), "frame_jacobian:<frame>", "passive_force",
+        "tendon_length", "tendon_jacobian", "actuator_force" (q, v, ctrl),
+        "equality_residual", "equality_jacobian".
         """
         if name not in self._functions:
             self._functions[name] = self._build(name)
@@ -309,9 +320,9 @@ class Robot:
         if kind == "mass_matrix":
             args, outs = [q], [t.crba(q)]
         elif kind == "rnea":
-            args, outs = [q, v, a], [t.rnea(q, v, a)]
+            args, outs = [q, v, a], [t.rnea(q, v, a) - self._passive_extra(q, v)]
         elif kind == "forward_dynamics":
-            args, outs = [q, v, a], [t.aba(q, v, a)]
+            args, outs = [q, v, a], [t.aba(q, v, a + self._passive_extra(q, v))]
         elif kind == "integrate":
             args, outs = [q, v], [t.integrate(q, v)]
         elif kind == "difference":
@@ -321,6 +332,8 @@ class Robot:
             args, outs = [q], list(t.frame_placement(self.frame_id(frame), q))
         elif kind == "frame_jacobian":
             args, outs = [q], [t.frame_jacobian(self.frame_id(frame), q)]
+        elif (built := self._element_function(kind, q, v)) is not None:
+            args, outs = built
         else:
             raise ModelError(f"unknown robot function '{name}'")
         opts: dict = {"cse": True}
@@ -386,7 +399,12 @@ class Robot:
         return self._call("mass_matrix", [(q, self.nq, "q")])[0]
 
     def rnea(self, q: Array, v: Array, a: Array) -> Array:
-        """Inverse dynamics tau = M a + C v + g + armature * a + damping * v [N m] / [N]."""
+        """Inverse dynamics tau = M a + C v + g + armature * a - passive_force(q, v) [N m] / [N].
+
+        The passive force is joint damping (-damping * v) plus, for MJCF robots, joint and
+        tendon springs and tendon dampers: tau is MuJoCo's qfrc_inverse without constraints.
+        Dry friction and equality constraints are not in it (they are constraints).
+        """
         return self._call("rnea", [(q, self.nq, "q"), (v, self.nv, "v"), (a, self.nv, "a")])[0]
 
     def forward_dynamics(self, q: Array, v: Array, tau: Array) -> Array:
