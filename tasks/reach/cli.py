@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import os
-import sys
 import time
 from pathlib import Path
 
@@ -14,8 +13,16 @@ from tasks.reach.outputs import make_report, write_outputs
 from tasks.reach.scenarios import FORMULATIONS, SCENARIOS
 from tasks.reach.solve import plan
 from tasks.reach.validate import evaluate
-from toolkit.cli import ArgParser, check_out
-from toolkit.errors import ToolkitError
+from toolkit.cli import (
+    ArgParser,
+    add_common_flags,
+    check_out,
+    count,
+    files_line,
+    print_result,
+    run_main,
+    seconds,
+)
 from toolkit.provenance import command_line, versions
 
 DESCRIPTION = (
@@ -27,7 +34,7 @@ DEFAULT_FORMULATION = "signed_distance"
 
 
 def parse(argv: list[str] | None = None) -> argparse.Namespace:
-    """Arguments: --formulation, --scenario, --out, --debug.
+    """Arguments: --formulation, --scenario, --out, --no-html, --debug.
 
     The default folder is out/reach/<scenario> under the working directory, with
     "-<formulation>" appended for a formulation other than the default.
@@ -35,8 +42,7 @@ def parse(argv: list[str] | None = None) -> argparse.Namespace:
     ap = ArgParser(description=DESCRIPTION)
     ap.add_argument("--formulation", choices=FORMULATIONS, default=DEFAULT_FORMULATION)
     ap.add_argument("--scenario", choices=list(SCENARIOS), default="two_boxes")
-    ap.add_argument("--out", type=Path, help="output folder (default out/reach/<variant>)")
-    ap.add_argument("--debug", action="store_true", help="show tracebacks of errors")
+    add_common_flags(ap, "out/reach/<scenario>[-<formulation>]")
     args = ap.parse_args(argv)
     if args.out is None:
         name = args.scenario
@@ -48,8 +54,9 @@ def parse(argv: list[str] | None = None) -> argparse.Namespace:
 
 def _progress(e: dict) -> None:
     res = e.get("residual", 0.0)
-    print(f"  homotopy step {e['step']}: delta {e['delta']:.1e} {e['status']} "
-          f"({e['iterations']} it, {e['time_s']:.2f} s, residual {res:.1e})")  # fmt: skip
+    print(f"  Ipopt solve {e['step']} (delta {e['delta']:.1e}): {e['status']} "
+          f"({e['iterations']} it, {seconds(e['time_s'])}, residual {res:.1e})",
+          flush=True)  # fmt: skip
 
 
 def plan_and_check(formulation: str, scenario: str = "two_boxes", progress=None) -> dict:
@@ -64,9 +71,11 @@ def plan_and_check(formulation: str, scenario: str = "two_boxes", progress=None)
 
 def _print_summary(r: dict) -> None:
     sim = r.get("sim", {})
+    steps = r["homotopy_steps"]
+    how = f"{steps} homotopy steps" if steps else "one solve (no complementarity pairs to relax)"
     print(
-        f"reach/{r['scenario']} ({r['formulation']}): {r['status']} in {r['solve_time_s']:.2f} s, "
-        f"{r['iterations']} iterations, {r['homotopy_steps']} homotopy steps"
+        f"reach/{r['scenario']} ({r['formulation']}): {r['status']} in "
+        f"{seconds(r['solve_time_s'])}, {count(r['iterations'], 'iterations')}, {how}"
     )
     print(
         f"  dynamics defect {r['max_dynamics_defect']:.1e}, complementarity "
@@ -96,34 +105,25 @@ def verdict(r: dict) -> tuple[int, str]:
     return 0, "solved, audit passed"
 
 
+def _run(argv: list[str]) -> int:
+    t0 = time.perf_counter()
+    args = parse(argv)
+    check_out(args.out)  # fail before solving, not after
+    print(f"planning reach/{args.scenario} ({args.formulation}) ...", flush=True)
+    res = plan_and_check(args.formulation, args.scenario, _progress)
+    res["report"]["command"] = command_line(argv, "plan_reach.py")
+    res["report"]["versions"] = versions()
+    files = write_outputs(args.out, res["scenario"], res["model"], res["plan"], res["report"],
+                          res["rollout"], html=not args.no_html)  # fmt: skip
+    _print_summary(res["report"])
+    print(files_line(args.out, files, t0))
+    return print_result(*verdict(res["report"]))
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the reach; exit 0 solved and audited, 1 not achieved, 2 bad input.
 
     Errors end in one line ``error: <what> (<where>)`` on stderr (``--debug``: traceback).
     """
     os.environ.setdefault("MUJOCO_GL", "egl")
-    argv = sys.argv[1:] if argv is None else list(argv)
-    t0 = time.perf_counter()
-    try:
-        args = parse(argv)
-        check_out(args.out)  # fail before solving, not after
-        res = plan_and_check(args.formulation, args.scenario, _progress)
-        res["report"]["command"] = command_line(argv, "plan_reach.py")
-        res["report"]["versions"] = versions()
-        write_outputs(args.out, res["scenario"], res["model"], res["plan"], res["report"],
-                      res["rollout"])  # fmt: skip
-    except (ToolkitError, OSError) as exc:
-        if "--debug" in argv:
-            raise
-        msg = str(exc) if isinstance(exc, ToolkitError) else f"{exc.strerror} ({exc.filename})"
-        print(f"error: {' '.join(msg.split())}", file=sys.stderr)
-        return 2
-    r = res["report"]
-    _print_summary(r)
-    print(
-        f"  wrote {args.out}/{{plan.npz, report.json, playback.html, plots.png}} "
-        f"({time.perf_counter() - t0:.1f} s total)"
-    )
-    code, reason = verdict(r)
-    print(f"result: {'achieved' if code == 0 else 'not achieved'} ({reason})")
-    return code
+    return run_main(_run, argv)

@@ -49,23 +49,6 @@ def make_report(scenario: Scenario, model: ReachModel, plan: Plan, checks: dict)
     return report
 
 
-def _series(model: ReachModel, plan: Plan, ro: TorqueRollout | None) -> dict:
-    """Panels of plots.png: joints, torques, planned clearances, MuJoCo distances."""
-    t = plan.t()
-    clear = np.array([model.clearances(q) for q in plan.x("q")])  # (K, links x boxes)
-    names = [f"{lk.name}|{ob}" for lk in model.links for ob in model.boxes]
-    series = {
-        "q [rad]": {"plan": (t, plan.x("q"))},
-        "tau [N m]": {"plan": (t[1:], plan.u("tau"))},
-        "planned clearance [m]": {n: (t, clear[:, k]) for k, n in enumerate(names)},
-    }
-    if ro is not None:
-        series["q [rad]"]["mujoco"] = (ro.t, ro.qpos)
-        series["tau [N m]"]["mujoco (ff + PD)"] = (ro.t, ro.tau)
-        series["MuJoCo distance [m]"] = {key: (ro.t, d) for key, d in ro.pair_distance.items()}
-    return series
-
-
 def write_playback(path: Path, scenario: Scenario, model: ReachModel, plan: Plan,
                    ro: TorqueRollout | None) -> None:  # fmt: skip
     """Animated meshcat HTML: the plan, the MuJoCo replay, A, B and the planned path."""
@@ -104,20 +87,23 @@ def write_playback(path: Path, scenario: Scenario, model: ReachModel, plan: Plan
 
 
 def write_outputs(out: Path, scenario: Scenario, model: ReachModel, plan: Plan, report: dict,
-                  ro: TorqueRollout | None) -> None:  # fmt: skip
-    """Write plan.npz, report.json, playback.html and plots.png into ``out``."""
-    from toolkit.viz.plots import plot_time_series
+                  ro: TorqueRollout | None, html: bool = True) -> list[str]:  # fmt: skip
+    """Write plan.npz, report.json, playback.html (unless ``html`` False) and plots.png.
+
+    Returns:
+        The names of the files written.
+    """
+    from tasks.reach.figure import write_plots
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     plan.meta.update(task="reach", scenario=scenario.name)
     plan.save(out / "plan.npz")
     write_json(out / "report.json", report)
-    write_playback(out / "playback.html", scenario, model, plan, ro)
-    hom = plan.stats.get("homotopy_log") or []
-    kwargs = {}
-    if len(hom) > 1 and plan.stats.get("homotopy_steps"):  # one step or no pairs: no panel
-        kwargs = {"residuals": [h.get("residual", np.nan) for h in hom],
-                  "deltas": [h["delta"] for h in hom], "residual_tol": 1e-6}  # fmt: skip
-    plot_time_series(out / "plots.png", _series(model, plan, ro), plan.t(), steps=("tau [N m]",),
-                     title=f"reach ({scenario.formulation})", **kwargs)  # fmt: skip
+    files = ["plan.npz", "report.json"]
+    if html:
+        write_playback(out / "playback.html", scenario, model, plan, ro)
+        files.append("playback.html")
+    title = f"reach: {scenario.name} ({scenario.formulation}, {plan.status})"
+    write_plots(out / "plots.png", scenario, model, plan, ro, title=title)
+    return [*files, "plots.png"]

@@ -13,7 +13,13 @@ def test_the_runner_writes_report_plan_html_and_plots(tmp_path, capsys):
     assert main(["--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "reach/two_boxes (signed_distance): solved" in out and "MuJoCo: final ee error" in out
-    assert out.strip().splitlines()[-1] == "result: achieved (solved, audit passed)"
+    lines = out.strip().splitlines()
+    assert lines[-1] == "result: achieved (solved, audit passed)"
+    assert lines[-2].startswith(f"wrote {tmp_path}/{{plan.npz, report.json, playback.html, "
+                                "plots.png} in ")  # fmt: skip
+    assert "0 homotopy steps" not in out and "homotopy step 1" not in out
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "plan.npz", "playback.html", "plots.png", "report.json"]  # fmt: skip
     r = json.loads((tmp_path / "report.json").read_text())
     keys = ("task", "scenario", "formulation", "status", "solve_time_s", "build_time_s",
             "iterations", "homotopy_steps", "max_dynamics_defect",
@@ -64,3 +70,19 @@ def test_the_default_folder_names_the_scenario_and_a_changed_formulation(tmp_pat
     assert parse([]).out == Path("out/reach/two_boxes")
     other = [f for f in FORMULATIONS if f != "signed_distance"][0]
     assert parse(["--formulation", other]).out == Path(f"out/reach/two_boxes-{other}")
+
+
+def test_no_html_skips_the_playback_and_does_not_list_it(tmp_path, capsys):
+    assert main(["--no-html", "--out", str(tmp_path)]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert lines[-2].startswith(f"wrote {tmp_path}/{{plan.npz, report.json, plots.png}} in ")
+    assert not (tmp_path / "playback.html").exists()
+
+
+def test_debug_shows_the_traceback_of_bad_input(tmp_path):
+    import pytest
+
+    from toolkit.errors import ToolkitError
+
+    with pytest.raises(ToolkitError):
+        main(["--out", "/proc/x", "--debug"])
