@@ -1,6 +1,7 @@
 """Monte Carlo of soft-wall cart-pole parameter estimation (mc, mp, k) against noise level.
 
-Writes out/estimation/results.json and out/estimation/estimation_boxplots.png; the runner is
+Writes out/estimation/results.json and out/estimation/estimation_boxplots.png (or under --out
+DIR), lists them and ends in a ``result: ...`` line; the runner is
 ``tasks.cartpole.estimation_cli`` (``--help`` for the options).
 
 Example:

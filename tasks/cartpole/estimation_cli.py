@@ -2,7 +2,9 @@
 
 For each noise level, runs with true parameters drawn from TRUE_RANGE and fresh input signals;
 data from the planner's own implicit-Euler model and from MuJoCo (MJCF walls matched to k).
-Writes out/estimation/results.json and out/estimation/estimation_boxplots.png.
+Writes DIR/results.json and DIR/estimation_boxplots.png (DIR = out/estimation or --out).
+Exit codes: 0 every run finished (solved or not, the summary says); 1 some run could not
+finish (an error); 2 bad input (one ``error: ...`` line on stderr; --debug: traceback).
 
 Example:
     python scripts/estimate_params.py --runs 20 --seed 0
@@ -11,14 +13,14 @@ Example:
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from pathlib import Path
 
 from tasks.cartpole.estimation import BOUNDS, TRUE_RANGE, monte_carlo
 from tasks.cartpole.walls_data import ESTIMATED
 from toolkit.batch import BACKENDS, summarize
-from toolkit.errors import DataError, ToolkitError
+from toolkit.cli import ArgParser, add_common_flags, check_out, files_line, print_result, run_main
+from toolkit.errors import DataError
 from toolkit.fileio import write_json
 from toolkit.provenance import command_line, versions
 
@@ -27,11 +29,13 @@ SIGMAS = (1e-4, 1e-3, 1e-2, 5e-2)
 
 def parse(argv: list[str] | None = None) -> argparse.Namespace:
     """Command line of the runner (the module docstring is its help)."""
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap = ArgParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--runs", type=int, default=20, help="runs per noise level (model data)")
     ap.add_argument("--mujoco-runs", type=int, default=None, help="runs per level, MuJoCo data")
-    ap.add_argument("--sigmas", type=float, nargs="+", default=list(SIGMAS))
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--sigmas", type=float, nargs="+", default=list(SIGMAS), metavar="SIGMA",
+                    help="measurement noise levels (std of the cart position [m] and pole "
+                    "angle [rad] samples)")  # fmt: skip
+    ap.add_argument("--seed", type=int, default=0, help="master seed of the runs")
     ap.add_argument("--backend", choices=BACKENDS, default="process")
     ap.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     ap.add_argument("--ray-address", default=None, help="with --backend ray: a running cluster")
@@ -39,10 +43,10 @@ def parse(argv: list[str] | None = None) -> argparse.Namespace:
     ap.add_argument("--samples", type=int, default=151, help="samples per experiment")
     ap.add_argument("--dt", type=float, default=0.02, help="sampling step [s]")
     ap.add_argument("--mujoco-scheme", default="midpoint", choices=("midpoint", "implicit_euler"))
-    ap.add_argument("--mujoco-substeps", type=int, default=2)
-    ap.add_argument("--no-mujoco", action="store_true")
-    ap.add_argument("--no-plot", action="store_true")
-    ap.add_argument("--out", default="out/estimation")
+    ap.add_argument("--mujoco-substeps", type=int, default=2, help="MuJoCo steps per sample")
+    ap.add_argument("--no-mujoco", action="store_true", help="model data only")
+    ap.add_argument("--no-plot", action="store_true", help="do not write the box plots")
+    add_common_flags(ap, "out/estimation", html=False, out_default=Path("out/estimation"))
     return ap.parse_args(argv)
 
 
@@ -114,29 +118,40 @@ def report(result: dict) -> None:
                   f"/floor {ratio:.3f}) median rel err: {errs}")  # fmt: skip
 
 
+def verdict(result: dict) -> tuple[int, str]:
+    """0 when every run finished (solved or not), 1 when some could not; and the counts."""
+    runs = result["runs"]["model"] + result["runs"]["mujoco"]
+    solved = sum(bool(r.get("solved")) for r in runs)
+    errors = sum(str(r.get("status", "")).startswith("error") for r in runs)
+    counts = f"{len(runs)} runs, {solved} solved"
+    if errors:
+        return 1, f"{errors} of {counts} could not finish"
+    return 0, f"{counts}, every run finished"
+
+
+def _run(argv: list[str]) -> int:
+    args = parse(argv)
+    check(args)
+    out = Path(args.out)
+    check_out(out)
+    started = time.perf_counter()
+    result = run(args)
+    result["command"] = command_line(argv, "estimate_params.py")
+    result["versions"] = versions()
+    result["settings"]["out"] = str(out)
+    write_json(out / "results.json", result)
+    files = ["results.json"]
+    if not args.no_plot:
+        from tasks.cartpole.outputs import estimation_boxplots
+
+        estimation_boxplots(out / "estimation_boxplots.png", result["runs"]["model"],
+                            result["runs"]["mujoco"], args.sigmas)  # fmt: skip
+        files.append("estimation_boxplots.png")
+    report(result)
+    print(files_line(out, files, started))
+    return print_result(*verdict(result))
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run, write ``results.json`` (and the box plots), print the summary; exit status."""
-    args = parse(argv)
-    try:
-        check(args)
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
-        result = run(args)
-        result["command"] = command_line(argv, "estimate_params.py")
-        result["versions"] = versions()
-        write_json(out / "results.json", result)
-        if not args.no_plot:
-            from tasks.cartpole.outputs import estimation_boxplots
-
-            estimation_boxplots(
-                out / "estimation_boxplots.png",
-                result["runs"]["model"],
-                result["runs"]["mujoco"],
-                args.sigmas,
-            )
-    except ToolkitError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    report(result)
-    print(f"wrote {out / 'results.json'}")
-    return 0
+    return run_main(_run, argv)

@@ -23,8 +23,8 @@ def estimation_boxplots(path: Path, model: list[dict], mujoco: list[dict], sigma
 
     from toolkit.viz.plots import save_figure
 
-    panels = [("nRMSE", lambda r: r["nrmse"])] + [
-        (f"relative error {p}", lambda r, p=p: r["rel_error"][p]) for p in ESTIMATED
+    panels = [("nRMSE [-]", lambda r: r["nrmse"])] + [
+        (f"relative error of {p} [-]", lambda r, p=p: r["rel_error"][p]) for p in ESTIMATED
     ]
     fig = Figure(figsize=(4.2 * len(panels), 3.8))
     FigureCanvasAgg(fig)
@@ -48,7 +48,7 @@ def estimation_boxplots(path: Path, model: list[dict], mujoco: list[dict], sigma
             ax.plot(np.arange(len(sigmas)), floor, "k_", ms=22, mew=2, label="noise floor")
         ax.set_yscale("log")
         ax.set_xticks(np.arange(len(sigmas)), [f"{s:g}" for s in sigmas])
-        ax.set_xlabel("noise σ")
+        ax.set_xlabel("noise σ [m, rad] (cart position, pole angle)")
         ax.set_title(title)
         ax.grid(alpha=0.3, which="both")
     axes[0].legend(fontsize=8)
