@@ -36,7 +36,7 @@ def mujoco_quantities(robot, qpos, qvel, ctrl=None) -> dict[str, np.ndarray]:
     Keys: "q", "v", "passive_force" (qfrc_passive), "actuator_force" (qfrc_actuator),
     "acceleration" (qacc_smooth: no constraint forces), "tendon_lengths", "tendon_jacobian"
     (the robot's fixed tendons), "equality_residual", "equality_jacobian" (the equality rows
-    of efc_pos and efc_J), "bias" (qfrc_bias), "mass_matrix".
+    of efc_pos and efc_J), "bias" (qfrc_bias as the robot's C v + g), "mass_matrix".
 
     Args:
         robot: a Robot loaded with Robot.from_mjcf.
@@ -61,7 +61,7 @@ def mujoco_quantities(robot, qpos, qvel, ctrl=None) -> dict[str, np.ndarray]:
         "passive_force": T @ d.qfrc_passive,
         "actuator_force": T @ d.qfrc_actuator,
         "acceleration": T @ d.qacc_smooth + rate,
-        "bias": T @ d.qfrc_bias,
+        "bias": T @ d.qfrc_bias - T @ M @ T.T @ rate,
         "mass_matrix": T @ M @ T.T,
         "tendon_lengths": np.array(d.ten_length)[ids],
         "tendon_jacobian": dense_rows(m, d, "ten_J", m.ntendon)[ids] @ T.T,
@@ -73,16 +73,20 @@ def mujoco_quantities(robot, qpos, qvel, ctrl=None) -> dict[str, np.ndarray]:
 def element_errors(robot, qpos, qvel, ctrl=None) -> dict[str, float]:
     """Largest difference between the Robot's and MuJoCo's quantities at one state.
 
-    Passive, actuator and acceleration errors are relative to the largest entry of MuJoCo's
-    value (or 1); lengths, residuals and Jacobians absolute. Weld rotation rows are compared
+    Mass matrix and bias errors are relative to the largest entry of MuJoCo's mass matrix or
+    bias forces; passive, actuator and acceleration errors to the largest entry of MuJoCo's
+    value (or 1); lengths, residuals and Jacobians are absolute. Weld rotation rows are compared
     up to the sign of MuJoCo's error quaternion (see toolkit.robot.equality).
     """
     ref = mujoco_quantities(robot, qpos, qvel, ctrl)
     q, v = ref["q"], ref["v"]
     u = np.zeros(robot.nu) if ctrl is None else np.asarray(ctrl, float)
     act = ref["actuator_force"]
+    passive = robot.passive_force(q, v)
     got = {
-        "passive_force": robot.passive_force(q, v),
+        "mass_matrix": robot.mass_matrix(q),
+        "bias": robot.rnea(q, v, np.zeros(robot.nv)) + passive,
+        "passive_force": passive,
         "acceleration": robot.forward_dynamics(q, v, act),
         "tendon_lengths": robot.tendon_lengths(q),
         "tendon_jacobian": robot.tendon_jacobian(q),
@@ -96,7 +100,12 @@ def element_errors(robot, qpos, qvel, ctrl=None) -> dict[str, float]:
     for key, value in got.items():
         err = np.abs(np.asarray(value) - ref[key])
         scale = 1.0
-        if key in ("passive_force", "actuator_force", "acceleration"):
+        if key in ("mass_matrix", "bias"):
+            scale = max(
+                np.abs(ref["mass_matrix"]).max(initial=0), np.abs(ref["bias"]).max(initial=0)
+            )
+            scale = max(scale, 1e-12)
+        elif key in ("passive_force", "actuator_force", "acceleration"):
             scale = max(1.0, np.abs(ref[key]).max(initial=0.0))
         out[key] = float(err.max(initial=0.0) / scale)
     return out
