@@ -34,6 +34,7 @@ from tasks.pushing.cli import print_conditions
 from tasks.pushing.cli_flags import (
     add_push_flags,
     closed_loop_line,
+    duration_hint,
     longer_horizon,
     replan_options,
 )
@@ -127,8 +128,7 @@ def scenario_of(args) -> Scenario:
 
 def _out_of_reach(out: Path, sc: Scenario, why: str, started: float) -> int:
     """Write the report of a goal the tool cannot reach in time; say the limit and a fix."""
-    task = push_task(sc)
-    hint = longer_horizon(task)
+    hint = duration_hint(push_task(sc))
     rep = {"task": "arm_pushing", "scenario": sc.name, "status": "out_of_reach", "reason": why,
            "start": list(sc.start), "goal": list(sc.absolute_goal())}  # fmt: skip
     write_json(out / "report.json", rep)
@@ -183,8 +183,11 @@ def run(args) -> int:
     roll = val.closed_loop if val.closed_loop is not None else val.open_loop
     label = "closed loop" if val.closed_loop is not None else "open loop"
     recs = val.controller.mpc.records if val.controller is not None else None
+    runs = {k: r for k, r in (("open loop", val.open_loop), ("closed loop", val.closed_loop))
+            if r is not None}  # fmt: skip
     files = write_outputs(out, sc, model, plan, report, roll, html=not args.no_html,
-                          replans=recs, label=label)  # fmt: skip
+                          replans=recs, label=label, runs=runs,
+                          budget_s=options.deadline.time_budget_s)  # fmt: skip
     _print_runs(report)
     print(files_line(out, files, started))
     code, reason = verdict(report, push_task(sc))

@@ -7,7 +7,6 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from tasks.arm_pushing.clearance import all_pairs, distances
 from tasks.arm_pushing.model import ArmPushingModel
 from tasks.arm_pushing.path import joint_path
 from tasks.arm_pushing.scenarios import Scenario
@@ -99,44 +98,29 @@ def write_playback(path: Path, sc: Scenario, model: ArmPushingModel, plan: Plan,
                          title=f"arm pushing: {sc.name}")  # fmt: skip
 
 
-def _series(sc: Scenario, model: ArmPushingModel, plan: Plan, roll: ArmRollout | None) -> dict:
-    """Panels: slider, joints against limits, torques against limits, link clearances.
-
-    Joints and torques show the MuJoCo run when there is one (else the plan), as fractions
-    of their ranges (0 and 1: the limits) and of the torque limits.
-    """
-    path = joint_path(plan, sc, model)
-    t = path.t
-    span = model.q_hi - model.q_lo
-    series = {"slider x, y [m]": {"plan": (t, path.x[:, :2])}}
-    if roll is not None:
-        series["slider x, y [m]"]["mujoco"] = (roll.t, roll.slider_pose[:, :2])
-        series["joint position within limits [-]"] = (roll.t, (roll.q - model.q_lo) / span)
-        series["|torque| / limit [-]"] = (roll.t, np.abs(roll.tau) / model.effort)
-    else:
-        series["joint position within limits [-]"] = (t, (path.q - model.q_lo) / span)
-        tau = np.abs(path.torques(model)) / model.effort
-        series["|torque| / limit [-]"] = (t[1:], tau)
-    dist = distances(model, path.q, path.x, all_pairs(model, constrained=False))
-    per = {}
-    for p, d in dist.items():
-        per[p.other] = np.minimum(per.get(p.other, np.inf), d)
-    panel = {f"plan: arm to {k}": (t, v) for k, v in per.items()}
-    if roll is not None:
-        panel["mujoco: arm to obstacles, table"] = (roll.t, roll.link_clearance)
-    series["clearance (Coal / MuJoCo) [m]"] = panel
-    return series
-
-
 def write_outputs(out: Path, sc: Scenario, model: ArmPushingModel, plan: Plan, report: dict,
                   roll: ArmRollout | None, html: bool = True, replans=None,
-                  label: str = "closed loop") -> list[str]:  # fmt: skip
+                  label: str = "closed loop", runs: dict | None = None,
+                  budget_s: float | None = None) -> list[str]:  # fmt: skip
     """Write plan.npz, report.json, playback.html (unless ``html`` False) and plots.png.
+
+    Args:
+        out: The folder.
+        sc: The scenario.
+        model: Its model.
+        plan: The joint plan.
+        report: The run's report (:func:`make_report`).
+        roll: The MuJoCo run the playback shows (None: the plan alone).
+        html: Write playback.html.
+        replans: The closed loop's re-plan records (their times are plotted), or None.
+        label: Which run ``roll`` is ("closed loop", "open loop").
+        runs: Every MuJoCo run by name for the figure (None: ``roll`` under ``label``).
+        budget_s: The re-plans' time budget [s] (drawn), or None.
 
     Returns:
         The names of the files written (plots and playback only for a plan with values).
     """
-    from toolkit.viz.plots import plot_time_series
+    from tasks.arm_pushing.figure import write_plots
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -149,17 +133,10 @@ def write_outputs(out: Path, sc: Scenario, model: ArmPushingModel, plan: Plan, r
     if html:
         write_playback(out / "playback.html", sc, model, plan, roll, label)
         files.append("playback.html")
-    kw = {}
-    if replans:
-        kw = {"replan_times": [r.t for r in replans],
-              "replan_values": [r.solve_time_s for r in replans],
-              "replan_fallbacks": [r.fallback for r in replans]}  # fmt: skip
-    joints = [f"j{k + 1}" for k in range(model.robot.nv)]
-    kw["labels"] = {"joint position within limits [-]": joints, "|torque| / limit [-]": joints}
-    t = joint_path(plan, sc, model).t
-    plot_time_series(out / "plots.png", _series(sc, model, plan, roll), t,
-                     title=f"arm pushing: {sc.name} (MuJoCo: {label})", panel_height=2.2,
-                     **kw)  # fmt: skip
+    if runs is None:
+        runs = {} if roll is None else {label: roll}
+    write_plots(out / "plots.png", sc, model, plan, runs, replans, budget_s,
+                title=f"arm pushing: {sc.name} ({report['status']})")  # fmt: skip
     return [*files, "plots.png"]
 
 
