@@ -247,3 +247,21 @@ def test_playback_never_replaces_the_runs_playback_and_asks_before_replacing_its
     assert playback_main([str(tmp_path / "plan.npz"), "--no-sim", "--out", str(other)]) == 0
     assert sorted(p.name for p in other.iterdir()) == ["replay.html"]
     assert capsys.readouterr().out.splitlines()[-1].startswith("result: achieved (")
+
+
+@pytest.mark.slow
+def test_the_default_command_and_its_playback_run_end_to_end(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    code = main([])
+    out = capsys.readouterr().out.splitlines()
+    folder = tmp_path / "out/pushing/corridor"
+    files = ["estimate.npz", "plan.npz", "playback.html", "plots.png", "report.json"]
+    assert sorted(p.name for p in folder.iterdir()) == files
+    assert out[-2].startswith(f"wrote {folder.relative_to(tmp_path)}/{{plan.npz, report.json")
+    assert all(name in out[-2] for name in files)
+    assert (code == 0) == out[-1].startswith("result: achieved (") and code in (0, 1)
+    rep = json.loads((folder / "report.json").read_text())
+    assert rep["closed_loop"]["replan_rate_hz"] == 10.0
+    kept = (folder / "playback.html").read_bytes()
+    assert playback_main([str(folder / "plan.npz")]) == 0
+    assert (folder / "playback.html").read_bytes() == kept and (folder / "replay.html").is_file()
