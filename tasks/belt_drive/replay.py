@@ -195,8 +195,14 @@ def _carry(model, mj, data, times, pos, release_time, grasp_vertices, eq_ids, re
     return max_stretch, max_len, max_lag
 
 
-def _drive_test(model: BeltModel, mj, data, settle_time, revolutions, rec) -> dict:
-    """Tension, settle, turn pulley 1 ``revolutions`` times; wraps, contact and ratio."""
+def drive_test(model: BeltModel, mj, data, settle_time, revolutions, rec=None) -> dict:
+    """Tension, settle, turn pulley 1 ``revolutions`` times; wraps, contact and ratio.
+
+    Runs on any compiled scene holding the belt scene's pulleys, tensioner and drive (the
+    names of :func:`tasks.belt_drive.scene.scene_xml`). Returns ``wrap0`` (settled wrap angles
+    [deg]), ``on_both``, ``center`` [m], ``ratio``, ``turned`` [rad], ``wrap1`` (after the
+    revolutions [deg]) and ``stays``.
+    """
     sc = model.scenario
     drive = mj.actuator("drive").id
     data.ctrl[mj.actuator("tensioner").id] = sc.tensioner_force
@@ -260,7 +266,7 @@ def replay_gripper_path(
     rec(data)
     carried = _carry(model, mj, data, times, pos, release_time, grasp_vertices, eq_ids, rec)
     max_stretch, max_len, max_lag = carried
-    drv = _drive_test(model, mj, data, settle_time, revolutions, rec)
+    drv = drive_test(model, mj, data, settle_time, revolutions, rec)
     notes: list[str] = []
     if abs(drv["turned"]) < 0.9 * revolutions * 2 * math.pi:
         notes.append(f"pulley 1 turned only {math.degrees(drv['turned']):.0f} deg")

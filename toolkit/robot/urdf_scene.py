@@ -179,6 +179,7 @@ def urdf_to_mujoco(
     armature: float | Mapping[str, float] = 0.0,
     motors: bool = True,
     base_pos: Sequence[float] = (0.0, 0.0, 0.0),
+    base_quat: Sequence[float] = (1.0, 0.0, 0.0, 0.0),
     contype: int = 1,
     conaffinity: int = 0,
     timestep: float = 0.002,
@@ -200,6 +201,7 @@ def urdf_to_mujoco(
         armature: rotor inertia [kg m^2] of every moving joint, or per joint name.
         motors: add the torque motors.
         base_pos: world position [m] of the root link.
+        base_quat: world orientation (w, x, y, z) of the root link.
         contype: contact type of the robot's geoms (1: with conaffinity 0 the robot never
             touches itself but touches geoms of conaffinity 1, e.g. UrdfScene.add_box's).
         conaffinity: contact affinity of the robot's geoms.
@@ -240,16 +242,21 @@ def urdf_to_mujoco(
         spec = mujoco.MjSpec.from_string(ET.tostring(root, encoding="unicode"))
     except (ValueError, RuntimeError) as exc:
         raise ModelError(f"MuJoCo cannot read URDF {urdf}: {exc}") from exc
-    _finish(spec, joints, effort, armature, motors, base_pos, contype, conaffinity, timestep)
+    base = (base_pos, base_quat)
+    _finish(spec, joints, effort, armature, motors, base, contype, conaffinity, timestep)
     eff = np.array([effort[n] for n in joints])
     return UrdfScene(spec, urdf, joints, eff, list(lock_joints), out_dir)
 
 
-def _finish(spec, joints, effort, armature, motors, base_pos, contype, conaffinity, dt) -> None:
+def _finish(spec, joints, effort, armature, motors, base, contype, conaffinity, dt) -> None:
     spec.option.timestep = float(dt)
     bodies = [b for b in spec.worldbody.bodies]
     if bodies:
-        bodies[0].pos = list(base_pos)
+        bodies[0].pos = list(base[0])
+        quat = np.asarray(base[1], dtype=float)
+        if quat.shape != (4,) or not np.all(np.isfinite(quat)) or np.linalg.norm(quat) == 0:
+            raise ModelError(f"base_quat must be 4 finite numbers (w, x, y, z), got {base[1]}")
+        bodies[0].quat = list(quat / np.linalg.norm(quat))
     for j in spec.joints:
         a = armature.get(j.name, 0.0) if isinstance(armature, Mapping) else armature
         j.armature = float(a)
@@ -264,3 +271,40 @@ def _finish(spec, joints, effort, armature, motors, base_pos, contype, conaffini
         if np.isfinite(effort[name]):
             act.ctrllimited = 1
             act.ctrlrange = [-effort[name], effort[name]]
+
+
+def name_geoms(spec: mujoco.MjSpec) -> None:
+    """Name every unnamed geom ``<body>_<k>`` (k counting the body's unnamed geoms from 0).
+
+    URDF collision elements have no names; named geoms can be watched, audited and attached
+    under a prefix.
+    """
+    count: dict[str, int] = {}
+    for g in spec.geoms:
+        if not g.name:
+            body = g.parent.name
+            g.name = f"{body}_{count.get(body, 0)}"
+            count[body] = count.get(body, 0) + 1
+
+
+def example_robot_urdf(relative: str) -> tuple[Path, Path]:
+    """A URDF shipped by example-robot-data and the share directory of its package:// paths.
+
+    Args:
+        relative: the URDF's path under ``example-robot-data/robots/``, e.g.
+            ``"panda_description/urdf/panda.urdf"``.
+
+    Raises:
+        ModelError: example-robot-data is not installed or has no such file.
+    """
+    import importlib.metadata
+
+    try:
+        dist = importlib.metadata.distribution("example-robot-data")
+    except importlib.metadata.PackageNotFoundError as exc:
+        raise ModelError("example-robot-data is not installed (pip install it)") from exc
+    share = Path(dist.locate_file("cmeel.prefix/share"))
+    urdf = share / "example-robot-data" / "robots" / relative
+    if not urdf.is_file():
+        raise ModelError(f"example-robot-data has no URDF at {urdf}")
+    return urdf, share

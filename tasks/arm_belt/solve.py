@@ -1,0 +1,194 @@
+"""The arm-belt plan in two stages: the belt's hand paths, then both arms' joint paths on them."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from tasks.arm_belt import clearance as cl
+from tasks.arm_belt.ik import GraspIK
+from tasks.arm_belt.model import ArmBeltModel
+from tasks.arm_belt.problem import PHASE, build_tracking, solve_options
+from tasks.arm_belt.reference import Reference, reference
+from tasks.arm_belt.scenarios import Scenario
+from tasks.belt_drive import keypoint_belt
+from tasks.belt_drive import plan as plan_routing
+from toolkit.errors import InfeasibleError, ProblemError, SolverError
+from toolkit.plan import Plan
+from toolkit.task import TaskProblem
+
+#: Rounds of re-linearising the clearance rows at the last solution.
+MAX_ROUNDS = 3
+#: A round's plan is accepted when every Coal clearance is within this of its margin [m].
+CLEARANCE_TOL = 5e-4
+
+
+def check(scenario: Scenario, model: ArmBeltModel) -> None:
+    """Refuse a model that was not loaded for the scenario."""
+    if not isinstance(model, ArmBeltModel) or model.scenario != scenario:
+        raise ProblemError("arm_belt: the model was not loaded for this scenario (load_model)")
+
+
+def check_reach(model: ArmBeltModel) -> None:
+    """Refuse a layout the arms cannot reach, before any solve.
+
+    Each arm must reach its grasp vertex at rest and the point beside pulley 2 on its side
+    where its hand releases (the belt planner's hand spread off the line of centres, at the
+    flange's mid-height), with the gripper down.
+
+    Raises:
+        InfeasibleError: Naming the arm, the point and its distance from the arm's base.
+    """
+    belt = model.belt
+    kb = keypoint_belt(belt)
+    p2 = belt.pulleys[1]
+    c2 = p2.center - belt.pulleys[0].center
+    ew = np.array([-c2[1], c2[0]]) / np.linalg.norm(c2)
+    spread = p2.flange_radius + belt.hand_radius + 0.011
+    for arm in model.arms:
+        side = 1.0 if arm.hand == 0 else -1.0
+        release = np.r_[p2.center + side * spread * ew, belt.table_z + p2.flange_mid]
+        start = belt.rest_vertices[kb.grasp_vertices[arm.hand]]
+        ik = GraspIK(arm, ew)
+        for what, point in (("its grasp vertex", start), ("pulley 2", release)):
+            if ik.solve(point) is None:
+                dist = float(np.linalg.norm(point[:2] - arm.base[:2]))
+                raise InfeasibleError(
+                    f"{what} at {np.round(point, 3).tolist()} is beyond the {arm.name} arm's "
+                    f"reach ({dist:.3f} m from its base at {np.round(arm.base[:2], 3).tolist()})"
+                )
+
+
+def ik_guess(model: ArmBeltModel, ref: Reference) -> list[np.ndarray]:
+    """Both arms' joint angles (N+1, 7) along the grasp paths (InfeasibleError if unreachable)."""
+    return [GraspIK(arm, ref.ew).path(ref.grasp[:, arm.hand]) for arm in model.arms]
+
+
+def _signals(model: ArmBeltModel, ref: Reference, Qs, pairs, rows) -> dict:
+    sig = {}
+    for arm, Q in zip(model.arms, Qs, strict=True):
+        n, h = arm.name, arm.hand
+        sig |= {f"grasp_{n}": ref.grasp[:, h], f"pull_{n}": ref.pull[:, h], f"posture_{n}": Q}
+    lin = cl.signals(rows, len(ref.times))
+    return sig | {f"clr_{j}": lin[j] for j in range(len(pairs))}
+
+
+def _guess(model: ArmBeltModel, ref: Reference, Qs) -> dict:
+    h = np.diff(ref.times)
+    out = {}
+    for arm, Q in zip(model.arms, Qs, strict=True):
+        V = np.vstack([np.zeros((1, 7)), np.diff(Q, axis=0) / h[:, None]])
+        out |= {f"q_{arm.name}": Q, f"v_{arm.name}": V,
+                f"a_{arm.name}": np.diff(V, axis=0) / h[:, None]}  # fmt: skip
+    return out
+
+
+def tracking_problem(model: ArmBeltModel, ref: Reference, Qs, pairs=None) -> tuple:
+    """The tracking TaskProblem linearised at joint paths Qs, and its clearance pairs."""
+    everything = cl.all_pairs(model)
+    rows_all = cl.measure(model, Qs, everything)
+    if pairs is None:
+        pairs = cl.screened(rows_all, everything)
+    rows = [rows_all[everything.index(p)] for p in pairs]
+    prob = build_tracking(model, ref, [Q[0] for Q in Qs], pairs)
+    tp = TaskProblem(prob, _guess(model, ref, Qs), _signals(model, ref, Qs, pairs, rows),
+                     solve_options())  # fmt: skip
+    return tp, pairs
+
+
+def joint_paths(plan: Plan, model: ArmBeltModel) -> list[np.ndarray]:
+    """The planned joint angles (N+1, 7) of the left and the right arm."""
+    return [plan.x(f"q_{arm.name}") for arm in model.arms]
+
+
+def track(model: ArmBeltModel, ref: Reference) -> Plan:
+    """Solve the tracking problem, re-linearising the clearances until Coal agrees."""
+    Qs = ik_guess(model, ref)
+    rounds, pairs, result, t0 = [], None, None, time.process_time()
+    for _ in range(MAX_ROUNDS):
+        tp, pairs = tracking_problem(model, ref, Qs, pairs)
+        result = tp.solve()
+        Qs_new = joint_paths(result, model)
+        low = float(cl.minimum(model, Qs_new).min())
+        rounds.append({"status": result.status, "iterations": result.stats.get("iterations"),
+                       "pairs": len(pairs), "min_clearance_m": low})  # fmt: skip
+        if not result.success:
+            break
+        Qs = Qs_new
+        if low >= min(model.scenario.obstacle_margin, model.scenario.arm_margin) - CLEARANCE_TOL:
+            break
+        pairs = None  # re-screen at the new solution
+    result.stats["rounds"] = rounds
+    result.stats["tracking_cpu_s"] = time.process_time() - t0
+    return result
+
+
+def plan(scenario: Scenario, model: ArmBeltModel) -> Plan:
+    """The two-stage plan: the belt routing (hand paths), then both arms' joint paths on them.
+
+    Stage 1 is :func:`tasks.plan` on the belt model whose hands are the fingertips'
+    size; stage 2 tracks its hand paths in joint space (:func:`track`). The returned plan is
+    the joint plan (phase "carry", states ``q_<arm>``, ``v_<arm>``), ``meta["routing"]``
+    holding the routing's status and figures and ``meta["reference"]`` the grasp paths; if the
+    routing fails, the routing plan itself (``meta["stage"] == "routing"``).
+
+    Raises:
+        ProblemError: The model was not loaded for the scenario.
+        InfeasibleError: The belt or the arms cannot reach the layout (before stage 2 solves).
+    """
+    check(scenario, model)
+    check_reach(model)
+    t0 = time.process_time()
+    routing = plan_routing(scenario.belt, model.belt)
+    route_cpu = time.process_time() - t0
+    info = {"status": routing.status, "solve_time_s": routing.stats.get("solve_time_s"),
+            "iterations": routing.stats.get("iterations"), "cpu_s": route_cpu,
+            "max_complementarity_residual": routing.stats.get("max_complementarity_residual"),
+            "grasp_vertices": routing.meta.get("grasp_vertices")}  # fmt: skip
+    if not routing.success:
+        routing.meta.update(stage="routing", routing=info, task="arm_belt")
+        return routing
+    ref = reference(routing, model.belt, scenario.dt)
+    result = track(model, ref)
+    result.meta.update(
+        task="arm_belt", stage="tracking", scenario=scenario.name, routing=info,
+        formulation="two-stage: belt hand paths, then joint-space tracking",
+        reference={"times": ref.times.tolist(), "grasp": ref.grasp.tolist(),
+                   "pull": ref.pull.tolist(), "grasp_vertices": list(ref.grasp_vertices),
+                   "plan_times": ref.plan_times.tolist(), "plan_hands": ref.plan_hands.tolist(),
+                   "ew": ref.ew.tolist()},
+    )  # fmt: skip
+    result.stats["plan_cpu_s"] = time.process_time() - t0
+    return result
+
+
+def plan_reference(plan: Plan) -> Reference:
+    """The grasp paths a joint plan tracks (from its metadata)."""
+    r = plan.meta.get("reference")
+    if r is None or PHASE not in plan.phases:
+        raise ProblemError("not an arm_belt joint plan (no reference in its metadata)")
+    a = {k: np.asarray(v, dtype=float) for k, v in r.items() if k != "grasp_vertices"}
+    return Reference(a["times"], a["grasp"], a["pull"], tuple(r["grasp_vertices"]),
+                     a["plan_times"], a["plan_hands"], a["ew"])  # fmt: skip
+
+
+def build(scenario: Scenario, model: ArmBeltModel) -> TaskProblem:
+    """The task contract's builder: the joint-space tracking problem of the routed hand paths.
+
+    Solves the belt routing (stage 1, :func:`tasks.plan`) for its hand paths,
+    makes the IK guess along them and returns stage 2 linearised there (one round of
+    :func:`track`; :func:`plan` re-linearises until the Coal clearances agree).
+
+    Raises:
+        ProblemError: The model was not loaded for the scenario.
+        InfeasibleError: The belt or the arms cannot reach the layout.
+        SolverError: The routing did not solve (there are no hand paths to track).
+    """
+    check(scenario, model)
+    check_reach(model)
+    routing = plan_routing(scenario.belt, model.belt)
+    if not routing.success:
+        raise SolverError(f"arm_belt: the belt routing did not solve ({routing.status})")
+    ref = reference(routing, model.belt, scenario.dt)
+    return tracking_problem(model, ref, ik_guess(model, ref))[0]
