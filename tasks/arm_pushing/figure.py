@@ -27,7 +27,7 @@ def _reach_region(ax) -> None:
     b0, b1 = np.degrees(BEARING)
     ax.add_patch(Wedge((0, 0), hi, b0, b1, width=hi - lo, fc=(0.2, 0.4, 0.9, 0.08),
                        ec=(0.2, 0.4, 0.9, 0.6), ls="--", lw=1.0, zorder=1,
-                       label=f"goal region: {lo}-{hi} m, {b0:.0f} to {b1:.0f} deg"))  # fmt: skip
+                       label=f"goal region\n({lo}-{hi} m, {b0:.0f} to {b1:.0f} deg)"))  # fmt: skip
     ax.plot(0, 0, "k^", ms=9, zorder=6, label="arm base (its axis)")
 
 
@@ -137,7 +137,8 @@ def arm_figure(sc: Scenario, model: ArmPushingModel, plan: Plan, runs: dict[str,
     for ax, (name, panel) in zip(axes, series.items(), strict=False):
         draw_panel(ax, name, panel)
         ax.set_title(titles.get(name, ""), fontsize="medium")
-        ax.legend(fontsize="x-small", ncol=4 if len(panel) > 4 else 1)
+        joints = name != "clearance [m]"
+        ax.legend(fontsize="x-small", ncol=4 if joints else 1, loc="best")
         ax.set_xlabel("t [s]")
     if replans:
         _replan_panel(axes[-1], replans, budget_s)
