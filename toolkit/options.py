@@ -38,7 +38,9 @@ class WarmStart:
     step, the previous re-plan): its primal point is good, and the multipliers of inactive
     bounds are nearly zero. Ipopt moves both off their bounds before it starts; pushing the
     multipliers less far than the barrier parameter leaves steps that the fraction-to-the-
-    boundary rule cuts short.
+    boundary rule cuts short. The default ``mult_bound_push`` is chosen by measurement over
+    the solves that warm-start, homotopy steps and re-plans alike
+    (``scripts/benchmark_warm_start.py``).
 
     Attributes:
         bound_push: Ipopt's ``warm_start_bound_push``: how far the primal point is moved
@@ -49,7 +51,7 @@ class WarmStart:
     """
 
     bound_push: float = 1e-6
-    mult_bound_push: float = 1e-6
+    mult_bound_push: float = 1e-3
     mu_init: float = 1e-4
 
     def __post_init__(self) -> None:

@@ -9,7 +9,7 @@ from tasks.pushing.estimation import Sensing
 from toolkit.complementarity import Homotopy
 from toolkit.control.replanning import Deadline, Replanning
 from toolkit.errors import ProblemError
-from toolkit.options import SolveOptions, WarmStart
+from toolkit.options import SolveOptions
 from toolkit.settings import changed, field_names, part
 
 
@@ -93,7 +93,6 @@ def mpc_solve_options(reformulation: str = "penalty") -> SolveOptions:
     return SolveOptions(
         reformulation=reformulation,
         warm_start_duals=True,
-        warm=WarmStart(mult_bound_push=1e-3),
         ipopt={"max_iter": 200},
         homotopy=Homotopy(),
     )
