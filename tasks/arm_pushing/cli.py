@@ -24,20 +24,10 @@ import numpy as np
 from tasks.arm_pushing.control import closed_loop_defaults
 from tasks.arm_pushing.model import load_model
 from tasks.arm_pushing.outputs import make_report, write_outputs
-from tasks.arm_pushing.problem import push_task
 from tasks.arm_pushing.scenarios import SCENARIOS, Scenario, check_reachable
 from tasks.arm_pushing.solve import plan as plan_push
 from tasks.arm_pushing.validate import run_validation
-from tasks.pushing import add_condition_flags, check_conditions, conditions
-from tasks.pushing.checks import reach_reason
-from tasks.pushing.cli import print_conditions
-from tasks.pushing.cli_flags import (
-    add_push_flags,
-    closed_loop_line,
-    duration_hint,
-    longer_horizon,
-    replan_options,
-)
+from tasks.pushing import add_condition_flags, check_conditions, conditions, print_conditions
 from toolkit.cli import (
     ArgParser,
     RequestError,
@@ -48,6 +38,14 @@ from toolkit.cli import (
     print_result,
     run_main,
     seconds,
+)
+from toolkit.cli_planar import (
+    add_push_flags,
+    closed_loop_line,
+    duration_hint,
+    longer_horizon,
+    reach_limit,
+    replan_options,
 )
 from toolkit.fileio import write_json
 
@@ -128,7 +126,7 @@ def scenario_of(args) -> Scenario:
 
 def _out_of_reach(out: Path, sc: Scenario, why: str, started: float) -> int:
     """Write the report of a goal the tool cannot reach in time; say the limit and a fix."""
-    hint = duration_hint(push_task(sc))
+    hint = duration_hint(*_horizon(sc))
     rep = {"task": "arm_pushing", "scenario": sc.name, "status": "out_of_reach", "reason": why,
            "start": list(sc.start), "goal": list(sc.absolute_goal())}  # fmt: skip
     write_json(out / "report.json", rep)
@@ -162,7 +160,8 @@ def run(args) -> int:
     options = replan_options(closed_loop_defaults(), args.replan_rate)
     out = args.out or Path("out") / "arm_pushing" / sc.name
     check_out(out)
-    why = reach_reason(push_task(sc))
+    dist, speed, duration = _horizon(sc)
+    why = None if duration is None else reach_limit(dist, speed, duration)
     if why is not None:
         return _out_of_reach(out, sc, why, started)
     model = load_model(sc)
@@ -190,21 +189,27 @@ def run(args) -> int:
                           budget_s=options.deadline.time_budget_s)  # fmt: skip
     _print_runs(report)
     print(files_line(out, files, started))
-    code, reason = verdict(report, push_task(sc))
+    code, reason = verdict(report, sc)
     return print_result(code, reason)
 
 
-def verdict(report: dict, task=None) -> tuple[int, str]:
+def _horizon(sc: Scenario) -> tuple[float, float, float | None]:
+    """Straight distance to the goal [m], tool speed bound [m/s], duration [s] (None: free)."""
+    return float(np.hypot(sc.goal[0], sc.goal[1])), sc.v_max, (
+        None if sc.sequence is not None else sc.duration)  # fmt: skip
+
+
+def verdict(report: dict, sc: Scenario | None = None) -> tuple[int, str]:
     """0 when solved, audited and (if run) the closed loop on target; else 1; and why.
 
     Args:
         report: The run's report.
-        task: The point pusher's scenario of the push (for a longer horizon's hint).
+        sc: The scenario (for a longer horizon's hint when the plan is not solved).
     """
     if report["status"] != "solved":
         audit = report.get("audit") or {}
         why = f": {audit['reason']}" if audit.get("reason") else ""
-        hint = longer_horizon(task) if task is not None and report["status"] in (
+        hint = longer_horizon(*_horizon(sc)) if sc is not None and report["status"] in (
             "infeasible", "max_iterations") else ""  # fmt: skip
         return 1, f"plan status {report['status']}{why}{hint}"
     cl = report.get("closed_loop")

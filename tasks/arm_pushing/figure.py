@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
-from matplotlib.patches import Wedge
+from matplotlib.patches import Polygon, Rectangle, Wedge
 
 from tasks.arm_pushing.clearance import all_pairs, distances
 from tasks.arm_pushing.model import ArmPushingModel
@@ -19,6 +19,12 @@ from toolkit.plan import Plan
 
 TABLE_HALF = (2.0, 2.0)
 """Half sizes [m] of the table drawn under the top view (the arm's table is 4 m square)."""
+FOOTPRINTS = 8
+"""Slider footprints drawn along each run of the top view."""
+COLORS = {"plan": (0.58, 0.40, 0.74), "open loop": (1.0, 0.5, 0.05),
+          "closed loop": (0.17, 0.63, 0.17), "goal": (0.85, 0.65, 0.0)}  # fmt: skip
+"""Colours of the runs (those of the point pusher's figure)."""
+LABELS = {"plan": "plan", "open loop": "MuJoCo open loop", "closed loop": "MuJoCo closed loop"}
 
 
 def _reach_region(ax) -> None:
@@ -31,9 +37,27 @@ def _reach_region(ax) -> None:
     ax.plot(0, 0, "k^", ms=9, zorder=6, label="arm base (its axis)")
 
 
+def _footprint(pose, hx: float, hy: float) -> np.ndarray:
+    """Corners (4, 2) [m] of the slider's footprint at a planar pose (x, y, theta)."""
+    c, si = np.cos(pose[2]), np.sin(pose[2])
+    local = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]])
+    return np.asarray(pose[:2]) + local @ np.array([[c, si], [-si, c]])
+
+
+def _draw_run(ax, name: str, t, pose, tip, hx: float, hy: float) -> None:
+    """One run: the slider's path, FOOTPRINTS footprints along it, the tool tip's path."""
+    col = COLORS[name]
+    ax.plot(pose[:, 0], pose[:, 1], color=col, lw=1.8, label=f"{LABELS[name]}: slider")
+    ax.plot(tip[:, 0], tip[:, 1], color=col, lw=0.9, ls=":")
+    for tk in np.linspace(t[0], t[-1], FOOTPRINTS + 1)[1:]:
+        p = [np.interp(tk, t, pose[:, j]) for j in range(3)]
+        ax.add_patch(Polygon(_footprint(p, hx, hy), closed=True, fill=False, ec=col, lw=0.9,
+                             alpha=0.8, zorder=3))  # fmt: skip
+
+
 def draw_top_view(ax, sc: Scenario, model: ArmPushingModel, plan: Plan,
                   runs: dict[str, ArmRollout]) -> None:  # fmt: skip
-    """The point pusher's top view (slider, tool tip paths, obstacles) with base and reach.
+    """Table, obstacles, start and goal, slider footprints and tool tip paths, base and reach.
 
     Args:
         ax: The axes.
@@ -42,21 +66,34 @@ def draw_top_view(ax, sc: Scenario, model: ArmPushingModel, plan: Plan,
         plan: The joint plan.
         runs: MuJoCo run name ("open loop", "closed loop") -> its rollout.
     """
-    from tasks.pushing.figure import draw_top_view as pusher_top_view
-
-    task = push_task(sc)
-    ref = pusher_reference(plan, task, model.params)
-    paths = {"plan": (ref.t, ref.slider_pose, ref.pusher_xy)}
+    hx, hy = model.params.half_x, model.params.half_y
+    ref = pusher_reference(plan, push_task(sc), model.params)
+    ax.add_patch(Rectangle((-TABLE_HALF[0], -TABLE_HALF[1]), 2 * TABLE_HALF[0],
+                           2 * TABLE_HALF[1], color=(0.96, 0.93, 0.86), zorder=0))  # fmt: skip
+    for k, (x, y, h, _) in enumerate(sc.absolute_obstacles()):
+        ax.add_patch(Rectangle((x - h, y - h), 2 * h, 2 * h, color="0.35", zorder=2,
+                               label="obstacles" if k == 0 else None))  # fmt: skip
+    _draw_run(ax, "plan", ref.t, ref.slider_pose, ref.pusher_xy, hx, hy)
     for name, ro in runs.items():
-        paths[name] = (ro.t, ro.slider_pose, ro.tip_xy)
-    pusher_top_view(ax, task, model.params, paths, TABLE_HALF)
+        _draw_run(ax, name, ro.t, ro.slider_pose, ro.tip_xy, hx, hy)
+    ax.add_patch(Polygon(_footprint(sc.start, hx, hy), closed=True, fill=False, ec="k",
+                         lw=1.2, ls="--", zorder=4, label="start"))  # fmt: skip
+    ax.add_patch(Polygon(_footprint(sc.absolute_goal(), hx, hy), closed=True, fill=False,
+                         ec=COLORS["goal"], lw=2.2, zorder=4, label="goal"))  # fmt: skip
+    ax.plot([], [], color="0.4", lw=0.9, ls=":", label="tool tip paths (dotted)")
     _reach_region(ax)
-    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
-    ax.set_xlim(min(x0, -0.08), max(x1, REACH[1] + 0.05))
-    ax.set_ylim(min(y0, -REACH[1] - 0.05), max(y1, 0.08))
+    pts = [ref.slider_pose[:, :2], np.array([[-0.08, -REACH[1] - 0.05], [REACH[1] + 0.05, 0.08]])]
+    pts += [ro.slider_pose[:, :2] for ro in runs.values()]
+    pts += [np.array([[x - h, y - h], [x + h, y + h]]) for x, y, h, _ in sc.absolute_obstacles()]
+    lo, hi = np.vstack(pts).min(axis=0) - 0.05, np.vstack(pts).max(axis=0) + 0.05
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    ax.set_aspect("equal")
+    ax.set(xlabel="x [m]", ylabel="y [m]")
+    ax.grid(True, alpha=0.3)
     ax.legend(fontsize="small", loc="center left", bbox_to_anchor=(1.01, 0.5))
-    ax.set_title("top view in the arm's base frame (slider footprints along each run; tool "
-                 "tip paths dotted)", fontsize="medium")  # fmt: skip
+    ax.set_title(f"top view in the arm's base frame (table in beige, slider every 1/{FOOTPRINTS}"
+                 " of each run)", fontsize="medium")  # fmt: skip
 
 
 def _series(sc: Scenario, model: ArmPushingModel, plan: Plan, roll: ArmRollout | None,

@@ -26,7 +26,6 @@ from pathlib import Path
 import numpy as np
 
 from tasks.pushing.calibration import Calibration, calibrate
-from tasks.pushing.cli_flags import add_push_flags, duration_hint, longer_horizon, replan_options
 from tasks.pushing.closed_loop import ClosedLoopOptions
 from tasks.pushing.closed_loop_options import closed_loop_defaults
 from tasks.pushing.geometry import FACES, as_row, squares
@@ -53,6 +52,7 @@ from tasks.pushing.solve import plan as plan_push
 from tasks.pushing.summary import print_summary, verdict
 from tasks.pushing.validate import Validation, run_validation
 from toolkit.cli import add_common_flags, files_line, print_result, run_main
+from toolkit.cli_planar import add_push_flags, duration_hint, longer_horizon, replan_options
 from toolkit.errors import InfeasibleError, ToolkitError
 from toolkit.fileio import write_json
 from toolkit.provenance import command_line, versions
@@ -225,7 +225,13 @@ def _not_attempted(out: Path, task: Scenario, name: str, args, why: str) -> int:
     write_json(out / "report.json", rep)
     print(f"{name}: not solved, out of reach: {why}")
     print(files_line(out, ["report.json"]))
-    return print_result(1, f"out of reach: {why}{duration_hint(task)}")
+    return print_result(1, f"out of reach: {why}{duration_hint(*_horizon(task))}")
+
+
+def _horizon(task: Scenario) -> tuple[float, float, float | None]:
+    """Straight distance [m], pusher speed bound [m/s] and fixed duration [s] (None: free)."""
+    dist = float(np.hypot(task.goal[0] - task.start[0], task.goal[1] - task.start[1]))
+    return dist, task.v_max, task.duration if len(task.faces) == 1 else None
 
 
 def _validate(plan, task: Scenario, scene, args: argparse.Namespace) -> Validation:
@@ -319,7 +325,7 @@ def run(args: argparse.Namespace) -> int:
     print_conditions(rep.get("closed_loop"))
     print(files_line(out, files, t_start))
     if solver_status in ("infeasible", "max_iterations"):
-        reason += longer_horizon(task)
+        reason += longer_horizon(*_horizon(task))
     return print_result(code, reason)
 
 

@@ -7,7 +7,6 @@ import math
 
 from tasks.pushing import checks
 from tasks.pushing.checks import reach_reason  # noqa: F401 (the runner imports it here)
-from tasks.pushing.cli_flags import REPLAN_RATE_HZ, replan_options
 from tasks.pushing.closed_loop_options import closed_loop_defaults
 from tasks.pushing.estimation import Sensing
 from tasks.pushing.geometry import as_row
@@ -15,6 +14,7 @@ from tasks.pushing.model import PushingScene
 from tasks.pushing.scenarios import SCENARIOS, Scenario
 from tasks.pushing.sim import Mismatch
 from toolkit.cli import ArgParser, RequestError, check_out  # noqa: F401 (the runners import them here)
+from toolkit.cli_planar import REPLAN_RATE_HZ, replan_options
 from toolkit.errors import InfeasibleError, ToolkitError
 
 MIN_N = 2

@@ -1,21 +1,22 @@
-"""Flags and console lines both pushing runners share (plan_pushing and plan_arm_pushing)."""
+"""Flags and console lines of planar re-planning runners: goal, obstacles, horizon, re-plans.
+
+The pushing runners share them (plan_pushing and plan_arm_pushing): the same flag means the
+same thing in both. Nothing here knows what is pushed: the words come from the runner.
+"""
 
 from __future__ import annotations
 
 import argparse
 import math
+from typing import Any
 
-import numpy as np
-
-from tasks.pushing.closed_loop_options import ClosedLoopOptions
-from tasks.pushing.scenarios import Scenario
 from toolkit.cli import RequestError, seconds
 
 REPLAN_RATE_HZ = 10.0
 """Default re-plan rate of the closed loop [Hz] (``ReplanGrid.replan_period`` = 0.1 s)."""
 
 
-def add_push_flags(ap: argparse.ArgumentParser, start: str) -> None:
+def add_push_flags(ap: argparse.ArgumentParser, start: str, thing: str = "slider") -> None:
     """Add --goal, --obstacle, --add-obstacle, --no-obstacles, --duration, --N, --replan-rate.
 
     The flags mean the same in every pushing runner: --obstacle replaces the scenario's
@@ -24,9 +25,10 @@ def add_push_flags(ap: argparse.ArgumentParser, start: str) -> None:
     Args:
         ap: The runner's parser.
         start: Where goal and obstacles are measured from (words for --help).
+        thing: What is pushed (words for --help).
     """
     ap.add_argument("--goal", nargs=3, type=float, metavar=("X", "Y", "THETA"),
-                    help=f"goal slider pose relative to {start}: X, Y [m], heading THETA "
+                    help=f"goal {thing} pose relative to {start}: X, Y [m], heading THETA "
                     "[rad]")  # fmt: skip
     ap.add_argument(
         "--obstacle",
@@ -54,8 +56,11 @@ def add_push_flags(ap: argparse.ArgumentParser, start: str) -> None:
                     help=f"closed-loop re-plan rate [Hz] (default {REPLAN_RATE_HZ:g})")  # fmt: skip
 
 
-def replan_options(options: ClosedLoopOptions, rate_hz: float) -> ClosedLoopOptions:
+def replan_options(options: Any, rate_hz: float) -> Any:
     """``options`` re-planning at ``rate_hz`` [Hz] (``replan_period`` = 1 / rate).
+
+    ``options`` is a closed loop's settings with ``grid.replan_period``,
+    ``execution.control_period`` [s] and ``changed(**fields)`` (as the pushing tasks').
 
     Raises:
         RequestError: Naming --replan-rate for a rate that is not a finite number > 0.
@@ -71,36 +76,46 @@ def replan_options(options: ClosedLoopOptions, rate_hz: float) -> ClosedLoopOpti
     return options.changed(replan_period=1.0 / rate_hz)
 
 
-def duration_hint(task: Scenario, factor: float = 1.5) -> str:
-    """A hint "; try --duration S" for a push too short for its distance at v_max, or "".
+def duration_hint(distance: float, speed: float, duration: float | None,
+                  factor: float = 1.5) -> str:  # fmt: skip
+    """A hint "; try --duration S" for a push too short for its distance, or "".
 
-    S is ``factor`` times the shortest duration that covers the straight distance at the
-    pusher's speed bound (turns and detours need more), rounded up to whole seconds.
-    Free-duration scenarios and mode sequences get no hint (their duration is free).
+    S is ``factor`` times the shortest duration that covers the straight ``distance`` [m] at
+    the speed bound ``speed`` [m/s] (turns and detours need more), rounded up to whole
+    seconds; "" when ``duration`` [s] is None (free) or already that long.
     """
-    if task.duration is None or len(task.faces) > 1:
+    if duration is None:
         return ""
-    dist = float(np.hypot(task.goal[0] - task.start[0], task.goal[1] - task.start[1]))
-    need = math.ceil(factor * dist / task.v_max)
-    if need <= task.duration:
+    need = math.ceil(factor * distance / speed)
+    if need <= duration:
         return ""
     return f"; try --duration {need} (a longer horizon)"
 
 
-def longer_horizon(task: Scenario, factor: float = 1.5) -> str:
+def reach_limit(distance: float, speed: float, duration: float) -> str | None:
+    """Why ``distance`` [m] is out of reach at ``speed`` [m/s] within ``duration`` [s], or None."""
+    most = speed * duration
+    if distance <= most:
+        return None
+    return (
+        f"the goal is {distance:.2f} m from the start but the pusher covers at most "
+        f"{speed:g} m/s x {duration:g} s = {most:.2f} m"
+    )
+
+
+def longer_horizon(distance: float, speed: float, duration: float | None,
+                   factor: float = 1.5) -> str:  # fmt: skip
     """The reach limit of a push and a --duration that would cover it, or "".
 
-    The slider moves no faster than the pusher (v_max), so a push of duration T covers at
-    most v_max x T; see :func:`duration_hint` for the duration proposed.
+    The pushed object moves no faster than the pusher, so a push of duration T covers at
+    most speed x T; see :func:`duration_hint` for the duration proposed.
     """
-    hint = duration_hint(task, factor)
+    hint = duration_hint(distance, speed, duration, factor)
     if not hint:
         return ""
-    dist = float(np.hypot(task.goal[0] - task.start[0], task.goal[1] - task.start[1]))
     return (
-        f"; the goal is {dist:.2f} m from the start and the tool covers at most "
-        f"{task.v_max:g} m/s x {task.duration:g} s = {task.v_max * task.duration:.2f} m"
-        f"{hint}"
+        f"; the goal is {distance:.2f} m from the start and the tool covers at most "
+        f"{speed:g} m/s x {duration:g} s = {speed * duration:.2f} m{hint}"
     )
 
 
