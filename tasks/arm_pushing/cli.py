@@ -199,6 +199,21 @@ def _horizon(sc: Scenario) -> tuple[float, float, float | None]:
         None if sc.sequence is not None else sc.duration)  # fmt: skip
 
 
+def _misses(cl: dict) -> list[str]:
+    """What a closed loop missed, in words: goal tolerance, arm collisions, joint limits."""
+    pos, head = cl["final_position_error_m"], np.degrees(cl["final_heading_error_rad"])
+    out = []
+    if pos > TARGET[0] or abs(head) > np.degrees(TARGET[1]):
+        out.append(f"ends {pos * 100:.2f} cm / {abs(head):.2f} deg from the goal (target "
+                   f"{TARGET[0] * 100:g} cm / {np.degrees(TARGET[1]):g} deg)")  # fmt: skip
+    if cl["arm_collisions"]:
+        out.append(f"has arm contacts in {cl['arm_collisions']} steps (target none)")
+    if cl["max_joint_limit_violation_rad"] > 0:
+        out.append(f"passes a joint limit by {cl['max_joint_limit_violation_rad'] * 1e3:.1f} "
+                   "mrad (target none)")  # fmt: skip
+    return out
+
+
 def verdict(report: dict, sc: Scenario | None = None) -> tuple[int, str]:
     """0 when solved, audited and (if run) the closed loop on target; else 1; and why.
 
@@ -214,16 +229,9 @@ def verdict(report: dict, sc: Scenario | None = None) -> tuple[int, str]:
         return 1, f"plan status {report['status']}{why}{hint}"
     cl = report.get("closed_loop")
     if cl:
-        miss = (cl["final_position_error_m"] > TARGET[0]
-                or cl["final_heading_error_rad"] > TARGET[1])  # fmt: skip
-        if miss or cl["arm_collisions"] or cl["max_joint_limit_violation_rad"] > 0:
-            return 1, (
-                f"the closed loop missed its target: it ends "
-                f"{cl['final_position_error_m'] * 100:.2f} cm / "
-                f"{np.degrees(cl['final_heading_error_rad']):.2f} deg from the goal with "
-                f"{cl['arm_collisions']} arm collision steps (target 1 cm / 3 deg, no arm "
-                "collision, no joint-limit violation)"
-            )
+        misses = _misses(cl)
+        if misses:
+            return 1, f"the closed loop missed its target: it {' and '.join(misses)}"
         return 0, "solved, audit passed, closed loop on target"
     return 0, "solved, audit passed (closed loop not run)"
 

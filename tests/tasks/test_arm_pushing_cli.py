@@ -106,3 +106,25 @@ def test_the_default_command_runs_end_to_end_and_writes_every_file(tmp_path, mon
     cl = rep["closed_loop"]
     if cl["fallbacks"] or cl["failed_solves"] or cl["deadline_misses"]:
         assert any("WARNING: " in line for line in out)
+
+
+def test_the_verdict_names_each_miss_of_the_closed_loop_and_a_longer_horizon():
+    from tasks.arm_pushing.cli import verdict
+
+    cl = {"final_position_error_m": 0.0097, "final_heading_error_rad": 0.018,
+          "arm_collisions": 0, "max_joint_limit_violation_rad": 0.0036}  # fmt: skip
+    assert verdict({"status": "solved", "closed_loop": cl}) == (
+        1,
+        "the closed loop missed its target: it passes a joint limit by 3.6 mrad (target none)",
+    )
+    cl.update(final_position_error_m=0.02, max_joint_limit_violation_rad=0.0, arm_collisions=3)
+    code, why = verdict({"status": "solved", "closed_loop": cl})
+    assert code == 1 and "ends 2.00 cm / 1.03 deg from the goal (target 1 cm / 3 deg)" in why
+    assert "arm contacts in 3 steps" in why
+    # an in-workspace goal 0.70 m away at 0.08 m/s in 10 s: the limit and a duration
+    sc = scenario_of(parse(["--goal", "0.411", "0.562", "-1.5708", "--no-obstacles"]))
+    code, why = verdict({"status": "infeasible", "audit": None}, sc)
+    assert code == 1 and why == (
+        "plan status infeasible; the goal is 0.70 m from the start and the tool covers at most "
+        "0.08 m/s x 10 s = 0.80 m; try --duration 14 (a longer horizon)"
+    )
