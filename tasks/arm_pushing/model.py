@@ -1,4 +1,8 @@
-"""The arm-pushing world: example-robot-data's panda with the pusher tool, in the slider's scene."""
+"""The arm-pushing world: a Franka Panda with the pusher tool, in the slider's scene.
+
+Two Pandas: example-robot-data's URDF (the default) or the MuJoCo Menagerie's MJCF
+(``models/menagerie/panda.xml``, ``robot="menagerie"``), both with the fingers locked.
+"""
 
 from __future__ import annotations
 
@@ -31,6 +35,10 @@ from toolkit.sim.scene import add_box, compile_spec, geom_id, load_spec
 if TYPE_CHECKING:
     from tasks.arm_pushing.scenarios import Scenario
 
+ROBOTS = ("example-robot-data", "menagerie")
+"""The Pandas the task can run on (``load_model(scenario, robot=...)``)."""
+MENAGERIE_PANDA = model_path("menagerie", "panda.xml")
+"""The Menagerie's Panda (kinematics, inertials, armature and damping as the Menagerie ships)."""
 TOOL = model_path("arm_pushing", "tool.xml")
 """The pusher tool (rod, tip sphere, tip site) fixed to the hand."""
 WORLD = model_path("pusher_slider")
@@ -91,6 +99,59 @@ def _arm_spec(base: tuple[float, float, float]):
     return scene, _velocity_limits(urdf, scene.joints)
 
 
+def _menagerie_arm_spec(base: tuple[float, float, float]):
+    """The Menagerie Panda with the task's names, fingers locked, torque motors and the tool.
+
+    Bodies and arm joints get the URDF's ``panda_`` names (``link0`` -> ``panda_link0``,
+    ``hand`` -> ``panda_hand``, ``joint1`` -> ``panda_joint1``); the finger joints, their tendon,
+    equality and actuator go (the fingers stay closed, as the URDF's locked ones); the arm's
+    position servos become torque motors ``<joint>_motor`` limited to the servos' forcerange
+    (87 / 12 N m), which the task's computed-torque execution commands. Collision geoms get the
+    task's contact bits (contype 1, conaffinity 2: no self-collision).
+    """
+    spec = load_spec(MENAGERIE_PANDA)
+    spec.option.integrator = load_spec(WORLD).option.integrator  # the world's (no warning)
+    fingers = [j for j in spec.joints if j.name.startswith("finger_joint")]
+    limits = {}
+    for act in list(spec.actuators):
+        if act.trntype == mujoco.mjtTrn.mjTRN_JOINT:
+            limits[f"panda_{act.target}"] = float(max(abs(x) for x in act.forcerange))
+        spec.delete(act)
+    for el in [*spec.tendons, *spec.equalities, *spec.keys, *fingers]:
+        spec.delete(el)
+    for b in spec.bodies:
+        b.name = f"panda_{b.name}"
+    for j in spec.joints:
+        j.name = f"panda_{j.name}"
+    joints = [j.name for j in spec.joints]
+    for g in spec.geoms:
+        if g.contype or g.conaffinity:
+            g.contype, g.conaffinity = 1, 2
+    spec.body("panda_link0").pos = list(base)
+    for name in joints:
+        act = spec.add_actuator(name=f"{name}_motor", target=name)
+        act.trntype = mujoco.mjtTrn.mjTRN_JOINT
+        act.set_to_motor()
+        act.ctrllimited = 1
+        act.ctrlrange = [-limits[name], limits[name]]
+    count: dict[str, int] = {}
+    for g in spec.geoms:
+        if not g.name:
+            body = g.parent.name
+            g.name = f"{body}_{count.get(body, 0)}"
+            count[body] = count.get(body, 0) + 1
+    with _quiet():
+        spec.body(HAND).add_frame().attach_body(load_spec(TOOL).body("pusher_tool"), "", "")
+    urdf, _ = panda_urdf()  # the same Franka joint speed limits (the MJCF has none)
+    return _MenagerieScene(spec, joints), _velocity_limits(urdf, joints)
+
+
+@dataclass
+class _MenagerieScene:
+    spec: mujoco.MjSpec
+    joints: list[str]
+
+
 def standing_box(name: str, x: float, y: float, half: float, height: float) -> Obstacle:
     """A square box of half side ``half`` [m] standing on the table, ``height`` [m] tall."""
     return Obstacle(name, box([2 * half, 2 * half, height]), np.array([x, y, height / 2]))
@@ -148,18 +209,24 @@ class ArmPushingModel:
         return [f"{OBSTACLE_PREFIX}{i}" for i in range(len(self.obstacles))]
 
 
-def build_model(obstacles: tuple[Obstacle, ...] = (), base=(0.0, 0.0, 0.0)) -> ArmPushingModel:
+def build_model(
+    obstacles: tuple[Obstacle, ...] = (), base=(0.0, 0.0, 0.0), robot: str = ROBOTS[0]
+) -> ArmPushingModel:
     """Compile the world: the slider's scene, its free pusher replaced by the panda and tool.
 
     Args:
         obstacles: standing box obstacles (:func:`standing_box`), added as static geoms of the
             point pusher's ``obstacle`` class, each with a contact pair to the tool tip.
         base: position of the arm's base in the table frame [m].
+        robot: which Panda (:data:`ROBOTS`): example-robot-data's URDF or the Menagerie's MJCF.
 
     Raises:
-        ModelError: if a part is missing or MuJoCo refuses the result.
+        ModelError: if a part is missing, the robot is unknown or MuJoCo refuses the result.
     """
-    scene, v_max = _arm_spec(tuple(base))
+    if robot not in ROBOTS:
+        raise ModelError(f"unknown robot {robot!r}; choose from {', '.join(ROBOTS)}")
+    make = _arm_spec if robot == ROBOTS[0] else _menagerie_arm_spec
+    scene, v_max = make(tuple(base))
     robot = Robot.from_mjcf(scene.spec)
     world = load_spec(WORLD)
     pair = world.pair(PUSHER_PAIR)
@@ -227,8 +294,13 @@ class _quiet:
         self._w.__exit__(*exc)
 
 
-def load_model(scenario: Scenario) -> ArmPushingModel:
-    """The task contract's model: the world of a scenario (its obstacles added)."""
+def load_model(scenario: Scenario, *, robot: str = ROBOTS[0]) -> ArmPushingModel:
+    """The task contract's model: the world of a scenario (its obstacles added).
+
+    Args:
+        scenario: the scenario.
+        robot: which Panda (:data:`ROBOTS`, default example-robot-data's URDF).
+    """
     rows = scenario.absolute_obstacles()
     return build_model(tuple(standing_box(f"{OBSTACLE_PREFIX}{i}", x, y, h, z)
-                             for i, (x, y, h, z) in enumerate(rows)))  # fmt: skip
+                             for i, (x, y, h, z) in enumerate(rows)), robot=robot)  # fmt: skip
