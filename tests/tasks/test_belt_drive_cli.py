@@ -96,6 +96,18 @@ def test_runner_writes_plan_report_playback_and_plots_for_the_planned_nominal_ro
     assert len(rep["planned_contact_force_n"]) == 2 and rep["seat"]["status"] == "solved"
     assert rep["planned_contact_force_source"] == "the end of phase seat"
     assert max(rep["contact_force_error"]) <= 0.20
+    # the figure's pulley curves end on the contacts the console reports (their sum of
+    # normal force sizes is at least the size of their resultant, and not zero)
+    from tasks.belt_drive.model import load_model
+    from tasks.belt_drive.outputs import plan_forces
+    from tasks.belt_drive.scenarios import SCENARIOS
+    from tasks.belt_drive.validate import plan_belt
+
+    saved = Plan.load(tmp_path / "plan.npz")
+    forces = plan_forces(plan_belt(saved, load_model(SCENARIOS["nominal"])), saved)
+    for q, resultant in enumerate(rep["planned_contact_force_n"]):
+        end = forces[f"pulley {q + 1}: sum of normal forces"][1][-1]
+        assert resultant > 1.0 and end >= resultant - 1e-6
     plan = Plan.load(tmp_path / "plan.npz")
     # the saved plan is "solved" only with its phase "seat"; the routing is what was replayed
     assert plan.stats.get("routing", {}).get("status", plan.status) == "solved"
