@@ -86,3 +86,19 @@ def test_the_menagerie_fr3_loads_with_frictionloss_and_matches_mujoco():
     v = prob.state("v", 7)
     friction = add_robot_dry_friction(prob.phase("ph", N=2, duration=1.0), fr3, v)
     assert friction.names == tuple(f"fr3_joint{i}" for i in range(1, 8))
+
+
+def test_a_torque_plan_drives_the_panda_servos_through_ctrl_for_torque(panda):
+    m, d = panda.mj_model, mujoco.MjData(panda.mj_model)
+    rng = np.random.default_rng(4)
+    for _ in range(3):
+        qpos, _ = home(panda)
+        qpos[:7] += rng.uniform(-0.3, 0.3, 7)
+        qvel = np.r_[rng.uniform(-0.5, 0.5, 7), 0.0, 0.0]
+        tau = np.r_[panda.rnea(qpos, qvel, rng.uniform(-1, 1, 9))[:7], 0.0, 0.0]
+        tau[:4], tau[4:7] = np.clip(tau[:4], -80, 80), np.clip(tau[4:7], -11, 11)
+        ctrl = panda.ctrl_for_torque(qpos, qvel, tau)
+        d.qpos[:], d.qvel[:], d.ctrl[:] = qpos, qvel, ctrl
+        mujoco.mj_forward(m, d)
+        assert np.abs(d.qfrc_actuator[:7] - tau[:7]).max() < 1e-9  # the servos give the torque
+        assert np.abs(panda.actuator_force(qpos, qvel, ctrl) - d.qfrc_actuator).max() < 1e-9

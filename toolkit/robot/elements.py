@@ -223,6 +223,42 @@ class RobotElements:
         args = [(q, self.nq, "q"), (v, self.nv, "v"), (ctrl, self.nu, "ctrl")]
         return self._call("actuator_force", args)[0]
 
+    def actuator_ctrl(self, q, v, force) -> np.ndarray:
+        """Controls (nu) that make each actuator produce a force [N] or [N m] at (q, v).
+
+        The inverse of the actuator's gain and bias, ``ctrl = (f - bias) / gain``, before the
+        clamps: a ctrl outside ``ctrlrange`` or a force outside ``forcerange`` will be clamped
+        by MuJoCo (compare with ``actuator_force``). Numbers only.
+
+        Raises:
+            ModelError: an actuator has activation dynamics or a zero gain at this state.
+        """
+        q, v = np.asarray(q, float).reshape(-1), np.asarray(v, float).reshape(-1)
+        force = np.asarray(force, float).reshape(-1)
+        if force.size != self.nu:
+            raise ModelError(f"force has {force.size} entries, expected {self.nu} (nu)")
+        out = np.zeros(self.nu)
+        for k, a in enumerate(self.elements.actuators):
+            if a.dynamics != "none":
+                raise ModelError(f"actuator '{a.name}' has activation dynamics")
+            l, ldot = a.length(q), float(a.moment @ v)
+            gain = a.gain[0] + a.gain[1] * l + a.gain[2] * ldot
+            if gain == 0:
+                raise ModelError(f"actuator '{a.name}' has zero gain at this state")
+            out[k] = (force[k] - (a.bias[0] + a.bias[1] * l + a.bias[2] * ldot)) / gain
+        return out
+
+    def ctrl_for_torque(self, q, v, tau) -> np.ndarray:
+        """Controls (nu) whose actuator forces give the joint forces tau (least squares).
+
+        Solves ``actuator_moments() f = tau`` (exact where the actuators span tau, e.g. one
+        per arm joint) and inverts each actuator's gain and bias (:meth:`actuator_ctrl`), so
+        that a torque plan can drive the model's own actuators (servos included).
+        """
+        tau = np.asarray(tau, float).reshape(-1)
+        f, *_ = np.linalg.lstsq(self.actuator_moments(), tau, rcond=None)
+        return self.actuator_ctrl(q, v, f)
+
     def equality_residual(self, q):
         """Residuals of the active equality constraints, stacked (MuJoCo's equality efc_pos)."""
         return self._call("equality_residual", [(q, self.nq, "q")])[0]
