@@ -118,23 +118,23 @@ def add_condition_flags(ap: argparse.ArgumentParser) -> None:
         nargs=2,
         type=float,
         metavar=("SIGMA_M", "SIGMA_RAD"),
-        help="Gaussian noise of the measured slider position (each axis) and "
-        "heading; the controller plans from a Kalman filter's estimate",
+        help="Gaussian noise (standard deviations) of the measured slider position, each "
+        "axis [m], and heading [rad]; the controller plans from a Kalman filter's estimate",
     )
     cl.add_argument(
         "--latency",
         type=float,
         metavar="SECONDS",
-        help="age of a slider pose measurement when it reaches the controller",
+        help="age of a slider pose measurement when it reaches the controller [s]",
     )
     cl.add_argument(
         "--friction-scale",
         type=float,
         metavar="F",
-        help="MuJoCo's slider friction (table and pusher) over the planner's",
+        help="MuJoCo's slider friction (table and pusher) over the planner's [-]",
     )
     cl.add_argument(
-        "--mass-scale", type=float, metavar="F", help="MuJoCo's slider mass over the planner's"
+        "--mass-scale", type=float, metavar="F", help="MuJoCo's slider mass over the planner's [-]"
     )
     cl.add_argument("--seed", type=int, metavar="S", help="seed of the measurement noise (0)")
 
