@@ -23,7 +23,7 @@ import numpy as np
 from tasks import pushing as ps
 from tasks.pushing.summary import HEADING_TOL_DEG as HEAD_TOL_DEG
 from tasks.pushing.summary import POSITION_TOL as POS_TOL
-from toolkit.control.mpc import WARM_STARTS
+from toolkit.control.replanning import WARM_STARTS
 from toolkit.fileio import write_json
 from toolkit.provenance import machine, markdown_table, write_page
 

@@ -181,6 +181,41 @@ class Solver:
         )
         return self._plan(best.w, best.lam_x, best.lam_g, status, stats, pv)
 
+    def point_plan(self, w, lam_x, lam_g, pv, lbx, ubx, step_status: str, stats: dict) -> Plan:
+        """The audited Plan of a point another solver found for this NLP (e.g. a real-time one).
+
+        The toolkit's audit (:meth:`_audit`) judges it like an Ipopt step: with
+        ``step_status`` "solved" the plan is "solved" only when the point meets the
+        feasibility and complementarity tolerances.
+
+        Args:
+            w: decision vector.
+            lam_x: its bound multipliers (or None).
+            lam_g: its constraint multipliers (or None).
+            pv: the NLP parameters it was found for.
+            lbx: lower variable bounds it was found for.
+            ubx: upper variable bounds.
+            step_status: the other solver's verdict ("solved" when it converged).
+            stats: statistics to record (iterations, solve_time_s, ...), merged last.
+        """
+        w = np.asarray(w, dtype=float)
+        res = self._comp_residual(w, pv)
+        diag = self._diagnostics(w, pv, lbx, ubx)
+        status, audit = self._audit(step_status, diag, res)
+        diag.update(
+            max_complementarity_product=res["max_abs_product"],
+            max_complementarity_residual=res["residual"],
+            max_complementarity_min=res["max_min"],
+            audit=audit,
+            n_pairs=self.tr.n_pairs,
+            n_variables=self.tr.layout.size,
+            n_constraints=int(self.tr.lbg.size),
+            reformulation=self.tr.reformulation,
+            build_time_s=self.build_time_s,
+            **stats,
+        )
+        return self._plan(w, lam_x, lam_g, status, diag, pv)
+
     def _audit(self, run_status: str, stats: dict, res: dict) -> tuple[str, dict]:
         """The plan's status from the last step's and the toolkit's own audit.
 

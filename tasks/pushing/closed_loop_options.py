@@ -98,6 +98,12 @@ def mpc_solve_options(reformulation: str = "penalty") -> SolveOptions:
     )
 
 
+DEFAULT_RATE_HZ = 10.0
+"""The re-plan rate the point pusher's budget (0.14 s) was chosen for [Hz]."""
+BUDGET_SHARE = 0.875
+"""At other rates, the share of the period a re-plan may take (35 ms at 25 Hz) [-]."""
+
+
 def _replanning() -> Replanning:
     """The point pusher's re-plan solves: warm from the previous solution, a 0.14 s budget."""
     deadline = Deadline(time_budget_s=0.14, late_policy="next_period", late_window_s=0.1)
@@ -152,7 +158,8 @@ class ClosedLoopOptions:
 
         Returns:
             control_rate_hz, horizon_intervals, fewest_intervals, pose_noise [m, rad], latency_s,
-            seed, late_policy, time_budget_s, warm_start.
+            seed, late_policy, time_budget_s, warm_start, replan_rate_hz (re-plans per second,
+            the same figure as control_rate_hz) and replan_solver ("ipopt" or "realtime").
         """
         g = self.grid
         return {
@@ -162,7 +169,26 @@ class ClosedLoopOptions:
             **self.sensing.report(),
             **self.deadline.report(),
             "warm_start": self.replanning.warm_start,
+            "replan_rate_hz": 1.0 / g.replan_period,
+            "replan_solver": self.replanning.replan_solver,
         }
+
+    def at_rate(self, hz: float) -> ClosedLoopOptions:
+        """These options re-planning ``hz`` times a second, with the budget of that rate.
+
+        The period is 1/hz; at :data:`DEFAULT_RATE_HZ` the budget and late window stay as they
+        are (today's 10 Hz settings), at any other rate the budget is :data:`BUDGET_SHARE` of
+        the period (35 ms at 25 Hz) and late results stay of use for one more period.
+
+        Raises:
+            ProblemError: a rate that is not a finite number > 0.
+        """
+        if not (isinstance(hz, int | float) and math.isfinite(hz) and hz > 0):
+            raise ProblemError(f"the re-plan rate must be a finite number > 0 [Hz], got {hz!r}")
+        opts = self.changed(replan_period=1.0 / hz)
+        if hz == DEFAULT_RATE_HZ or self.deadline.time_budget_s is None:
+            return opts
+        return opts.changed(time_budget_s=BUDGET_SHARE / hz, late_window_s=1.0 / hz)
 
 
 def closed_loop_defaults() -> ClosedLoopOptions:

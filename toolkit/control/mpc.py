@@ -9,6 +9,7 @@ from time import process_time
 
 import numpy as np
 
+from toolkit.control.realtime import RealTimeSolver
 from toolkit.control.replanning import Deadline, Replanning, ReplanReason
 from toolkit.errors import ProblemError
 from toolkit.plan import Plan
@@ -60,6 +61,8 @@ class ReplanRecord:
             no usable result).
         cpu_time_s: CPU time of the solve [s] (this process; on a loaded machine the wall
             time exceeds it by the share of the cores the process got).
+        solver: which path produced the result: "ipopt" (the full MPCC) or "realtime" (the
+            held contact mode, :mod:`toolkit.control.realtime`).
     """
 
     t: float
@@ -73,6 +76,7 @@ class ReplanRecord:
     ready_t: float | None = None
     cpu_time_s: float = 0.0
     available_t: float | None = None
+    solver: str = "ipopt"
 
 
 class RecedingHorizon:
@@ -121,7 +125,9 @@ class RecedingHorizon:
         self.pending: list[tuple[Plan, float, Hashable, ReplanRecord]] = []
         self.builder = builder
         self.control_names = control_names
-        self.solvers: dict[Hashable, Solver] = {}
+        self.solvers: dict[Hashable, Solver | RealTimeSolver] = {}
+        self.recorded: list[tuple[Hashable, dict]] | None = None
+        """With a list here, every timed re-plan appends (key, the solve's keyword arguments)."""
         self.plan: Plan | None = None
         self.plan_t0 = 0.0
         self.plan_key: Hashable | None = None
@@ -134,9 +140,14 @@ class RecedingHorizon:
         clock = self.deadline.clock
         return clock() if clock is not None else time.perf_counter()
 
-    def _solver(self, req: HorizonRequest) -> Solver:
+    def _solver(self, req: HorizonRequest) -> Solver | RealTimeSolver:
         if req.key not in self.solvers:
-            self.solvers[req.key] = Solver(req.problem(), self.replanning.solver_options())
+            rp, problem = self.replanning, req.problem()
+            if rp.replan_solver == "realtime":
+                solver = RealTimeSolver(problem, rp.solver_options(), rp.realtime)
+            else:
+                solver = Solver(problem, rp.solver_options())
+            self.solvers[req.key] = solver
         return self.solvers[req.key]
 
     def ipopt_options(self) -> list[dict]:
@@ -194,15 +205,12 @@ class RecedingHorizon:
                 duals = (src.lam_x, src.lam_g)
         t0 = self._now()
         limit = self.deadline.time_budget_s if budget else None
-        plan = solver.solve(
-            guess=guess,
-            initial=req.initial,
-            constants=req.constants,
-            signals=req.signals,
-            delta_start=delta_start,
-            time_budget_s=limit,
-            duals=duals,
-        )
+        kwargs = {"guess": guess, "initial": req.initial, "constants": req.constants,
+                  "signals": req.signals, "delta_start": delta_start, "time_budget_s": limit,
+                  "duals": duals}  # fmt: skip
+        if budget and self.recorded is not None:
+            self.recorded.append((req.key, dict(kwargs)))
+        plan = solver.solve(**kwargs)
         usable = plan.success or (
             self.replanning.warm_from_unfinished
             and plan.status
@@ -229,7 +237,8 @@ class RecedingHorizon:
         reason = _reason(ok, plan)
         fallback = not ok and self.plan is not None
         rec = ReplanRecord(float(t), plan.status, wall, int(plan.stats.get("iterations", 0)),
-                           fallback, reason, miss, overrun, cpu_time_s=cpu)  # fmt: skip
+                           fallback, reason, miss, overrun, cpu_time_s=cpu,
+                           solver=plan.stats.get("replan_solver", "ipopt"))  # fmt: skip
         if plan.success:
             rec.available_t = float(t) + overrun
         if ok or self.plan is None:
@@ -320,10 +329,14 @@ class RecedingHorizon:
             replans, replan_time_median_s, replan_time_max_s, replan_cpu_time_median_s,
             replan_iterations_median and replan_iterations_total (Ipopt's, all homotopy
             steps), fallbacks, failed_solves,
-            deadline_misses, late_plans_used (followed from a later tick), late_plans_dropped.
+            deadline_misses, late_plans_used (followed from a later tick), late_plans_dropped,
+            replan_cpu_time_p95_s, replan_cpu_time_max_s, replan_solver (the configured path:
+            "ipopt" or "realtime") and realtime_solved (re-plans the real-time path solved
+            without falling back to the full MPCC).
         """
         times = [r.solve_time_s for r in self.records]
         its = [r.iterations for r in self.records]
+        cpus = [r.cpu_time_s for r in self.records]
         late = [r for r in self.records if r.overrun_s > 0 and r.available_t is not None]
         return {
             "replans": len(self.records),
@@ -339,6 +352,12 @@ class RecedingHorizon:
             "deadline_misses": sum(r.deadline_miss for r in self.records),
             "late_plans_used": sum(r.ready_t is not None for r in late),
             "late_plans_dropped": sum(r.ready_t is None for r in late),
+            "replan_cpu_time_p95_s": float(np.percentile(cpus, 95)) if cpus else 0.0,
+            "replan_cpu_time_max_s": float(np.max(cpus)) if cpus else 0.0,
+            "replan_solver": self.replanning.replan_solver,
+            "realtime_solved": sum(
+                r.solver == "realtime" and r.status == "solved" for r in self.records
+            ),  # fmt: skip
         }
 
 

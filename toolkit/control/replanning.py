@@ -7,6 +7,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import Enum
 
+from toolkit.control.realtime import REPLAN_SOLVERS, RealTime
 from toolkit.errors import ProblemError
 from toolkit.options import SolveOptions
 from toolkit.settings import part
@@ -114,12 +115,19 @@ class Replanning:
         warm_from_unfinished: warm start the next re-plan from the last iterate even when it
             did not converge (time or iteration limit); otherwise from the last success.
         deadline: the wall-time budget and the late policy.
+        replan_solver: "ipopt" (every re-plan the full MPCC through the homotopy, as
+            :class:`~toolkit.solve.Solver` solves it) or "realtime" (the contact mode of the
+            warm start held, FATROP on the stage-wise NLP, the full MPCC as fallback:
+            :mod:`toolkit.control.realtime`).
+        realtime: settings of the real-time path (:class:`~toolkit.control.realtime.RealTime`).
     """
 
     solve_options: SolveOptions = field(default_factory=SolveOptions)
     warm_start: str = "shifted"
     warm_from_unfinished: bool = False
     deadline: Deadline = part(Deadline)
+    replan_solver: str = "ipopt"
+    realtime: RealTime = part(RealTime)
 
     def __post_init__(self) -> None:
         if self.warm_start not in WARM_STARTS:
@@ -128,6 +136,12 @@ class Replanning:
             raise ProblemError("Replanning.solve_options must be a toolkit SolveOptions")
         if not isinstance(self.deadline, Deadline):
             raise ProblemError("Replanning.deadline must be a toolkit.control.Deadline")
+        if self.replan_solver not in REPLAN_SOLVERS:
+            raise ProblemError(
+                f"replan_solver must be one of {REPLAN_SOLVERS}, got {self.replan_solver!r}"
+            )
+        if not isinstance(self.realtime, RealTime):
+            raise ProblemError("Replanning.realtime must be a toolkit.control.RealTime")
 
     def solver_options(self) -> SolveOptions:
         """The options a re-plan Solver is built with.

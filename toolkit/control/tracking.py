@@ -38,5 +38,3 @@ def track_plan(
     """
     fb = LinearFeedback(Solver(problem), plan, Q, R)
     return track(mj, fb, plan.duration, control_dt=control_dt, watch=watch), fb
-
-

@@ -1,0 +1,201 @@
+"""The real-time re-plan path: the contact mode held, FATROP on the stage-wise NLP, MPCC fallback.
+
+A re-plan warm started from the previous solution mostly keeps its contact mode (which side
+of every complementarity pair is at its bound). Holding that mode makes the re-plan a smooth
+NLP without the bilinear pair penalty; stated stage by stage
+(:class:`toolkit.control.stagewise.StageNLP`) it is solved by FATROP (shipped with casadi),
+a Riccati-based interior-point method. When FATROP does not converge within
+:attr:`RealTime.realtime_iterations`, or its point fails the toolkit's audit, the same re-plan is
+solved as the full MPCC by the toolkit's Ipopt :class:`~toolkit.solve.Solver` (the mode
+may then change). Measured against Ipopt: ``scripts/benchmark_closed_loop.py
+--side-by-side``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from toolkit.control.stagewise import StageNLP, StagewiseError, check_stagewise
+from toolkit.errors import ProblemError
+from toolkit.guess import initial_point
+from toolkit.options import SolveOptions
+from toolkit.plan import Plan
+from toolkit.problem import Problem
+from toolkit.solve import Solver
+
+REPLAN_SOLVERS = ("ipopt", "realtime")
+"""How :class:`~toolkit.control.mpc.RecedingHorizon` solves a re-plan (``Replanning``)."""
+
+
+@dataclass(frozen=True)
+class RealTime:
+    """Settings of the real-time path (used with ``Replanning(replan_solver="realtime")``).
+
+    Attributes:
+        realtime_iterations: FATROP iterations before the re-plan falls back to the full MPCC.
+        realtime_tol: FATROP's convergence tolerance [-].
+        realtime_mu_init: FATROP's initial barrier parameter [-] (the warm start is near a
+            solution).
+        realtime_fallback: solve the full MPCC with Ipopt when the held-mode solve fails; without it
+            the failed real-time plan is returned (and not followed).
+    """
+
+    realtime_iterations: int = 30
+    realtime_tol: float = 1e-8
+    realtime_mu_init: float = 1e-4
+    realtime_fallback: bool = True
+
+    def __post_init__(self) -> None:
+        m = self.realtime_iterations
+        if not (isinstance(m, int) and not isinstance(m, bool) and m >= 1):
+            raise ProblemError(f"realtime_iterations must be an integer >= 1, got {m!r}")
+        for name in ("realtime_tol", "realtime_mu_init"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+                raise ProblemError(f"{name} must be a finite number > 0, got {v!r}")
+
+    def fatrop(self) -> dict:
+        """FATROP's own options."""
+        return {
+            "print_level": 0,
+            "max_iter": int(self.realtime_iterations),
+            "tol": float(self.realtime_tol),
+            "mu_init": float(self.realtime_mu_init),
+        }
+
+
+def pair_sides(tr) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Variable index and sign of each side of every pair (side = sign·(w_i − bound)).
+
+    Raises:
+        StagewiseError: a side that is not one decision variable measured from a bound.
+    """
+    w, p = ca.MX.sym("w", tr.layout.size), ca.MX.sym("p", tr.n_p)
+    a, b = tr.comp_fun(w, p)
+    jac = ca.Function("pair_jac", [w, p], [ca.jacobian(a, w), ca.jacobian(b, w)])
+    out = []
+    for J in jac(np.zeros(tr.layout.size), np.zeros(tr.n_p)):
+        J = np.array(ca.densify(J))
+        nnz = np.count_nonzero(J, axis=1)
+        idx = np.argmax(np.abs(J), axis=1)
+        sign = J[np.arange(J.shape[0]), idx]
+        if np.any(nnz != 1) or not np.all(np.isin(sign, (-1.0, 1.0))):
+            raise StagewiseError(
+                "the real-time path holds a contact mode by fixing one variable per pair: "
+                f"'{tr.problem.name}' has pair sides that are not single variables at a bound"
+            )
+        out += [idx, sign]
+    return out[0], out[1], out[2], out[3]
+
+
+class RealTimeSolver:
+    """A re-plan Solver holding the warm start's contact mode (see the module notes).
+
+    Same interface as :class:`toolkit.solve.Solver` (``solve``, ``tr``, ``problem``,
+    ``signature``, ``instance_options``); its plans record ``replan_solver`` ("realtime" or,
+    after a fallback, "ipopt") and the real-time attempt in their stats.
+
+    Args:
+        problem: the problem statement.
+        options: solve options of the full MPCC (the fallback).
+        realtime: settings of the real-time path.
+
+    Raises:
+        StagewiseError: a problem the path cannot state (several phases, Radau, free
+            durations, parameters, externals, pairs not on single variables).
+    """
+
+    def __init__(self, problem: Problem, options: SolveOptions, realtime: RealTime | None = None):
+        self.full = Solver(problem, options)
+        self.tr, self.problem = self.full.tr, problem
+        check_stagewise(self.tr)
+        self.pairs = pair_sides(self.tr)
+        self.realtime = realtime or RealTime()
+        self.signature = self.full.signature
+        self._nlps: dict[bytes, tuple[StageNLP, ca.Function]] = {}
+
+    @property
+    def instance_options(self) -> dict:
+        """The Ipopt options of the fallback's instances."""
+        return self.full.instance_options
+
+    def _nlp(self, pattern: np.ndarray) -> tuple[StageNLP, ca.Function]:
+        key = pattern.tobytes()
+        if key not in self._nlps:
+            sn = StageNLP(self.tr, pattern)
+            opts = {"structure_detection": "manual", "N": sn.N, "nx": [sn.nx] * (sn.N + 1),
+                    "nu": [sn.nu + sn.ny + sn.nx] * sn.N + [0], "ng": sn.ng,
+                    "equality": [bool(v) for v in sn.lbg == sn.ubg], "expand": True,
+                    "error_on_fail": False, "print_time": False,
+                    "fatrop": self.realtime.fatrop()}  # fmt: skip
+            self._nlps[key] = (sn, ca.nlpsol(f"{self.problem.name}_fatrop", "fatrop", sn.nlp, opts))
+        return self._nlps[key]
+
+    def prepare(self, initial: dict | None = None) -> None:
+        """Build the stage-wise NLP for the initial-state entries ``initial`` fixes."""
+        self._nlp(np.isfinite(self.tr.initial_state(initial)))
+
+    def solve(self, guess=None, initial=None, constants=None, signals=None, delta_start=None,
+              time_budget_s=None, duals=None) -> Plan:  # fmt: skip
+        """Solve with the mode held; fall back to the full MPCC (arguments of Solver.solve)."""
+        t0 = time.perf_counter()
+        plan = self.attempt(guess, initial, constants, signals, delta_start)
+        if plan.success or not self.realtime.realtime_fallback:
+            return plan
+        spent = time.perf_counter() - t0
+        budget = None if time_budget_s is None else max(time_budget_s - spent, 1e-6)
+        full = self.full.solve(guess=guess, initial=initial, constants=constants,
+                               signals=signals, delta_start=delta_start,
+                               time_budget_s=budget, duals=duals)  # fmt: skip
+        full.stats.update(replan_solver="ipopt", realtime_status=plan.status,
+                          realtime_iterations=plan.stats["iterations"],
+                          realtime_time_s=plan.stats["solve_time_s"])  # fmt: skip
+        full.stats["solve_time_s"] = full.stats["solve_time_s"] + spent
+        return full
+
+    def attempt(self, guess=None, initial=None, constants=None, signals=None,
+                delta_start=None) -> Plan:  # fmt: skip
+        """The held-mode solve alone (no fallback): its audited Plan, solved or not."""
+        tr, full = self.tr, self.full
+        lbx, ubx = tr.bounds(initial)
+        w0, _, _ = initial_point(tr, self.signature, guess)
+        w0 = np.clip(w0, lbx, ubx)
+        delta = full._deltas(guess, delta_start)[0]
+        pv = full._step_data(delta, tr.parameters(constants, signals))[0]
+        x_init = tr.initial_state(initial)
+        pattern = np.isfinite(x_init)
+        sn, fun = self._nlp(pattern)
+        ia, sa, ib, sb = self.pairs
+        a0, b0 = (np.array(v).ravel() for v in tr.comp_fun(w0, pv))
+        mode = a0 <= b0  # side a held at its bound, else side b
+        w0[ia[mode]] -= a0[mode] / sa[mode]
+        w0[ib[~mode]] -= b0[~mode] / sb[~mode]
+        pv0 = pv.copy()
+        if tr.reformulation == "penalty":
+            pv0[tr.p_index["penalty"]] = 0.0  # the held mode makes every pair term zero
+        lo, hi = sn.bounds(lbx, ubx)
+        held = sn.lift_of_orig[np.concatenate([ia[mode], ib[~mode]])]
+        lo[held], hi[held] = -np.inf, np.inf  # the mode row fixes them (no duplicate bound)
+        v0 = np.clip(sn.lift(w0), lo, hi)
+        params = np.concatenate([pv0, x_init[pattern], mode.astype(float)])
+        t1 = time.perf_counter()
+        sol = fun(x0=v0, lbx=lo, ubx=hi, lbg=sn.lbg, ubg=sn.ubg, p=params)
+        wall = time.perf_counter() - t1
+        st = fun.stats()
+        w = sn.unlift(np.array(sol["x"]).ravel())
+        ok = bool(st.get("success", False))
+        stats = {"objective": float(sol["f"]), "iterations": int(st.get("iter_count", 0)),
+                 "homotopy_steps": 0, "homotopy_log": [], "solve_time_s": wall,
+                 "final_delta": delta, "replan_solver": "realtime",
+                 "realtime_status": "solved" if ok else "not converged",
+                 "ipopt_status": None}  # fmt: skip
+        return full.point_plan(w, None, None, pv, lbx, ubx, "solved" if ok else "not_converged",
+                               stats)  # fmt: skip
+
+
+__all__ = ["REPLAN_SOLVERS", "RealTime", "RealTimeSolver", "StagewiseError", "pair_sides"]
