@@ -4,7 +4,7 @@
 kinematic tree: joint springs (``stiffness``, ``springref``), dry friction (``frictionloss``,
 a constraint the dynamics leave out; see toolkit.dry_friction), fixed tendons, actuators and
 equality constraints. :class:`RobotElements` is the part of :class:`toolkit.robot.Robot` that
-turns them into casadi functions.
+turns them into casadi functions. Semantics and what is refused: docs/mjcf_elements.md.
 """
 
 from __future__ import annotations
