@@ -56,3 +56,43 @@ def test_a_robot_without_active_equalities_is_refused_by_name():
     ph = prob.phase("ph", N=3, duration=1.0)
     with pytest.raises(HolonomicError, match="no active equality"):
         add_equality_constraints(ph, robot, q)
+
+
+COMBINED = """<mujoco><option timestep="0.0005"/><worldbody>
+  <body name="a" pos="0 0 1"><joint name="j1" axis="0 1 0" damping="0.3" stiffness="2"
+      springref="0.2" frictionloss="0.4" solimpfriction="0.99 0.999 0.001"/>
+    <geom type="capsule" fromto="0 0 0 0.3 0 0" size="0.02" density="1000"/>
+    <body name="b" pos="0.3 0 0"><joint name="j2" axis="0 1 0"/>
+      <geom type="capsule" fromto="0 0 0 0.3 0 0" size="0.02" density="1000"/></body></body>
+  </worldbody>
+  <tendon><fixed name="t" damping="0.5"><joint joint="j1" coef="1"/><joint joint="j2" coef="1"/>
+  </fixed></tendon>
+  <equality><joint name="half" joint1="j2" joint2="j1" polycoef="0 0.5 0 0 0" solref="0.002 1"/>
+  </equality></mujoco>"""
+
+
+def test_springs_dry_friction_a_tendon_damper_and_a_joint_equality_rest_where_mujoco_rests():
+    from toolkit.dry_friction import add_robot_dry_friction
+
+    robot = Robot.from_mjcf(COMBINED, geometry=False)
+    assert robot.ignored == [] and len(robot.elements.springs) == 1 and robot.tendons
+    m, d = robot.mj_model, mujoco.MjData(robot.mj_model)
+    while d.time < 4.0 - 1e-9:
+        mujoco.mj_step(m, d)
+    prob = Problem("rest")
+    q = prob.state("q", 2, initial=[0.0, 0.0])
+    v = prob.state("v", 2, initial=[0.0, 0.0])
+    ph = prob.phase("fall", N=100, duration=4.0)
+    held = add_equality_constraints(ph, robot, q)
+    friction = add_robot_dry_friction(ph, robot, v)
+    ph.ode(q, v)
+    ph.dae(robot.rnea(q, v, prob.der(v)) - held.torque - friction.torque)
+    ph.running_cost(1e-6 * friction.force**2)
+    plan = solve(prob)
+    assert plan.status == "solved"
+    q_end, v_end = plan.x("q")[-1], plan.x("v")[-1]
+    # MuJoCo's soft friction and equality still creep (~2e-3 rad/s); the plan has stopped
+    assert np.abs(q_end - d.qpos).max() < 5e-3 and np.abs(v_end).max() < 1e-4
+    assert abs(q_end[1] - 0.5 * q_end[0]) < 1e-8
+    f = plan.arrays["fall/fall_dry_f"].ravel()
+    assert abs(f[-1]) < 0.4 + 1e-9 and np.abs(f[:10]).min() > 0.4 - 1e-4  # slid, then held
