@@ -166,3 +166,10 @@ def test_ignoring_frictionloss_zeroes_the_dry_friction_and_disabled_flags_are_fo
     f = off.passive_force(q, np.zeros(6))
     assert not f.any() and not off.frictionloss.any()
     assert element_errors(off, q, np.ones(6), np.zeros(6))["passive_force"] < TOL
+
+
+def test_repr_counts_the_elements_and_tendon_limits_are_read(couplings):
+    text = repr(couplings)
+    assert "4 springs, 2 dry-friction dofs, 3 tendons, 8 equalities, 6 actuators" in text
+    limits = couplings.tendon_limits()
+    assert limits[0].tolist() == [0.0, 0.08] and np.isinf(limits[1:]).all()

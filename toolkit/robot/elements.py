@@ -128,6 +128,22 @@ class RobotElements:
         """Number of actuators (MuJoCo's nu)."""
         return len(self.elements.actuators)
 
+    def elements_summary(self) -> str:
+        """Counts of the elements present, e.g. ', 2 springs, 1 tendon' (empty when none)."""
+        el = self.elements
+        counts = (
+            ("spring", len(el.springs)), ("dry-friction dof", int((el.frictionloss > 0).sum())),
+            ("tendon", len(el.tendons)), ("equality", len(el.equalities)),
+            ("actuator", len(el.actuators)),
+        )  # fmt: skip
+        parts = [f"{n} {w}{'' if n == 1 else 's'}" for w, n in counts if n]
+        return "".join(f", {p}" for p in parts).replace("equalitys", "equalities")
+
+    def tendon_limits(self) -> np.ndarray:
+        """Length limits (ntendon x 2) [m] or [rad] of the fixed tendons, +-inf if unlimited."""
+        rows = [t.range if t.limited else (-np.inf, np.inf) for t in self.elements.tendons]
+        return np.array(rows, dtype=float).reshape(-1, 2)
+
     def actuator_moments(self) -> np.ndarray:
         """Matrix (nv x nu) of joint forces per unit actuator force (constant here)."""
         cols = [a.moment for a in self.elements.actuators]

@@ -230,6 +230,7 @@ class Robot(RobotElements):
             f"Robot('{self.model.name}' from {self.source}: nq={self.nq}, nv={self.nv}, "
             f"joints=[{shown}], {bodies} bodies, {geoms} collision geoms, "
             f"moving mass {mass:.4g} kg"
+            + self.elements_summary()
             + (f", ignored: {'; '.join(self.ignored)}" if self.ignored else "")
             + ")"
         )
