@@ -78,7 +78,8 @@ def _frame(model: pin.Model, name: str, kind: pin.FrameType) -> int:
 def _sides(m: mujoco.MjModel, e: int, model: pin.Model, kind: str) -> tuple[Side, Side]:
     data, ids = m.eq_data[e], (int(m.eq_obj1id[e]), int(m.eq_obj2id[e]))
     if int(m.eq_objtype[e]) == int(mujoco.mjtObj.mjOBJ_SITE):
-        frames = [_frame(model, m.site(s).name, pin.FrameType.OP_FRAME) for s in ids]
+        names = [m.site(s).name or f"site{s}" for s in ids]  # as from_mujoco names them
+        frames = [_frame(model, n, pin.FrameType.OP_FRAME) for n in names]
         return tuple(Side(f, np.zeros(3), np.eye(3)) for f in frames)
     frames = [0 if b == 0 else _frame(model, m.body(b).name, pin.FrameType.BODY) for b in ids]
     if kind == "connect":
