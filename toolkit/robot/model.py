@@ -113,9 +113,13 @@ class Robot(RobotElements):
             source: path to an MJCF file, the MJCF text, or a mujoco.MjSpec (copied).
             base_dir: directory for relative asset and include paths of an MJCF string.
             geometry: also build the collision (meshes as convex hulls) and visual models.
-            ignore: kinds of elements to leave out of the robot model with a warning instead of
+            ignore: kinds of unsupported elements to leave out with a warning instead of
                 refusing the file (toolkit.robot.mjcf.IGNORABLE: "tendon", "equality", "flex",
-                "actuator", "hfield", "stiffness", "frictionloss", "gravcomp", "fluid", "mocap").
+                "actuator", "hfield", "stiffness", "frictionloss", "gravcomp", "fluid", "mocap";
+                "equality" / "actuator" drop all equalities / actuators, "frictionloss" zeroes
+                the dry friction). Joint springs, fixed tendons, joint/tendon/connect/weld
+                equalities, joint and tendon actuators and dry friction are read, not refused
+                (docs/mjcf_elements.md).
             jit: see Robot.
 
         Raises:
