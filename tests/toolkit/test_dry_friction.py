@@ -87,3 +87,17 @@ def test_bad_friction_input_is_refused_naming_the_problem():
     robot = Robot.from_mjcf(PENDULUM.format(damping=0.1, friction=0.0), geometry=False)
     with pytest.raises(DryFrictionError, match="no joint or tendon frictionloss"):
         add_robot_dry_friction(ph, robot, v[:1])
+
+
+def test_tendon_frictionloss_becomes_a_row_of_the_tendons_moment_arms():
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parent / "data" / "models" / "good" / "couplings.xml"
+    robot = Robot.from_mjcf(path, geometry=False)
+    prob = Problem("p")
+    v = prob.state("v", robot.nv)
+    out = add_robot_dry_friction(prob.phase("ph", N=2, duration=1.0), robot, v)
+    assert out.names == ("shoulder", "slide_a", "tendon differential")
+    assert out.bounds.tolist() == [0.2, 0.5, 0.1]
+    torque = ca.Function("t", [out.force], [out.torque])([0.0, 0.0, 1.0]).full().ravel()
+    assert torque.tolist() == robot.tendons[1].moment.tolist()  # J^T f for the tendon row
