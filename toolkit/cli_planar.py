@@ -16,7 +16,7 @@ REPLAN_RATE_HZ = 10.0
 """Default re-plan rate of the closed loop [Hz] (``ReplanGrid.replan_period`` = 0.1 s)."""
 
 
-def add_push_flags(ap: argparse.ArgumentParser, start: str, thing: str = "slider") -> None:
+def add_push_flags(ap: argparse.ArgumentParser, start: str, thing: str = "object") -> None:
     """Add --goal, --obstacle, --add-obstacle, --no-obstacles, --duration, --N, --replan-rate.
 
     The flags mean the same in every pushing runner: --obstacle replaces the scenario's
@@ -92,13 +92,16 @@ def duration_hint(distance: float, speed: float, duration: float | None,
     return f"; try --duration {need} (a longer horizon)"
 
 
-def reach_limit(distance: float, speed: float, duration: float) -> str | None:
-    """Why ``distance`` [m] is out of reach at ``speed`` [m/s] within ``duration`` [s], or None."""
+def reach_limit(distance: float, speed: float, duration: float, mover: str = "tool") -> str | None:
+    """Why ``distance`` [m] is out of reach at ``speed`` [m/s] within ``duration`` [s], or None.
+
+    ``mover`` names what moves at ``speed`` (words for the message).
+    """
     most = speed * duration
     if distance <= most:
         return None
     return (
-        f"the goal is {distance:.2f} m from the start but the pusher covers at most "
+        f"the goal is {distance:.2f} m from the start but the {mover} covers at most "
         f"{speed:g} m/s x {duration:g} s = {most:.2f} m"
     )
 
@@ -107,8 +110,8 @@ def longer_horizon(distance: float, speed: float, duration: float | None,
                    factor: float = 1.5) -> str:  # fmt: skip
     """The reach limit of a push and a --duration that would cover it, or "".
 
-    The pushed object moves no faster than the pusher, so a push of duration T covers at
-    most speed x T; see :func:`duration_hint` for the duration proposed.
+    The pushed object moves no faster than the tool pushing it, so a push of duration T
+    covers at most speed x T; see :func:`duration_hint` for the duration proposed.
     """
     hint = duration_hint(distance, speed, duration, factor)
     if not hint:

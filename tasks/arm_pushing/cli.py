@@ -59,7 +59,7 @@ def parse(argv=None) -> argparse.Namespace:
     """Parse the command line (errors: :class:`RequestError`)."""
     ap = ArgParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", default="corridor", choices=sorted(SCENARIOS))
-    add_push_flags(ap, start="the slider's start (0.05, -0.55) in the base frame")
+    add_push_flags(ap, start="the slider's start (0.05, -0.55) in the base frame", thing="slider")
     ap.add_argument(
         "--no-link-clearance",
         action="store_true",
@@ -151,6 +151,18 @@ def _print_runs(report: dict) -> None:
         print_conditions(cl)
 
 
+def _log(rate_hz: float):
+    """Print the validation's progress lines, with the re-plan rate the run really uses.
+
+    (tasks.arm_pushing.validate announces "re-planning at 10 Hz" whatever the rate.)
+    """
+
+    def show(line: str) -> None:
+        print(line.replace("at 10 Hz", f"at {rate_hz:g} Hz"), flush=True)
+
+    return show
+
+
 def run(args) -> int:
     """Plan, validate, write the outputs; return the exit code."""
     started = time.perf_counter()
@@ -177,7 +189,7 @@ def run(args) -> int:
     options = replace(options, sensing=sensing)
     val = run_validation(plan, sc, model, open_loop=both or args.open_loop,
                          closed_loop=both or args.closed_loop, options=options,
-                         log=lambda line: print(line, flush=True), world=world)  # fmt: skip
+                         log=_log(args.replan_rate), world=world)  # fmt: skip
     report = make_report(sc, model, plan, val.report, replan_rate_hz=args.replan_rate)
     roll = val.closed_loop if val.closed_loop is not None else val.open_loop
     label = "closed loop" if val.closed_loop is not None else "open loop"

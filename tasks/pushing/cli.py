@@ -66,7 +66,9 @@ def parse(argv=None) -> argparse.Namespace:
     """Parse the command line of plan_pushing (errors: :class:`RequestError`)."""
     ap = ArgParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", default="corridor", choices=sorted(SCENARIOS))
-    add_push_flags(ap, start="the table origin (the slider starts at the scenario's start)")
+    add_push_flags(
+        ap, start="the table origin (the slider starts at the scenario's start)", thing="slider"
+    )
     ap.add_argument("--face", choices=FACES, help="pushed face (single-phase scenarios)")
     ap.add_argument(
         "--reformulation",

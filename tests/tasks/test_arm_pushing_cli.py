@@ -28,6 +28,7 @@ def test_a_tiny_push_writes_every_file_it_lists_and_ends_in_a_verdict(tmp_path, 
     assert out[-2].startswith(f"wrote {tmp_path}/{{plan.npz, report.json, playback.html, "
                               "plots.png} in ")  # fmt: skip
     assert any(line.startswith("re-plans: ") and " at 5 Hz" in line for line in out)
+    assert "closed loop: re-planning at 5 Hz in MuJoCo ..." in out
     assert not any(".0 iterations" in line for line in out)
     rep = json.loads((tmp_path / "report.json").read_text())
     cl = rep["closed_loop"]
