@@ -21,8 +21,11 @@ from pathlib import Path
 import numpy as np
 
 from tasks import pushing as ps
+from tasks.pushing.closed_loop_options import DEFAULT_RATE_HZ
+from tasks.pushing.replan_paths import SIDE_BY_SIDE_FILE, run_side_by_side, side_by_side_sections
 from tasks.pushing.summary import HEADING_TOL_DEG as HEAD_TOL_DEG
 from tasks.pushing.summary import POSITION_TOL as POS_TOL
+from toolkit.control.realtime import REPLAN_SOLVERS
 from toolkit.control.replanning import WARM_STARTS
 from toolkit.fileio import write_json
 from toolkit.provenance import machine, markdown_table, write_page
@@ -31,8 +34,8 @@ SCENARIOS = ("straight", "slipping", "corridor", "min_time", "mode_sequence")
 RANDOM_GOALS = 20
 
 
-def row(task) -> dict:
-    """Nominal solve, open-loop and closed-loop replay of one task."""
+def row(task, rate_hz: float = DEFAULT_RATE_HZ) -> dict:
+    """Nominal solve, open-loop and closed-loop replay of one task (re-planning at rate_hz)."""
     scene = ps.load_model(task)
     plan = ps.plan(task, scene)
     out = {
@@ -45,7 +48,7 @@ def row(task) -> dict:
         return out
     _, ol = ps.replay(scene, ps.pusher_reference(plan, task, scene.params))
     t0 = time.perf_counter()
-    _, cl, _ = ps.run_closed_loop(task, scene, plan)
+    _, cl, _ = ps.run_closed_loop(task, scene, plan, ps.closed_loop_defaults().at_rate(rate_hz))
     out.update(
         open_loop_position_error_m=ol["final_position_error_m"],
         open_loop_heading_error_deg=float(np.degrees(ol["final_heading_error_rad"])),
@@ -81,16 +84,16 @@ def _print(r: dict) -> None:
     )
 
 
-def run(random_goals: int = RANDOM_GOALS) -> dict:
+def run(random_goals: int = RANDOM_GOALS, rate_hz: float = DEFAULT_RATE_HZ) -> dict:
     """Rows per built-in scenario and per random goal, with the counts within target."""
     scen = []
     for name in SCENARIOS:
-        scen.append(row(ps.scenario(name)))
+        scen.append(row(ps.scenario(name), rate_hz))
         _print(scen[-1])
     rand = []
     if random_goals:
         for task in ps.random_tasks(random_goals, seed=0):
-            rand.append(row(task))
+            rand.append(row(task, rate_hz))
             _print(rand[-1])
     ok = [r for r in rand if r.get("within_target")]
     return {
@@ -122,14 +125,16 @@ CORRIDOR_TOL = (0.015, 4.0)
 CONDITIONS_FILE = Path("out/benchmark_closed_loop_conditions.json")
 
 
-def _closed_loop_row(task, scene, plan, cond: dict, seed: int, budget, controller: dict) -> dict:
+def _closed_loop_row(task, scene, plan, cond: dict, seed: int, budget, controller: dict,
+                     rate_hz: float = DEFAULT_RATE_HZ) -> dict:  # fmt: skip
     world = ps.Mismatch(**{k: v for k, v in cond.items() if k in WORLD})
     sensing = {k: v for k, v in cond.items() if k not in WORLD}
-    opts = ps.closed_loop_defaults().changed(seed=seed, **controller, **sensing)
+    opts = ps.closed_loop_defaults().changed(seed=seed, **sensing).at_rate(rate_hz)
+    opts = opts.changed(**controller)
     if budget != "default":
         opts = opts.changed(time_budget_s=budget)
     t0 = time.perf_counter()
-    _, cl, _ = ps.run_closed_loop(task, scene, plan, opts, world=world)
+    _, cl, ctrl = ps.run_closed_loop(task, scene, plan, opts, world=world)
     head = float(np.degrees(cl["final_heading_error_rad"]))
     keys = ("final_position_error_m", "max_penetration_m", "replans", "deadline_misses",
             "late_plans_used", "fallbacks", "late_commands", "commands", "replan_time_median_s",
@@ -141,6 +146,8 @@ def _closed_loop_row(task, scene, plan, cond: dict, seed: int, budget, controlle
     pos_ok = cl["final_position_error_m"] <= POS_TOL
     out["within_target"] = bool(pos_ok and head <= HEAD_TOL_DEG and cl["max_penetration_m"] == 0)
     out["rollout_wall_s"] = time.perf_counter() - t0
+    out["replan_cpu_times_s"] = [r.cpu_time_s for r in ctrl.records]
+    out["realtime_solved"] = cl["realtime_solved"]
     return out
 
 
@@ -150,7 +157,12 @@ def _aggregate(name: str, rows: list[dict]) -> dict:
     misses = sum(r["deadline_misses"] for r in rows)
     times = [r["replan_time_median_s"] for r in rows]
     noisy = [r for r in rows if r["measurement_rms_error_m"] > 0]
+    cpus = np.concatenate([r["replan_cpu_times_s"] for r in rows])
     return {
+        "replan_cpu_p50_s": float(np.percentile(cpus, 50)),
+        "replan_cpu_p95_s": float(np.percentile(cpus, 95)),
+        "replan_cpu_max_s": float(np.max(cpus)),
+        "realtime_solved": sum(r["realtime_solved"] for r in rows),
         "condition": name,
         "corridor_position_error_m": corridor["final_position_error_m"],
         "corridor_heading_error_deg": corridor["final_heading_error_deg"],
@@ -182,8 +194,9 @@ def _aggregate(name: str, rows: list[dict]) -> dict:
 def _table(summary: list[dict]) -> str:
     head = ("| condition | corridor cm / deg | random within 2 cm / 5 deg | penetrating runs | "
             "deadline misses / re-plans | late plans used | late commands | median re-plan ms "
-            "(CPU) | max re-plan ms | estimate rms mm (raw) |")  # fmt: skip
-    lines = [head, "|" + "---|" * 10]
+            "(CPU) | max re-plan ms | re-plan CPU p50 / p95 / max ms | "
+            "estimate rms mm (raw) |")  # fmt: skip
+    lines = [head, "|" + "---|" * 11]
     for a in summary:
         lines.append(
             f"| {a['condition']} | {100 * a['corridor_position_error_m']:.2f} / "
@@ -192,7 +205,9 @@ def _table(summary: list[dict]) -> str:
             f"{a['replans']} ({100 * a['deadline_miss_share']:.1f}%) | {a['late_plans_used']} | "
             f"{a['late_commands']} | {1e3 * a['median_of_run_median_replan_s']:.0f} "
             f"({1e3 * a['median_of_run_median_replan_cpu_s']:.0f}) | "
-            f"{1e3 * a['max_replan_s']:.0f} | {1e3 * a['estimate_rms_error_m']:.2f} "
+            f"{1e3 * a['max_replan_s']:.0f} | {1e3 * a['replan_cpu_p50_s']:.1f} / "
+            f"{1e3 * a['replan_cpu_p95_s']:.1f} / {1e3 * a['replan_cpu_max_s']:.0f} | "
+            f"{1e3 * a['estimate_rms_error_m']:.2f} "
             f"({1e3 * a['measurement_rms_error_m']:.2f}) |"
         )
     return "\n".join(lines)
@@ -200,11 +215,13 @@ def _table(summary: list[dict]) -> str:
 
 def run_conditions(random_goals: int = RANDOM_GOALS, seed: int = 0, out: Path = CONDITIONS_FILE,
                    conditions: dict | None = None, budget="default",
-                   controller: dict | None = None) -> dict:  # fmt: skip
+                   controller: dict | None = None,
+                   rate_hz: float = DEFAULT_RATE_HZ) -> dict:  # fmt: skip
     """The corridor and random goals in closed loop under each condition; one table.
 
     Nominal plans are made once per task; every closed loop uses the default controller
-    (0.14 s wall budget per re-plan, late plans used from the tick they would be ready), or
+    (0.14 s wall budget per re-plan, late plans used from the tick they would be ready; at
+    another ``rate_hz`` :meth:`ps.ClosedLoopOptions.at_rate`'s budget), or
     ``budget`` [s] (None: no budget, deterministic: no deadline can be missed), with the
     :class:`ps.ClosedLoopOptions` fields of ``controller`` changed (e.g. ``warm_start``,
     ``N``, ``coarsest_interval_s``; the rest the controller's defaults).
@@ -217,7 +234,7 @@ def run_conditions(random_goals: int = RANDOM_GOALS, seed: int = 0, out: Path = 
         scene = ps.load_model(task)
         nominal.append((task, scene, ps.plan(task, scene)))
     result = {"conditions": {}, "summary": [], "seed": seed, "time_budget_s": budget,
-              "controller": controller,
+              "controller": controller, "replan_rate_hz": rate_hz,
               "machine_note": "wall times depend on the machine's load (the budget is wall "
               "clock)"}  # fmt: skip
     conditions = conditions or CONDITIONS
@@ -229,7 +246,8 @@ def run_conditions(random_goals: int = RANDOM_GOALS, seed: int = 0, out: Path = 
             if not plan.success:
                 rows.append({"task": task.name, "status": plan.status})
                 continue
-            rows.append(_closed_loop_row(task, scene, plan, cond, seed, budget, controller))
+            rows.append(_closed_loop_row(task, scene, plan, cond, seed, budget, controller,
+                                         rate_hz))  # fmt: skip
             r = rows[-1]
             print(f"  {name:28s} {r['task']:14s} {100 * r['final_position_error_m']:6.2f} cm "
                   f"{r['final_heading_error_deg']:6.2f} deg pen {r['max_penetration_m']:.4f} | "
@@ -280,7 +298,8 @@ def conditions_sections(res: dict) -> list[tuple[str, str]]:
     """The page of ``--conditions``: one row per condition, and what the conditions are."""
     budget = res["time_budget_s"]
     budget = "none (deterministic)" if budget is None else "the default controller's"
-    text = (f"The corridor and the random goals in closed loop, re-plan wall budget: {budget}; "
+    text = (f"The corridor and the random goals in closed loop at {res['replan_rate_hz']:g} Hz, "
+            f"re-plan wall budget: {budget}; "
             f"measurement noise seed {res['seed']}; controller changes: "
             f"{res['controller'] or 'none'}.\n\n{res['table']}")  # fmt: skip
     conds = markdown_table(
@@ -296,7 +315,11 @@ def write_closed_loop_page(args, result: dict, started: dict) -> None:
         return
     name = "closed_loop" + ("_conditions" if args.conditions else "")
     name += "_untimed" if args.conditions and args.untimed else ""
+    name += f"_{args.replan_rate:g}hz" if args.replan_rate != DEFAULT_RATE_HZ else ""
+    name += "_realtime" if args.replan_solver != "ipopt" else ""
+    name = "closed_loop_side_by_side" if args.side_by_side else name
     secs = conditions_sections(result) if args.conditions else page_sections(result)
+    secs = side_by_side_sections(result) if args.side_by_side else secs
     title = "Pushing in closed loop" + (": sensing and plant conditions" if args.conditions else "")
     write_page(args.page or PAGES / f"{name}.md", title, None, secs,
                program="python scripts/benchmark_closed_loop.py", started=started)  # fmt: skip
@@ -331,25 +354,47 @@ if __name__ == "__main__":
     ap.add_argument("--coarsest-interval", type=float, default=None, metavar="S",
                     help="longest interval of a coarsened re-plan [s] "
                     "(default: the controller's)")  # fmt: skip
-    ap.add_argument("--out", type=Path, default=CONDITIONS_FILE)
+    ap.add_argument("--replan-rate", type=float, default=DEFAULT_RATE_HZ, metavar="HZ",
+                    help="re-plans per second (budget 35 ms at 25 Hz; default 10, the "
+                    "controller's 0.14 s budget)")  # fmt: skip
+    ap.add_argument("--replan-solver", choices=REPLAN_SOLVERS, default="ipopt",
+                    help="how re-plans are solved (default ipopt, the full MPCC)")  # fmt: skip
+    ap.add_argument("--side-by-side", action="store_true",
+                    help="replay recorded re-plans with each path (the target conditions, or "
+                    "--only)")  # fmt: skip
+    ap.add_argument("--every", type=int, default=4, metavar="K",
+                    help="with --side-by-side: replay every K-th re-plan")  # fmt: skip
+    ap.add_argument("--out", type=Path, default=None)
     ap.add_argument("--page", type=Path, default=None, help="Markdown page of the figures "
                     "(default docs/benchmarks/closed_loop[_conditions[_untimed]].md)")  # fmt: skip
     ap.add_argument("--no-page", action="store_true", help="do not write the page")
     args = ap.parse_args()
     started = machine()
-    if args.conditions:
+    if not (args.replan_rate > 0 and args.every >= 1):
+        ap.error("--replan-rate must be > 0 and --every >= 1")
+    if args.side_by_side:
+        names = args.only or list(TARGET_CONDITIONS)
+        conds = {k: CONDITIONS[k] for k in names}
+        res = run_side_by_side(args.random_goals, args.replan_rate, args.every, conds,
+                               args.seed, args.out or SIDE_BY_SIDE_FILE)  # fmt: skip
+        print(res["table"])
+        write_closed_loop_page(args, res, started)
+    elif args.conditions:
         conds = {k: CONDITIONS[k] for k in args.only} if args.only else None
         budget = None if args.untimed else "default"
         picked = {"warm_start": args.warm_start, "N": args.horizon,
                   "coarsest_interval_s": args.coarsest_interval}  # fmt: skip
         controller = {k: v for k, v in picked.items() if v is not None}
+        if args.replan_solver != "ipopt":
+            controller["replan_solver"] = args.replan_solver
         if "N" in controller:  # a coarser start never coarsens below its own N
             fewest = ps.closed_loop_defaults().grid.fewest_intervals
             controller["fewest_intervals"] = min(fewest, controller["N"])
-        res = run_conditions(args.random_goals, args.seed, args.out, conds, budget, controller)
+        res = run_conditions(args.random_goals, args.seed, args.out or CONDITIONS_FILE, conds,
+                             budget, controller, args.replan_rate)  # fmt: skip
         print(res["table"])
         write_closed_loop_page(args, res, started)
     else:
-        result = run(args.random_goals)
+        result = run(args.random_goals, args.replan_rate)
         print(json.dumps({k: v for k, v in result.items() if k not in ("scenarios", "random")}))
         write_closed_loop_page(args, result, started)

@@ -306,6 +306,7 @@ def run_closed_loop(
     params: SliderParams | None = None,
     progress: Callable[[float, float, dict], None] | None = None,
     world: Mismatch | None = None,
+    record: bool = False,
 ) -> tuple[Rollout, dict, PushMPC]:
     """Roll the push out in MuJoCo under the re-planning controller.
 
@@ -319,6 +320,8 @@ def run_closed_loop(
             length [s], the re-plan summary: replans, fallbacks, ...).
         world: how MuJoCo's slider differs from the planner's (None: ``Mismatch()``, not at
             all); scales other than 1 change a copy of ``scene``.
+        record: keep every timed re-plan's problem in ``controller.rh.recorded`` (for
+            :func:`toolkit.control.compare.replay_recorded`).
 
     Returns:
         The rollout, the report (the fields of the open-loop ``sim`` report against the nominal
@@ -337,6 +340,8 @@ def run_closed_loop(
     length = ref.duration + opt.execution.settle_s
     tick = None if progress is None else (lambda t, summ: progress(t, length, summ))
     ctrl = PushMPC(task, params, nominal, opt, on_tick=tick)
+    if record:
+        ctrl.rh.recorded = []
     sim = PushingSim(scene)
     sim.reset(ref.slider_pose[0], ref.pusher_xy[0])
     rollout = sim.rollout(ctrl, length, control_period=opt.execution.control_period)

@@ -1,0 +1,122 @@
+"""Side by side: the Ipopt re-plan and the real-time path on the same recorded re-plan problems.
+
+A :class:`~toolkit.control.mpc.RecedingHorizon` whose ``recorded`` is a list keeps every
+timed re-plan's problem (its structure's key and the solve's arguments: warm start, measured
+initial state, constants). :func:`replay_recorded` solves each of them again with the full
+MPCC (Ipopt, the Solver the run used) and with the real-time path, from the same warm start,
+and :func:`side_by_side` summarises the CPU time, iterations, cost and constraint violation
+of each path, so a reader sees what the speed costs.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from toolkit.control.mpc import RecedingHorizon
+from toolkit.control.realtime import RealTime, RealTimeSolver
+from toolkit.control.stagewise import StagewiseError
+from toolkit.errors import ProblemError
+from toolkit.plan import Plan
+
+PATHS = ("ipopt", "realtime", "realtime_alone")
+"""The paths replayed: the full MPCC, the real-time path (with its fallback) and its held-mode
+solve alone (no fallback)."""
+
+
+def _row(path: str, plan: Plan, cpu: float) -> dict:
+    st = plan.stats
+    viol = max(st.get("max_dynamics_defect", np.nan), st.get("max_bound_violation", np.nan),
+               st.get("max_constraint_violation", np.nan))  # fmt: skip
+    return {
+        "path": path,
+        "status": plan.status,
+        "solver": st.get("replan_solver", "ipopt"),
+        "cpu_time_s": cpu,
+        "iterations": int(st.get("iterations", 0)) + int(st.get("realtime_iterations", 0)),
+        "objective": float(st.get("objective", np.nan)),
+        "max_violation": float(viol),
+        "max_complementarity": float(st.get("max_complementarity_residual", np.nan)),
+    }
+
+
+def replay_recorded(rh: RecedingHorizon, realtime: RealTime | None = None) -> list[dict]:
+    """Solve every recorded re-plan of ``rh`` with each path of :data:`PATHS`.
+
+    Args:
+        rh: a receding horizon that ran with ``recorded`` a list (and Ipopt re-plans).
+        realtime: settings of the real-time path (None: ``RealTime()``).
+
+    Returns:
+        One dict per problem: ``index``, ``key`` (repr) and, per path, a dict of status,
+        solver (which one produced the plan), cpu_time_s (``time.process_time``), iterations
+        (FATROP's and Ipopt's), objective, max_violation (dynamics, bounds, constraints) and
+        max_complementarity.
+
+    Raises:
+        ProblemError: nothing recorded.
+        StagewiseError: a recorded problem the real-time path cannot state.
+    """
+    if not rh.recorded:
+        raise ProblemError("no re-plan was recorded: set rh.recorded = [] before the run")
+    realtime = realtime or RealTime()
+    fast: dict = {}
+    rows = []
+    for i, (key, kwargs) in enumerate(rh.recorded):
+        base = rh.solvers[key]
+        ipopt = base.full if isinstance(base, RealTimeSolver) else base
+        if key not in fast:
+            fast[key] = RealTimeSolver(ipopt.problem, ipopt.options, realtime)
+        row = {"index": i, "key": repr(key)}
+        for path, solve in (("ipopt", ipopt.solve), ("realtime", fast[key].solve),
+                            ("realtime_alone", _attempt(fast[key]))):  # fmt: skip
+            cpu0 = time.process_time()
+            plan = solve(**kwargs)
+            row[path] = _row(path, plan, time.process_time() - cpu0)
+        rows.append(row)
+    return rows
+
+
+def _attempt(solver: RealTimeSolver):
+    def attempt(guess=None, initial=None, constants=None, signals=None, delta_start=None,
+                time_budget_s=None, duals=None) -> Plan:  # fmt: skip
+        return solver.attempt(guess, initial, constants, signals, delta_start)
+
+    return attempt
+
+
+def side_by_side(rows: list[dict]) -> list[dict]:
+    """One summary per path of :func:`replay_recorded`'s rows.
+
+    Returns:
+        Per path: problems, solved, by_realtime (plans the held-mode solve produced),
+        cpu_p50_s / cpu_p95_s / cpu_max_s, iterations_median, cost_diff_median /
+        cost_diff_max (|objective − Ipopt's| where both solved), max_violation and
+        max_complementarity (over the solved plans).
+    """
+    out = []
+    for path in PATHS:
+        rs = [r[path] for r in rows]
+        cpu = np.array([r["cpu_time_s"] for r in rs])
+        ok = [(r[path], r["ipopt"]) for r in rows if r[path]["status"] == "solved"]
+        both = [abs(a["objective"] - b["objective"]) for a, b in ok if b["status"] == "solved"]
+        out.append({
+            "path": path,
+            "problems": len(rs),
+            "solved": len(ok),
+            "by_realtime": sum(r["solver"] == "realtime" and r["status"] == "solved" for r in rs),
+            "cpu_p50_s": float(np.percentile(cpu, 50)),
+            "cpu_p95_s": float(np.percentile(cpu, 95)),
+            "cpu_max_s": float(cpu.max()),
+            "iterations_median": float(np.median([r["iterations"] for r in rs])),
+            "cost_diff_median": float(np.median(both)) if both else float("nan"),
+            "cost_diff_max": float(np.max(both)) if both else float("nan"),
+            "max_violation": max((a["max_violation"] for a, _ in ok), default=float("nan")),
+            "max_complementarity": max((a["max_complementarity"] for a, _ in ok),
+                                       default=float("nan")),  # fmt: skip
+        })  # fmt: skip
+    return out
+
+
+__all__ = ["PATHS", "StagewiseError", "replay_recorded", "side_by_side"]
