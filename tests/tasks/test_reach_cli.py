@@ -3,6 +3,8 @@
 import json
 from pathlib import Path
 
+import pytest
+
 from tasks.reach.cli import main
 from tasks.reach.scenarios import FORMULATIONS
 from toolkit.plan import Plan
@@ -72,6 +74,7 @@ def test_the_default_folder_names_the_scenario_and_a_changed_formulation(tmp_pat
     assert parse(["--formulation", other]).out == Path(f"out/reach/two_boxes-{other}")
 
 
+@pytest.mark.slow
 def test_no_html_skips_the_playback_and_does_not_list_it(tmp_path, capsys):
     assert main(["--no-html", "--out", str(tmp_path)]) == 0
     lines = capsys.readouterr().out.strip().splitlines()
@@ -80,8 +83,6 @@ def test_no_html_skips_the_playback_and_does_not_list_it(tmp_path, capsys):
 
 
 def test_debug_shows_the_traceback_of_bad_input(tmp_path):
-    import pytest
-
     from toolkit.errors import ToolkitError
 
     with pytest.raises(ToolkitError):
