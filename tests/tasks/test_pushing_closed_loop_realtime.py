@@ -1,0 +1,92 @@
+"""The pushing closed loop at 25 Hz, and the real-time re-plan path against Ipopt on its re-plans."""
+
+import numpy as np
+import pytest
+
+from tasks.pushing.closed_loop import mpc_solve_options, run_closed_loop
+from tasks.pushing.closed_loop_options import closed_loop_defaults
+from tasks.pushing.model import load_model
+from tasks.pushing.problem import build_problem
+from tasks.pushing.scenarios import scenario
+from tasks.pushing.solve import plan
+from toolkit.control.compare import replay_recorded, side_by_side
+from toolkit.control.realtime import RealTimeSolver
+from toolkit.control.stagewise import StagewiseError
+from toolkit.errors import ProblemError
+
+AT_25_HZ = closed_loop_defaults().at_rate(25).changed(time_budget_s=None)
+"""The point pusher's closed loop re-planning at 25 Hz, without a wall budget (deterministic)."""
+
+
+@pytest.fixture(scope="module")
+def corridor_25hz():
+    task = scenario("corridor")
+    model = load_model(task)
+    nominal = plan(task, model)
+    assert nominal.success, nominal.summary()
+    return run_closed_loop(task, model, nominal, AT_25_HZ, record=True)
+
+
+def test_the_corridor_closed_loop_at_25_hz_without_a_budget_ends_within_the_targets(
+    corridor_25hz,
+):
+    _, rep, ctrl = corridor_25hz
+    assert rep["replan_rate_hz"] == 25.0 and rep["replan_solver"] == "ipopt"
+    assert rep["replans"] > 200  # 0.04 s apart over the ~9 s push
+    assert rep["final_position_error_m"] <= 0.015
+    assert np.degrees(rep["final_heading_error_rad"]) <= 4.0
+    assert rep["max_penetration_m"] == 0.0
+    assert rep["failed_solves"] == 0 and rep["late_commands"] == 0
+    cpu = [r.cpu_time_s for r in ctrl.records]
+    assert rep["replan_cpu_time_p95_s"] == pytest.approx(np.percentile(cpu, 95))
+
+
+def test_the_held_mode_solve_reaches_ipopts_solution_on_recorded_re_plans(corridor_25hz):
+    _, _, ctrl = corridor_25hz
+    ctrl.rh.recorded = ctrl.rh.recorded[-12:]  # the last re-plans: 10 intervals
+    rows = replay_recorded(ctrl.rh)
+    alone = [(r["realtime_alone"], r["ipopt"]) for r in rows]
+    converged = [(a, b) for a, b in alone if a["status"] == "solved"]
+    assert len(converged) >= 10
+    for a, b in converged:
+        assert b["status"] == "solved"
+        assert abs(a["objective"] - b["objective"]) <= 1e-5 * (1 + abs(b["objective"]))
+        assert a["max_violation"] <= 1e-8 and a["max_complementarity"] <= 1e-8
+    for r in rows:  # with its fallback the path always ends with a solved plan
+        assert r["realtime"]["status"] == "solved"
+    summ = {s["path"]: s for s in side_by_side(rows)}
+    assert summ["realtime_alone"]["by_realtime"] == len(converged)
+    assert summ["ipopt"]["cost_diff_max"] == 0.0
+
+
+@pytest.mark.parametrize(
+    ("name", "why"), [("mode_sequence", "phase"), ("min_time", "free duration")]
+)
+def test_the_real_time_path_refuses_a_problem_it_cannot_state(name, why):
+    task = scenario(name)
+    prob, _ = build_problem(task, load_model(task).params)
+    with pytest.raises(StagewiseError, match=why):
+        RealTimeSolver(prob, mpc_solve_options())
+
+
+def test_the_rate_sets_the_period_and_a_35_ms_budget_at_25_hz_and_leaves_10_hz_as_it_was():
+    base = closed_loop_defaults()
+    fast = base.at_rate(25)
+    assert fast.grid.replan_period == pytest.approx(0.04)
+    assert fast.deadline.time_budget_s == pytest.approx(0.035)
+    assert base.at_rate(10) == base
+    assert base.changed(time_budget_s=None).at_rate(25).deadline.time_budget_s is None
+    with pytest.raises(ProblemError, match="re-plan rate"):
+        base.at_rate(0)
+
+
+@pytest.mark.slow
+def test_the_corridor_at_25_hz_on_the_real_time_path_ends_within_the_targets():
+    task = scenario("corridor")
+    model = load_model(task)
+    nominal = plan(task, model)
+    _, rep, _ = run_closed_loop(task, model, nominal, AT_25_HZ.changed(replan_solver="realtime"))
+    assert rep["replan_solver"] == "realtime" and rep["realtime_solved"] > 0
+    assert rep["final_position_error_m"] <= 0.015
+    assert np.degrees(rep["final_heading_error_rad"]) <= 4.0
+    assert rep["max_penetration_m"] == 0.0
