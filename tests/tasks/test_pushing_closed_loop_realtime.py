@@ -1,4 +1,4 @@
-"""The pushing closed loop at 25 Hz, and the real-time re-plan path against Ipopt on its re-plans."""
+"""The pushing closed loop at 25 Hz; the real-time re-plan path against Ipopt on its re-plans."""
 
 import numpy as np
 import pytest
