@@ -19,6 +19,7 @@ from tasks.arm_pushing.model import load_model
 from tasks.arm_pushing.scenarios import SCENARIOS, random_scenarios, scenario
 from tasks.arm_pushing.solve import plan as plan_push
 from tasks.arm_pushing.validate import audit, run_closed_loop, run_open_loop
+from toolkit.control.realtime import REPLAN_SOLVERS
 from toolkit.errors import ToolkitError
 from toolkit.fileio import write_json
 
@@ -28,14 +29,20 @@ KEYS = ("final_position_error_m", "final_heading_error_rad", "arm_collisions",
         "min_link_clearance_m", "max_joint_limit_violation_rad", "max_torque_ratio",
         "replans", "replan_time_median_s", "replan_time_max_s", "fallbacks",
         "replans_arm_unsafe", "max_penetration_m", "replan_cpu_time_median_s",
-        "replan_cpu_time_max_s", "deadline_misses")  # fmt: skip
+        "replan_cpu_time_max_s", "deadline_misses", "replan_cpu_time_p95_s", "replan_rate_hz",
+        "replan_solver", "realtime_solved", "late_commands")  # fmt: skip
+DEFAULT = "default"
+"""A budget that is the rate's own (:meth:`ClosedLoopOptions.at_rate`)."""
 
 
-def one(sc, closed: bool = True, budgets=(BUDGET,)) -> dict:
+def one(sc, closed: bool = True, budgets=(DEFAULT,), rate_hz: float = 10.0,
+        replan_solver: str = "ipopt") -> dict:  # fmt: skip
     """Plan a scenario and run it in closed loop; the figures of the run (errors as text).
 
-    One closed loop per re-plan time budget in ``budgets`` (None: unlimited, deterministic);
-    the first is reported as ``closed_loop``, the others as ``closed_loop_budget_<b>``.
+    One closed loop per re-plan time budget in ``budgets`` (None: unlimited, deterministic;
+    :data:`DEFAULT`: the rate's, 0.14 s at 10 Hz, 35 ms at 25 Hz); the first is reported as
+    ``closed_loop``, the others as ``closed_loop_budget_<b>``. ``rate_hz``: re-plans per
+    second; ``replan_solver``: "ipopt" or "realtime" (:class:`toolkit.control.Replanning`).
     """
     row = {"scenario": sc.name, "goal": list(sc.absolute_goal())}
     try:
@@ -50,10 +57,13 @@ def one(sc, closed: bool = True, budgets=(BUDGET,)) -> dict:
         chk = audit(p, sc, model)
         row.update(audit=chk["status"], min_clearance_m=chk["min_clearance_m"])
         for i, b in enumerate(budgets if chk["passed"] and closed else ()):
-            opts = closed_loop_defaults().changed(time_budget_s=b)
+            opts = closed_loop_defaults().at_rate(rate_hz).changed(replan_solver=replan_solver)
+            opts = opts if b == DEFAULT else opts.changed(time_budget_s=b)
             _, rep, _ = run_closed_loop(p, sc, model, opts)
             key = "closed_loop" if i == 0 else f"closed_loop_budget_{b}"
-            row[key] = {k: rep.get(k) for k in KEYS} | {"time_budget_s": b}
+            row[key] = {k: rep.get(k) for k in KEYS} | {
+                "time_budget_s": opts.deadline.time_budget_s
+            }
     except ToolkitError as exc:
         row.update(status="error", error=str(exc))
     return row
@@ -147,22 +157,31 @@ def main(argv=None) -> int:
                     help="only the random goals (no corridor, no link obstacle)")  # fmt: skip
     ap.add_argument("--formulations", action="store_true",
                     help="only: signed distance against polytope rows (minutes)")  # fmt: skip
+    ap.add_argument("--replan-rate", type=float, default=10.0, metavar="HZ",
+                    help="re-plans per second (budget 35 ms at 25 Hz; default 10)")  # fmt: skip
+    ap.add_argument("--replan-solver", choices=REPLAN_SOLVERS, default="ipopt",
+                    help="how re-plans are solved (default ipopt, the full MPCC)")  # fmt: skip
     args = ap.parse_args(argv)
+    if not args.replan_rate > 0:
+        ap.error("--replan-rate must be > 0")
+    cl = {"rate_hz": args.replan_rate, "replan_solver": args.replan_solver}
     if args.formulations:
         write_json(args.out / "formulations.json", formulations())
         return 0
     res = {"note": "wall times on a shared, loaded machine (2 cores, several jobs)",
-           "random_time_budget_s": None if args.no_budget else BUDGET,
+           "random_time_budget_s": None if args.no_budget else
+           closed_loop_defaults().at_rate(args.replan_rate).deadline.time_budget_s,
+           "replan_rate_hz": args.replan_rate, "replan_solver": args.replan_solver,
            "corridor": {}, "link_obstacle": {}}  # fmt: skip
     if not args.random_only:
         print("corridor ...", flush=True)
-        res["corridor"] = one(SCENARIOS["corridor"], budgets=(BUDGET, None))
+        res["corridor"] = one(SCENARIOS["corridor"], budgets=(DEFAULT, None), **cl)
         print(res["corridor"], flush=True)
         print("link obstacle ...", flush=True)
         res["link_obstacle"] = link_obstacle()
     res["random"] = []
     for sc in random_scenarios(args.n, args.seed):
-        res["random"].append(one(sc, budgets=(None,) if args.no_budget else (BUDGET,)))
+        res["random"].append(one(sc, budgets=(None,) if args.no_budget else (DEFAULT,), **cl))
         print(res["random"][-1], flush=True)
         write_json(args.out / "benchmark.json", res)
     res["targets"] = targets(res)
