@@ -177,13 +177,15 @@ def run(args) -> int:
     if why is not None:
         return _out_of_reach(out, sc, why, started)
     model = load_model(sc)
+    how = (f"mode sequence {' then '.join(sc.faces)}, free durations" if sc.sequence
+           else f"N = {sc.N}, {sc.duration:g} s")  # fmt: skip
     print(f"planning {sc.name}: goal {np.round(sc.absolute_goal(), 3).tolist()} [m, m, rad], "
-          f"N = {sc.N}, {sc.duration:g} s ...", flush=True)  # fmt: skip
+          f"{how} ...", flush=True)  # fmt: skip
     plan = plan_push(sc, model)
     st = plan.stats
+    rounds = "" if st.get("rounds") is None else f", {count(st['rounds'], 'rounds')}"
     print(f"{sc.name}: {plan.status} in {seconds(st.get('total_time_s', 0))} "
-          f"({count(st.get('iterations'), 'iterations')}, {count(st.get('rounds'), 'rounds')})",
-          flush=True)  # fmt: skip
+          f"({count(st.get('iterations'), 'iterations')}{rounds})", flush=True)  # fmt: skip
     both = not (args.open_loop or args.closed_loop)
     sensing, world = conditions(args)
     options = replace(options, sensing=sensing)
