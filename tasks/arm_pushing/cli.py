@@ -214,7 +214,7 @@ def _horizon(sc: Scenario) -> tuple[float, float, float | None]:
 
 
 def _misses(cl: dict) -> list[str]:
-    """What a closed loop missed, in words: goal tolerance, arm collisions, joint limits."""
+    """What a closed loop missed, in words: goal tolerance, arm contacts, joint, torque limits."""
     pos, head = cl["final_position_error_m"], np.degrees(cl["final_heading_error_rad"])
     out = []
     if pos > TARGET[0] or abs(head) > np.degrees(TARGET[1]):
@@ -225,6 +225,9 @@ def _misses(cl: dict) -> list[str]:
     if cl["max_joint_limit_violation_rad"] > 0:
         out.append(f"passes a joint limit by {cl['max_joint_limit_violation_rad'] * 1e3:.1f} "
                    "mrad (target none)")  # fmt: skip
+    if cl.get("max_torque_ratio", 0.0) > 1.0:
+        out.append(f"asks for {cl['max_torque_ratio']:.2f} x a torque limit (MuJoCo clips it; "
+                   "target within the limits)")  # fmt: skip
     return out
 
 

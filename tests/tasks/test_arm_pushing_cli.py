@@ -122,6 +122,10 @@ def test_the_verdict_names_each_miss_of_the_closed_loop_and_a_longer_horizon():
     code, why = verdict({"status": "solved", "closed_loop": cl})
     assert code == 1 and "ends 2.00 cm / 1.03 deg from the goal (target 1 cm / 3 deg)" in why
     assert "arm contacts in 3 steps" in why
+    cl.update(final_position_error_m=0.005, arm_collisions=0, max_torque_ratio=2.9)
+    assert verdict({"status": "solved", "closed_loop": cl})[1].endswith(
+        "asks for 2.90 x a torque limit (MuJoCo clips it; target within the limits)"
+    )
     # an in-workspace goal 0.70 m away at 0.08 m/s in 10 s: the limit and a duration
     sc = scenario_of(parse(["--goal", "0.411", "0.562", "-1.5708", "--no-obstacles"]))
     code, why = verdict({"status": "infeasible", "audit": None}, sc)
