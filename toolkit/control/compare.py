@@ -68,6 +68,7 @@ def replay_recorded(rh: RecedingHorizon, realtime: RealTime | None = None) -> li
         ipopt = base.full if isinstance(base, RealTimeSolver) else base
         if key not in fast:
             fast[key] = RealTimeSolver(ipopt.problem, ipopt.options, realtime)
+        fast[key].skip = 0  # each problem on its own: the held mode is tried on every one
         row = {"index": i, "key": repr(key)}
         for path, solve in (("ipopt", ipopt.solve), ("realtime", fast[key].solve),
                             ("realtime_alone", _attempt(fast[key]))):  # fmt: skip

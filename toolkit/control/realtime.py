@@ -43,17 +43,23 @@ class RealTime:
             solution).
         realtime_fallback: solve the full MPCC with Ipopt when the held-mode solve fails; without it
             the failed real-time plan is returned (and not followed).
+        realtime_retry_after: after a held-mode solve of a structure failed, its next this
+            many re-plans go to the full MPCC at once (0: always try the held mode first).
     """
 
     realtime_iterations: int = 30
     realtime_tol: float = 1e-8
     realtime_mu_init: float = 1e-4
     realtime_fallback: bool = True
+    realtime_retry_after: int = 5
 
     def __post_init__(self) -> None:
         m = self.realtime_iterations
         if not (isinstance(m, int) and not isinstance(m, bool) and m >= 1):
             raise ProblemError(f"realtime_iterations must be an integer >= 1, got {m!r}")
+        r = self.realtime_retry_after
+        if not (isinstance(r, int) and not isinstance(r, bool) and r >= 0):
+            raise ProblemError(f"realtime_retry_after must be an integer >= 0, got {r!r}")
         for name in ("realtime_tol", "realtime_mu_init"):
             v = getattr(self, name)
             if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
@@ -118,6 +124,8 @@ class RealTimeSolver:
         self.realtime = realtime or RealTime()
         self.signature = self.full.signature
         self._nlps: dict[bytes, tuple[StageNLP, ca.Function]] = {}
+        self.skip = 0
+        """Re-plans left that go to the full MPCC at once (after a failed held-mode solve)."""
 
     @property
     def instance_options(self) -> dict:
@@ -144,9 +152,18 @@ class RealTimeSolver:
               time_budget_s=None, duals=None) -> Plan:  # fmt: skip
         """Solve with the mode held; fall back to the full MPCC (arguments of Solver.solve)."""
         t0 = time.perf_counter()
-        plan = self.attempt(guess, initial, constants, signals, delta_start)
-        if plan.success or not self.realtime.realtime_fallback:
+        fallback = self.realtime.realtime_fallback
+        if self.skip > 0 and fallback:
+            self.skip -= 1
+            plan = self.full.solve(guess=guess, initial=initial, constants=constants,
+                                   signals=signals, delta_start=delta_start,
+                                   time_budget_s=time_budget_s, duals=duals)  # fmt: skip
+            plan.stats.update(replan_solver="ipopt", realtime_status="skipped")
             return plan
+        plan = self.attempt(guess, initial, constants, signals, delta_start)
+        if plan.success or not fallback:
+            return plan
+        self.skip = self.realtime.realtime_retry_after
         spent = time.perf_counter() - t0
         budget = None if time_budget_s is None else max(time_budget_s - spent, 1e-6)
         full = self.full.solve(guess=guess, initial=initial, constants=constants,
