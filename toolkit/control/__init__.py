@@ -10,6 +10,7 @@ from toolkit.control.mpc import (
     SolveTimeClock,
     plan_controls,
 )
+from toolkit.control.realtime import RealTime, RealTimeSolver
 from toolkit.control.replanning import Deadline, Replanning, ReplanReason
 
 __all__ = [
@@ -19,6 +20,8 @@ __all__ = [
     "LinearFeedback",
     "Measurement",
     "PoseMeasurement",
+    "RealTime",
+    "RealTimeSolver",
     "RecedingHorizon",
     "ReplanReason",
     "ReplanRecord",
