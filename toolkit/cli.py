@@ -157,3 +157,49 @@ def count(n: float | None, word: str) -> str:
     if n is None:
         return f"n/a {word}"
     return f"{int(round(float(n)))} {word}"
+
+
+class Elapsed:
+    """A console line counting the wall time of a long step that reports no progress itself.
+
+    Use as a context manager around the step; :meth:`write` prints a line above it.
+
+    Args:
+        desc: What is running (words before the time).
+        stream: Where the line is drawn (default stderr).
+        period: Time between redraws [s].
+    """
+
+    def __init__(self, desc: str, stream=None, period: float = 1.0) -> None:
+        self.desc, self.stream, self.period = desc, stream, period
+        self.bar = None
+        self._stop = None
+        self._thread = None
+
+    def __enter__(self) -> Elapsed:
+        import threading
+
+        from tqdm import tqdm
+
+        fmt = "{desc}: {elapsed} elapsed"
+        self.bar = tqdm(total=None, desc=self.desc, file=self.stream or sys.stderr,
+                        bar_format=fmt, mininterval=self.period)  # fmt: skip
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._tick, daemon=True)
+        self._thread.start()
+        return self
+
+    def _tick(self) -> None:
+        while not self._stop.wait(self.period):
+            self.bar.refresh()
+
+    def write(self, line: str) -> None:
+        """Print a line to stdout above the elapsed-time line."""
+        from tqdm import tqdm
+
+        tqdm.write(line, file=sys.stdout)
+
+    def __exit__(self, *exc) -> None:
+        self._stop.set()
+        self._thread.join()
+        self.bar.close()

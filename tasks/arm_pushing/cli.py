@@ -30,6 +30,7 @@ from tasks.arm_pushing.validate import run_validation
 from tasks.pushing import add_condition_flags, check_conditions, conditions, print_conditions
 from toolkit.cli import (
     ArgParser,
+    Elapsed,
     RequestError,
     add_common_flags,
     check_out,
@@ -151,14 +152,14 @@ def _print_runs(report: dict) -> None:
         print_conditions(cl)
 
 
-def _log(rate_hz: float):
+def _log(rate_hz: float, write=print):
     """Print the validation's progress lines, with the re-plan rate the run really uses.
 
     (tasks.arm_pushing.validate announces "re-planning at 10 Hz" whatever the rate.)
     """
 
     def show(line: str) -> None:
-        print(line.replace("at 10 Hz", f"at {rate_hz:g} Hz"), flush=True)
+        write(line.replace("at 10 Hz", f"at {rate_hz:g} Hz"))
 
     return show
 
@@ -189,9 +190,10 @@ def run(args) -> int:
     both = not (args.open_loop or args.closed_loop)
     sensing, world = conditions(args)
     options = replace(options, sensing=sensing)
-    val = run_validation(plan, sc, model, open_loop=both or args.open_loop,
-                         closed_loop=both or args.closed_loop, options=options,
-                         log=_log(args.replan_rate), world=world)  # fmt: skip
+    with Elapsed("MuJoCo runs") as ticker:  # the arm's runs report no progress themselves
+        val = run_validation(plan, sc, model, open_loop=both or args.open_loop,
+                             closed_loop=both or args.closed_loop, options=options,
+                             log=_log(args.replan_rate, ticker.write), world=world)  # fmt: skip
     report = make_report(sc, model, plan, val.report, replan_rate_hz=args.replan_rate)
     roll = val.closed_loop if val.closed_loop is not None else val.open_loop
     label = "closed loop" if val.closed_loop is not None else "open loop"
