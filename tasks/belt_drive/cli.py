@@ -30,6 +30,7 @@ from tasks.belt_drive.tuning import MAX_ITER, TOL
 from tasks.belt_drive.validate import keypoint_agreement, plan_belt, replay_path, sim_entry
 from toolkit.cli import (
     ArgParser,
+    Elapsed,
     add_common_flags,
     check_out,
     count,
@@ -181,7 +182,9 @@ def _replay(args, out: Path, model: BeltModel, plan: Plan, accepted: bool, repor
         report["sim"] = None
         return None
     print(f"replaying the {source} routing in MuJoCo ...", flush=True)
-    rep, rel = replay_path(model, r_times, r_hands, belt.grasp_vertices, record_dt=RECORD_DT)
+    with Elapsed("MuJoCo replay"):
+        rep, rel = replay_path(model, r_times, r_hands, belt.grasp_vertices,
+                               record_dt=RECORD_DT)  # fmt: skip
     report["sim"] = sim_entry(rep, source, rel)
     if accepted:
         report["model_vs_sim"] = keypoint_agreement(belt, times, keys, rep.recording)
@@ -260,7 +263,9 @@ def run(args: argparse.Namespace) -> int:
         model = load_model(scen)
         report["layout_numbers"] = layout_numbers(scen, model)
         print(f"planning the belt routing of {scen.name} (Ipopt, homotopy) ...", flush=True)
-        plan = make_plan(scen, model, max_iter=args.max_iter, guess=args.guess, seat=args.seat)
+        with Elapsed("Ipopt"):
+            plan = make_plan(scen, model, max_iter=args.max_iter, guess=args.guess,
+                             seat=args.seat)  # fmt: skip
     except InfeasibleError as err:
         report.update(status="infeasible", message=str(err), solve_time_s=0.0, sim=None)
         report["wall_time_s"] = time.perf_counter() - t0
