@@ -1,12 +1,14 @@
 """Every runner keeps one convention: --help, --debug, --out, one error line and exit 2."""
 
 import importlib
+import io
+import time
 from pathlib import Path
 
 import pytest
 import tomllib
 
-from toolkit.cli import files_line, metres, result_line, seconds
+from toolkit.cli import Elapsed, files_line, metres, result_line, seconds
 from toolkit.errors import ToolkitError
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -81,3 +83,22 @@ def test_the_shared_lines_give_the_verdict_the_files_and_units():
     assert files_line(Path("out/x"), ["a.npz"]) == "wrote out/x/a.npz"
     assert (seconds(0.084), seconds(1.25), seconds(25.31)) == ("84 ms", "1.25 s", "25.3 s")
     assert (metres(0.0032), metres(0.124), metres(1.5)) == ("3.2 mm", "12.40 cm", "1.500 m")
+
+
+class _Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_the_elapsed_line_counts_on_a_terminal_only_and_is_erased_at_the_end(capsys):
+    tty = _Terminal()
+    with Elapsed("MuJoCo runs", stream=tty, period=0.05) as line:
+        time.sleep(0.2)
+        line.write("a line above it")
+    text = tty.getvalue()
+    assert "MuJoCo runs: 00:00 elapsed" in text and text.endswith("\r")  # erased at the end
+    assert "a line above it" in capsys.readouterr().out
+    pipe = io.StringIO()
+    with Elapsed("MuJoCo runs", stream=pipe) as line:
+        line.write("printed as it is")
+    assert pipe.getvalue() == "" and capsys.readouterr().out == "printed as it is\n"

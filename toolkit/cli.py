@@ -162,7 +162,9 @@ def count(n: float | None, word: str) -> str:
 class Elapsed:
     """A console line counting the wall time of a long step that reports no progress itself.
 
-    Use as a context manager around the step; :meth:`write` prints a line above it.
+    Use as a context manager around the step; :meth:`write` prints a line above it. The line
+    is drawn on a terminal only, and erased at the end: a log or a pipe gets nothing from it
+    (an error after the step stays the only line on stderr).
 
     Args:
         desc: What is running (words before the time).
@@ -181,9 +183,12 @@ class Elapsed:
 
         from tqdm import tqdm
 
+        stream = self.stream or sys.stderr
+        if not getattr(stream, "isatty", lambda: False)():
+            return self
         fmt = "{desc}: {elapsed} elapsed"
-        self.bar = tqdm(total=None, desc=self.desc, file=self.stream or sys.stderr,
-                        bar_format=fmt, mininterval=self.period)  # fmt: skip
+        self.bar = tqdm(total=None, desc=self.desc, file=stream, bar_format=fmt,
+                        mininterval=self.period, leave=False)  # fmt: skip
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._tick, daemon=True)
         self._thread.start()
@@ -195,11 +200,16 @@ class Elapsed:
 
     def write(self, line: str) -> None:
         """Print a line to stdout above the elapsed-time line."""
+        if self.bar is None:
+            print(line, flush=True)
+            return
         from tqdm import tqdm
 
         tqdm.write(line, file=sys.stdout)
 
     def __exit__(self, *exc) -> None:
+        if self.bar is None:
+            return
         self._stop.set()
         self._thread.join()
         self.bar.close()

@@ -22,9 +22,7 @@ def one_error_line(capsys) -> str:
 def test_a_tiny_push_writes_every_file_it_lists_and_ends_in_a_verdict(tmp_path, capsys):
     # the default command crashed writing its playback: this path writes it too
     assert main([*TINY, "--replan-rate", "5", "--out", str(tmp_path)]) == 0
-    cap = capsys.readouterr()
-    out = cap.out.splitlines()
-    assert "MuJoCo runs: " in cap.err and " elapsed" in cap.err  # the runs show they run
+    out = capsys.readouterr().out.splitlines()
     assert sorted(p.name for p in tmp_path.iterdir()) == FILES
     assert out[-1] == "result: achieved (solved, audit passed, closed loop on target)"
     assert out[-2].startswith(f"wrote {tmp_path}/{{plan.npz, report.json, playback.html, "

@@ -118,9 +118,7 @@ def test_runner_writes_plan_report_playback_and_plots_for_the_planned_nominal_ro
 
 def test_a_routing_without_seat_and_html_runs_end_to_end_and_lists_its_files(tmp_path, capsys):
     assert cli.main(["--no-seat", "--no-html", "--out", str(tmp_path)]) == 0
-    cap = capsys.readouterr()
-    out = cap.out.splitlines()
-    assert "Ipopt: " in cap.err and "MuJoCo replay: " in cap.err  # elapsed-time lines
+    out = capsys.readouterr().out.splitlines()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["plan.npz", "plots.png", "report.json"]
     assert out[-2].startswith(f"wrote {tmp_path}/{{plan.npz, report.json, plots.png}} in ")
     assert out[-1] == "result: achieved (solved, audit passed, the belt routed in MuJoCo)"
