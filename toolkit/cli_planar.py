@@ -60,10 +60,12 @@ def replan_options(options: Any, rate_hz: float) -> Any:
     """``options`` re-planning at ``rate_hz`` [Hz] (``replan_period`` = 1 / rate).
 
     ``options`` is a closed loop's settings with ``grid.replan_period``,
-    ``execution.control_period`` [s] and ``changed(**fields)`` (as the pushing tasks').
+    ``execution.control_period`` [s] and ``changed(**fields)`` (as the pushing tasks'); when
+    it has ``at_rate(hz)`` (which also fits the time budget to the period) that is used.
 
     Raises:
-        RequestError: Naming --replan-rate for a rate that is not a finite number > 0.
+        RequestError: Naming --replan-rate for a rate that is not a finite number > 0 or
+            above the command rate.
     """
     if not (math.isfinite(rate_hz) and rate_hz > 0):
         raise RequestError(f"{rate_hz:g} Hz; give a rate > 0", "--replan-rate")
@@ -73,6 +75,8 @@ def replan_options(options: Any, rate_hz: float) -> Any:
                            "--replan-rate")  # fmt: skip
     if rate_hz == 1.0 / options.grid.replan_period:
         return options
+    if hasattr(options, "at_rate"):
+        return options.at_rate(rate_hz)
     return options.changed(replan_period=1.0 / rate_hz)
 
 

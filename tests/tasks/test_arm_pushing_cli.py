@@ -33,6 +33,7 @@ def test_a_tiny_push_writes_every_file_it_lists_and_ends_in_a_verdict(tmp_path, 
     rep = json.loads((tmp_path / "report.json").read_text())
     cl = rep["closed_loop"]
     assert cl["replan_rate_hz"] == 5.0 and cl["control_rate_hz"] == 5.0
+    assert cl["time_budget_s"] == pytest.approx(0.875 / 5)  # the budget fits the period
     assert 10 <= cl["replans"] <= 17  # 3 s at 5 Hz (less the last min_horizon)
     assert rep["status"] == "solved" and cl["final_position_error_m"] < 0.01
     assert "arm pushing" in (tmp_path / "playback.html").read_text()

@@ -40,6 +40,7 @@ def test_replan_rate_sets_the_closed_loops_period_and_is_reported(tmp_path, caps
     assert main(args) in (0, 1)
     cl = json.loads((tmp_path / "report.json").read_text())["closed_loop"]
     assert cl["replan_rate_hz"] == 5.0 and cl["control_rate_hz"] == 5.0
+    assert cl["time_budget_s"] == pytest.approx(0.875 / 5)  # the budget fits the period
     assert 20 <= cl["replans"] <= 30  # 6 s at 5 Hz, less the last min_horizon
     out = capsys.readouterr().out
     assert "at 5 Hz" in out and out.splitlines()[-1].startswith("result: ")
