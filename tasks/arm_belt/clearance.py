@@ -8,7 +8,7 @@ import casadi as ca
 import numpy as np
 
 from tasks.arm_belt.model import Arm, ArmBeltModel
-from toolkit.geometry.distance import query
+from toolkit.geometry.distance import distance_request, query
 
 #: Pairs closer than this on the linearisation point get an active row at that node [m].
 SCREEN = 0.03
@@ -99,6 +99,14 @@ def _radius(shape) -> float:
     return r
 
 
+def _query(s1, p1, R1, s2, p2, R2):
+    """Coal's signed distance [m], a failed query (-DBL_MAX) asked again, tolerances looser."""
+    dq = query(s1, p1, R1, s2, p2, R2)
+    if not np.isfinite(dq.distance) or dq.distance < -1.0:
+        dq = query(s1, p1, R1, s2, p2, R2, distance_request(1e-6))
+    return dq
+
+
 def measure(model: ArmBeltModel, Qs, pairs: list[Pair], cutoff: float = SCREEN) -> list:
     """Coal queries of each pair at each node where its bounding spheres come within cutoff.
 
@@ -129,7 +137,7 @@ def measure(model: ArmBeltModel, Qs, pairs: list[Pair], cutoff: float = SCREEN) 
             else:
                 ob = model.obstacles[pair.other]
                 shape, pb, Rb = ob.shape, ob.position, ob.rotation
-            row.append((query(a.shape, pa, Ra, shape, pb, Rb), (pa, Ra), (pb, Rb)))
+            row.append((_query(a.shape, pa, Ra, shape, pb, Rb), (pa, Ra), (pb, Rb)))
         out.append(row)
     return out
 

@@ -41,32 +41,47 @@ class GraspIK:
     def __init__(self, arm: Arm, ew: np.ndarray) -> None:
         self.arm = arm
         q, p, qr = ca.SX.sym("q", 7), ca.SX.sym("p", 3), ca.SX.sym("qr", 7)
+        w = ca.SX.sym("w", 2)
         pos, R = hand_frame(arm, q)
-        f = ca.sumsqr(q - qr) + YAW_WEIGHT * yaw_error(R, ew)
-        nlp = {"x": q, "p": ca.vertcat(p, qr), "f": f, "g": ca.vertcat(pos - p, R[:2, 2])}
+        f = ca.sumsqr(q - qr) + YAW_WEIGHT * yaw_error(R, w)
+        nlp = {"x": q, "p": ca.vertcat(p, qr, w), "f": f, "g": ca.vertcat(pos - p, R[:2, 2])}
+        self.ew = np.asarray(ew, dtype=float)
         opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
                 "ipopt.tol": 1e-10, "ipopt.max_iter": 300}  # fmt: skip
         self.solver = ca.nlpsol(f"ik_{arm.name}", "ipopt", nlp, opts)
         self.lbx, self.ubx = arm.q_lo + LIMIT_MARGIN, arm.q_hi - LIMIT_MARGIN
 
-    def solve(self, p, q_ref=HOME) -> np.ndarray | None:
-        """Joint angles [rad] with the grasp site at p [m], or None if none was found."""
+    def solve(self, p, q_ref=HOME, turn: float = 0.0) -> np.ndarray | None:
+        """Joint angles [rad] with the grasp site at p [m], or None if none was found.
+
+        Args:
+            p: Grasp point [m].
+            q_ref: Posture to stay close to [rad].
+            turn: The hand's long axis is wanted ``turn`` [rad] off the line of centres.
+        """
         q_ref = np.clip(np.asarray(q_ref, dtype=float), self.lbx, self.ubx)
-        sol = self.solver(x0=q_ref, p=np.r_[p, q_ref], lbx=self.lbx, ubx=self.ubx, lbg=0, ubg=0)
+        c, s = np.cos(turn), np.sin(turn)
+        w = np.array([c * self.ew[0] - s * self.ew[1], s * self.ew[0] + c * self.ew[1]])
+        sol = self.solver(x0=q_ref, p=np.r_[p, q_ref, w], lbx=self.lbx, ubx=self.ubx, lbg=0,
+                          ubg=0)  # fmt: skip
         q = np.asarray(sol["x"]).ravel()
         pos, R = hand_frame(self.arm, q)
         err = np.linalg.norm(np.asarray(pos).ravel() - p) + np.linalg.norm(np.asarray(R)[:2, 2])
         return q if self.solver.stats()["success"] and err < 1e-6 else None
 
-    def path(self, points: np.ndarray) -> np.ndarray:
+    def path(self, points: np.ndarray, start: np.ndarray | None = None) -> np.ndarray:
         """Joint angles (K, 7) [rad] along points (K, 3) [m], each solve from the previous.
+
+        Args:
+            points: Grasp points [m].
+            start: Joint angles at the first point [rad] (None: solved from HOME).
 
         Raises:
             InfeasibleError: A point the arm cannot reach (named with its distance to the base).
         """
         out, ref = [], HOME
         for k, p in enumerate(np.asarray(points, dtype=float)):
-            q = self.solve(p, ref)
+            q = start if k == 0 and start is not None else self.solve(p, ref)
             if q is None and k > 0:
                 q = self.solve(p, HOME)
             if q is None:

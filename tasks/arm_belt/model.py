@@ -24,9 +24,9 @@ from toolkit.geometry.shapes import CollisionBody, Obstacle, bodies_from_robot, 
 from toolkit.robot.model import Robot
 from toolkit.robot.urdf_scene import example_robot_urdf
 
-#: Half width [m] of the closed fingertips across the gripper's closing direction: the belt
-#: planner's hands are spheres of this radius, so its hand margin keeps the fingers clear.
-FINGER_HALF_WIDTH = 0.011
+#: Half width [m] of the closed finger pads across the gripper's closing direction (the belt
+#: planner's hands are spheres of this radius by default, its hand margin keeping them clear).
+FINGER_HALF_WIDTH = 0.00875
 #: Thickness [m] of the Coal box standing for the table (its top at the table plane).
 TABLE_THICKNESS = 0.1
 

@@ -21,6 +21,11 @@ LIMIT_MARGIN = 0.02
 SPEED_SHARE = 0.8
 #: Cost weights: accelerations, the hand's yaw off the line of centres, posture (the guess).
 W_ACCEL, W_YAW, W_POSTURE = 1e-3, 1.0, 1e-3
+#: Weight of the clearance rows' slack [1/(m s)] (an exact L1 penalty: a row gives way only
+#: where the hand paths leave the arms no room; the report measures what is left).
+W_SLACK = 1e3
+#: Trust region of a round: the joints stay within this of the linearisation point [rad].
+TRUST = 0.3
 #: Name of the tracking phase (from the grasp to the release).
 PHASE = "carry"
 
@@ -41,8 +46,12 @@ def torques(model: ArmBeltModel, i: int, q, v, a, pull):
     return arm.robot.rnea(q, v, a) - J.T @ pull
 
 
-def _clearance_rows(ph, model: ArmBeltModel, qs, pairs: list[Pair], sig) -> None:
-    """Linearised Coal rows ``n . (w2(q) - w1(q)) + off >= margin`` (signals per node)."""
+def _clearance_rows(ph, model: ArmBeltModel, qs, pairs: list[Pair], sig, slack):
+    """Linearised Coal rows ``n . (w2(q) - w1(q)) + off + slack >= margin`` (signals per node).
+
+    Returns:
+        The rows' L1 penalty (running cost).
+    """
     sc = model.scenario
     # every body's pose from one kinematics expression per arm (shared by all rows)
     cols = [pose_function(arm)(q) for arm, q in zip(model.arms, qs, strict=True)]
@@ -60,7 +69,8 @@ def _clearance_rows(ph, model: ArmBeltModel, qs, pairs: list[Pair], sig) -> None
         else:
             ob = model.obstacles[pair.other]
             w2, margin = ob.position + ob.rotation @ s[6:9], sc.obstacle_margin
-        ph.constraint(ca.dot(s[:3], w2 - w1) + s[9], margin, np.inf)
+        ph.constraint(ca.dot(s[:3], w2 - w1) + s[9] + slack[j], margin, np.inf)
+    return W_SLACK * ca.sum1(slack) if pairs else 0.0
 
 
 def build_tracking(model: ArmBeltModel, ref: Reference, q0: list[np.ndarray],
@@ -73,8 +83,9 @@ def build_tracking(model: ArmBeltModel, ref: Reference, q0: list[np.ndarray],
     LIMIT_MARGIN, v within SPEED_SHARE of the speed limits, the torques rnea(q, v, a) - J^T f
     (f the belt's planned pull, signal ``pull_<arm>``) within the motors' limits, and the
     linearised Coal clearance of every pair in ``pairs`` (signal ``clr_<j>``) at least the
-    scenario's margins. Cost: accelerations, the hand's yaw off the line of centres, the
-    posture's distance to the guess (signal ``posture_<arm>``).
+    scenario's margins, less a slack (algebraic ``slack``, L1-penalised by W_SLACK).
+    Cost: accelerations, the hand's yaw off the line of centres, the posture's distance to
+    the guess (signal ``posture_<arm>``).
 
     Args:
         model: The model.
@@ -102,9 +113,11 @@ def build_tracking(model: ArmBeltModel, ref: Reference, q0: list[np.ndarray],
         ph.constraint(torques(model, i, q, v, a, pull), -arm.effort, arm.effort)
         cost += W_ACCEL * ca.sumsqr(a) + W_YAW * yaw_error(R, ref.ew)
         cost += W_POSTURE * ca.sumsqr(q - posture)
+        ph.constraint(q - posture, -TRUST, TRUST)
         prob.final_state(v, np.zeros(7))
         qs.append(q)
     sig = [prob.signal(f"clr_{j}", 10) for j in range(len(pairs))]
-    _clearance_rows(ph, model, qs, pairs, sig)
+    slack = prob.algebraic("slack", max(1, len(pairs)), lb=0.0, ub=0.05, guess=0.0)
+    cost += _clearance_rows(ph, model, qs, pairs, sig, slack)
     ph.running_cost(cost)
     return prob

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -19,7 +20,7 @@ from toolkit.plan import Plan
 from toolkit.task import TaskProblem
 
 #: Rounds of re-linearising the clearance rows at the last solution.
-MAX_ROUNDS = 3
+MAX_ROUNDS = 4
 #: A round's plan is accepted when every Coal clearance is within this of its margin [m].
 CLEARANCE_TOL = 5e-4
 
@@ -28,6 +29,25 @@ def check(scenario: Scenario, model: ArmBeltModel) -> None:
     """Refuse a model that was not loaded for the scenario."""
     if not isinstance(model, ArmBeltModel) or model.scenario != scenario:
         raise ProblemError("arm_belt: the model was not loaded for this scenario (load_model)")
+
+
+#: Hand radii [m] the routing is tried with, in turn: the fingers with room to spare (the
+#: closed fingers' widest part, 11 mm, and 5 mm of the belt planner's hand margin), then
+#: the pads' half width (layouts where the wider hands leave the belt no way round).
+HAND_RADII = (0.011, 0.00875)
+
+
+def route(scenario: Scenario, model: ArmBeltModel) -> tuple[Plan, float]:
+    """Stage 1: the belt routing with the first hand radius of HAND_RADII that solves.
+
+    Returns:
+        The routing plan (the last one tried if none solved) and its hand radius [m].
+    """
+    for radius in HAND_RADII:
+        routing = plan_routing(scenario.belt, replace(model.belt, hand_radius=radius))
+        if routing.success:
+            break
+    return routing, radius
 
 
 def check_reach(model: ArmBeltModel) -> None:
@@ -60,9 +80,55 @@ def check_reach(model: ArmBeltModel) -> None:
                 )
 
 
+#: Turns [rad] of the hand's long axis off the line of centres tried for the grasp, in order.
+START_TURNS = np.radians([0.0, 20.0, -20.0, 40.0, -40.0, 60.0, -60.0, 90.0])
+
+
+def _start_candidates(model: ArmBeltModel, i: int, ik: GraspIK, point) -> list:
+    """(turn, q, obstacle clearance [m]) of each turn of START_TURNS the arm can take."""
+    pairs = [p for p in cl.all_pairs(model) if p.arm == i and not p.arm_arm]
+    out = []
+    for turn in START_TURNS:
+        q = ik.solve(point, turn=turn)
+        if q is not None:
+            out.append((abs(turn), q, float(cl.minimum(model, [q[None], q[None]], pairs)[0])))
+    if not out:
+        dist = float(np.linalg.norm(point[:2] - model.arms[i].base[:2]))
+        raise InfeasibleError(
+            f"the {model.arms[i].name} arm cannot reach its grasp vertex at "
+            f"{np.round(point, 3).tolist()} ({dist:.3f} m from its base)"
+        )
+    return out
+
+
+def start_poses(model: ArmBeltModel, iks: list[GraspIK], points) -> list[np.ndarray]:
+    """Both arms' joint angles at the grasp.
+
+    The pair of hand turns (START_TURNS, smallest first) whose fingers clear the pulleys and
+    the table by the obstacle margin and the arms each other by the arm margin (1 mm more
+    each); else the pair with the largest shortfall-free clearance.
+    """
+    sc = model.scenario
+    cands = [_start_candidates(model, i, iks[i], points[i]) for i in range(2)]
+    arm_pairs = [p for p in cl.all_pairs(model) if p.arm_arm]
+    best, best_score = None, -np.inf
+    for tl, ql, dl in cands[0]:
+        for tr, qr, dr in cands[1]:
+            da = float(cl.minimum(model, [ql[None], qr[None]], arm_pairs)[0])
+            score = min(dl - sc.obstacle_margin, dr - sc.obstacle_margin, da - sc.arm_margin)
+            if score >= 1e-3:
+                score = 1.0 - (tl + tr)  # all clear: the smallest turns
+            if score > best_score:
+                best, best_score = [ql, qr], score
+    return best
+
+
 def ik_guess(model: ArmBeltModel, ref: Reference) -> list[np.ndarray]:
     """Both arms' joint angles (N+1, 7) along the grasp paths (InfeasibleError if unreachable)."""
-    return [GraspIK(arm, ref.ew).path(ref.grasp[:, arm.hand]) for arm in model.arms]
+    iks = [GraspIK(arm, ref.ew) for arm in model.arms]
+    starts = start_poses(model, iks, [ref.grasp[0, arm.hand] for arm in model.arms])
+    return [ik.path(ref.grasp[:, arm.hand], q0)
+            for ik, arm, q0 in zip(iks, model.arms, starts, strict=True)]  # fmt: skip
 
 
 def _signals(model: ArmBeltModel, ref: Reference, Qs, pairs, rows) -> dict:
@@ -140,12 +206,13 @@ def plan(scenario: Scenario, model: ArmBeltModel) -> Plan:
     check(scenario, model)
     check_reach(model)
     t0 = time.process_time()
-    routing = plan_routing(scenario.belt, model.belt)
+    routing, hand = route(scenario, model)
     route_cpu = time.process_time() - t0
     info = {"status": routing.status, "solve_time_s": routing.stats.get("solve_time_s"),
             "iterations": routing.stats.get("iterations"), "cpu_s": route_cpu,
             "max_complementarity_residual": routing.stats.get("max_complementarity_residual"),
-            "grasp_vertices": routing.meta.get("grasp_vertices")}  # fmt: skip
+            "grasp_vertices": routing.meta.get("grasp_vertices"),
+            "hand_radius_m": hand}  # fmt: skip
     if not routing.success:
         routing.meta.update(stage="routing", routing=info, task="arm_belt")
         return routing
@@ -187,7 +254,7 @@ def build(scenario: Scenario, model: ArmBeltModel) -> TaskProblem:
     """
     check(scenario, model)
     check_reach(model)
-    routing = plan_routing(scenario.belt, model.belt)
+    routing, _ = route(scenario, model)
     if not routing.success:
         raise SolverError(f"arm_belt: the belt routing did not solve ({routing.status})")
     ref = reference(routing, model.belt, scenario.dt)
