@@ -124,7 +124,9 @@ def plot_plan(path: str | os.PathLike, model: ArmBeltModel, plan: Plan, title: s
     ax[3].axhline(1e3 * sc.arm_margin, color="C0", ls=":")
     ax[3].axhline(1e3 * sc.obstacle_margin, color="C1", ls=":")
     ax[3].set(
-        xlabel="t [s]", ylabel="[mm]", title=f"Coal clearance (not measured beyond ~{1e3 * cl.SCREEN:.0f})"
+        xlabel="t [s]",
+        ylabel="[mm]",
+        title=f"Coal clearance (not measured beyond ~{1e3 * cl.SCREEN:.0f})",
     )
     for a in (ax[0], ax[3]):
         a.legend(fontsize=8)
