@@ -60,7 +60,11 @@ def write_playback(path: str | os.PathLike, model: ArmBeltModel, plan: Plan,
     sim = BodyTrajectory.from_body_arrays(recording["times"], names[1:], recording["xpos"][:, 1:],
                                           recording["xquat"][:, 1:], "sim")  # fmt: skip
     gnames, gpos, gquat = ghost_poses(model, plan, mj)
-    ghost = BodyTrajectory.from_body_arrays(ref.times, gnames, gpos, gquat, "plan")
+    # the ghost holds the release pose to the end of the run (it would jump back to qpos0)
+    end = float(recording["times"][-1])
+    gt = np.append(ref.times, max(end, ref.times[-1] + 1e-3))
+    gpos, gquat = np.concatenate([gpos, gpos[-1:]]), np.concatenate([gquat, gquat[-1:]])
+    ghost = BodyTrajectory.from_body_arrays(gt, gnames, gpos, gquat, "plan")
     cam = CameraView(azimuth_deg=-60.0, elevation_deg=35.0, target=(0.12, 0.0, 0.1))
     legend = [("MuJoCo run", (0.6, 0.6, 0.6)), ("plan (arms)", GHOST)]
     return write_animation_html(path, scene, [sim, ghost], ghost_colors=[GHOST], camera=cam,
