@@ -13,7 +13,7 @@ from tasks.arm_belt.model import ArmBeltModel
 from tasks.arm_belt.problem import PHASE, build_tracking, solve_options
 from tasks.arm_belt.reference import Reference, reference
 from tasks.arm_belt.scenarios import Scenario
-from tasks.belt_drive import keypoint_belt
+from tasks.belt_drive import RoutingStage, keypoint_belt
 from tasks.belt_drive import plan as plan_routing
 from toolkit.errors import InfeasibleError, ProblemError, SolverError
 from toolkit.plan import Plan
@@ -35,6 +35,8 @@ def check(scenario: Scenario, model: ArmBeltModel) -> None:
 #: closed fingers' widest part, 11 mm, and 5 mm of the belt planner's hand margin), then
 #: the pads' half width (layouts where the wider hands leave the belt no way round).
 HAND_RADII = (0.011, 0.00875)
+#: The routing's coarse grid step [s] (the belt planner's default, the first of its schedule).
+ROUTING_DT = RoutingStage().dt
 
 
 def route(scenario: Scenario, model: ArmBeltModel) -> tuple[Plan, float]:
@@ -43,8 +45,12 @@ def route(scenario: Scenario, model: ArmBeltModel) -> tuple[Plan, float]:
     Returns:
         The routing plan (the last one tried if none solved) and its hand radius [m].
     """
-    for radius in HAND_RADII:
-        routing = plan_routing(scenario.belt, replace(model.belt, hand_radius=radius))
+    for i, radius in enumerate(HAND_RADII):
+        # the wider hands on the coarse grid only: where they do not route there, the
+        # narrower ones get the belt planner's whole grid schedule
+        last = i == len(HAND_RADII) - 1
+        grid = {} if last else {"dt_schedule": (ROUTING_DT,)}
+        routing = plan_routing(scenario.belt, replace(model.belt, hand_radius=radius), **grid)
         if routing.success:
             break
     return routing, radius

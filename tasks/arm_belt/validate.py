@@ -131,11 +131,15 @@ def execute(plan: Plan, scenario: Scenario, model: ArmBeltModel, record_dt: floa
         mujoco.set_mjcb_control(None)
     w = ctl.watch
     sim = _belt_entry(model, drv, stretch, float(d.time))
-    low = cl.minimum(model, Qs)
+    pairs = cl.all_pairs(model)
+    low = cl.minimum(model, Qs, pairs)
+    low_arms = cl.minimum(model, Qs, [p for p in pairs if p.arm_arm])
     arms = {
         "arm_collisions": int(w.arm_collisions),
         "collision_pairs": w.collision_pairs,
         "min_link_clearance_m": float(low.min()),
+        "min_arm_arm_clearance_m": float(low_arms.min()),
+        "clearance_source": "Coal on the planned nodes (pairs beyond 3 cm not measured)",
         "max_joint_limit_violation_rad": w.max_joint_limit_violation_rad,
         "max_torque_ratio": w.max_torque_ratio,
         "max_grasp_tracking_error_m": w.max_grasp_tracking_error_m,
