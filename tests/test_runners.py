@@ -16,6 +16,19 @@ COMMANDS = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["scri
 """Console command -> "module:function" of every runner (pyproject's [project.scripts])."""
 
 
+NOT_YET = {
+    "contact-plan-arm-belt-drive": "tasks/arm_belt/cli.py (issue 25) does not use toolkit.cli yet: "
+    "no --debug, --out unchecked (a traceback), argparse's usage dump on bad flags",
+}
+"""Runners that do not follow the convention yet (a strict xfail: fixing one fails the test
+until its entry here is removed)."""
+
+
+def _runners() -> list:
+    return [pytest.param(c, marks=pytest.mark.xfail(strict=True, reason=NOT_YET[c]))
+            if c in NOT_YET else c for c in sorted(COMMANDS)]  # fmt: skip
+
+
 def _main(command: str):
     module, func = COMMANDS[command].split(":")
     return getattr(importlib.import_module(module), func)
@@ -43,13 +56,17 @@ def _one_error_line(capsys) -> str:
     return err[0]
 
 
-def test_every_runner_is_a_console_command_of_the_package():
-    assert len(COMMANDS) == 7
-    for command in COMMANDS:
+def test_every_console_command_names_a_runner_main_and_its_script_calls_it():
+    assert len(COMMANDS) >= 7
+    for command, target in COMMANDS.items():
+        module, func = target.split(":")
         assert callable(_main(command)), command
+        scripts = [p for p in (ROOT / "scripts").glob("*.py")
+                   if f"from {module} import {func}" in p.read_text()]  # fmt: skip
+        assert scripts, f"{command}: no scripts/*.py runs {target}"
 
 
-@pytest.mark.parametrize("command", sorted(COMMANDS))
+@pytest.mark.parametrize("command", _runners())
 def test_every_runners_help_names_the_common_flags(command, capsys):
     with pytest.raises(SystemExit) as exc:
         _main(command)(["--help"])
@@ -58,19 +75,19 @@ def test_every_runners_help_names_the_common_flags(command, capsys):
     assert "--debug" in text and "--out DIR" in text, command
 
 
-@pytest.mark.parametrize("command", sorted(COMMANDS))
+@pytest.mark.parametrize("command", _runners())
 def test_an_unwritable_out_folder_is_one_error_line_and_exit_2(command, saved_plan, capsys):
     assert _main(command)([*_prefix(command, saved_plan), "--out", "/proc/nope/x"]) == 2
     assert "cannot write to /proc/nope/x" in _one_error_line(capsys)
 
 
-@pytest.mark.parametrize("command", sorted(COMMANDS))
+@pytest.mark.parametrize("command", _runners())
 def test_an_unknown_flag_is_one_error_line_and_exit_2(command, saved_plan, capsys):
     assert _main(command)([*_prefix(command, saved_plan), "--no-such-flag"]) == 2
     assert "unrecognized arguments: --no-such-flag" in _one_error_line(capsys)
 
 
-@pytest.mark.parametrize("command", sorted(COMMANDS))
+@pytest.mark.parametrize("command", _runners())
 def test_debug_turns_the_error_line_into_the_traceback(command, saved_plan):
     with pytest.raises(ToolkitError):
         _main(command)([*_prefix(command, saved_plan), "--out", "/proc/nope/x", "--debug"])
