@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 from pathlib import Path
 
@@ -309,7 +310,9 @@ def conditions_sections(res: dict) -> list[tuple[str, str]]:
     return [("Closed loop under each condition", text), ("Conditions", conds)]  # fmt: skip
 
 
-def write_closed_loop_page(args, result: dict, started: dict) -> None:
+def write_closed_loop_page(
+    args, result: dict, started: dict, argv: list[str] | None = None
+) -> None:
     """Write the page of this run (unless ``--no-page``): one page per mode by default."""
     if args.no_page:
         return
@@ -318,10 +321,13 @@ def write_closed_loop_page(args, result: dict, started: dict) -> None:
     name += f"_{args.replan_rate:g}hz" if args.replan_rate != DEFAULT_RATE_HZ else ""
     name += "_realtime" if args.replan_solver != "ipopt" else ""
     name = "closed_loop_side_by_side" if args.side_by_side else name
-    secs = conditions_sections(result) if args.conditions else page_sections(result)
-    secs = side_by_side_sections(result) if args.side_by_side else secs
+    if args.side_by_side:
+        secs = side_by_side_sections(result)
+    else:
+        secs = conditions_sections(result) if args.conditions else page_sections(result)
     title = "Pushing in closed loop" + (": sensing and plant conditions" if args.conditions else "")
-    write_page(args.page or PAGES / f"{name}.md", title, None, secs,
+    title = "Pushing re-plans: today's path and the real-time path" if args.side_by_side else title
+    write_page(args.page or PAGES / f"{name}.md", title, argv, secs,
                program="python scripts/benchmark_closed_loop.py", started=started)  # fmt: skip
 
 
@@ -378,7 +384,7 @@ if __name__ == "__main__":
         res = run_side_by_side(args.random_goals, args.replan_rate, args.every, conds,
                                args.seed, args.out or SIDE_BY_SIDE_FILE)  # fmt: skip
         print(res["table"])
-        write_closed_loop_page(args, res, started)
+        write_closed_loop_page(args, res, started, sys.argv[1:])
     elif args.conditions:
         conds = {k: CONDITIONS[k] for k in args.only} if args.only else None
         budget = None if args.untimed else "default"
