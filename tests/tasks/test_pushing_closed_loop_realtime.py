@@ -81,11 +81,6 @@ def test_the_rate_sets_the_period_and_a_35_ms_budget_at_25_hz_and_leaves_10_hz_a
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue #27: on the real-time path the clean corridor at 25 Hz ends 8.2 cm off "
-    "(held-mode plans that the full MPCC would not choose); Ipopt stays the default",
-)
 def test_the_corridor_at_25_hz_on_the_real_time_path_ends_within_the_targets():
     task = scenario("corridor")
     model = load_model(task)

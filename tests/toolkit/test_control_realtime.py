@@ -34,3 +34,8 @@ def test_real_time_settings_refuse_values_that_make_no_sense(bad):
 def test_real_time_settings_become_fatrops_options():
     opts = RealTime(realtime_iterations=12, realtime_tol=1e-6).fatrop()
     assert opts["max_iter"] == 12 and opts["tol"] == 1e-6 and opts["print_level"] == 0
+
+
+def test_the_mode_tolerance_must_be_positive():
+    with pytest.raises(ProblemError, match="realtime_mode_tol"):
+        RealTime(realtime_mode_tol=-1.0)

@@ -45,6 +45,9 @@ class RealTime:
             the failed real-time plan is returned (and not followed).
         realtime_retry_after: after a held-mode solve of a structure failed, its next this
             many re-plans go to the full MPCC at once (0: always try the held mode first).
+        realtime_mode_tol: a pair side at most this far from its bound counts as at it, and a
+            held row's multiplier above this (relative to the largest) as pulling the held
+            side off its bound: the mode must change [-].
     """
 
     realtime_iterations: int = 30
@@ -52,6 +55,7 @@ class RealTime:
     realtime_mu_init: float = 1e-4
     realtime_fallback: bool = True
     realtime_retry_after: int = 5
+    realtime_mode_tol: float = 1e-6
 
     def __post_init__(self) -> None:
         m = self.realtime_iterations
@@ -60,7 +64,7 @@ class RealTime:
         r = self.realtime_retry_after
         if not (isinstance(r, int) and not isinstance(r, bool) and r >= 0):
             raise ProblemError(f"realtime_retry_after must be an integer >= 0, got {r!r}")
-        for name in ("realtime_tol", "realtime_mu_init"):
+        for name in ("realtime_tol", "realtime_mu_init", "realtime_mode_tol"):
             v = getattr(self, name)
             if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
                 raise ProblemError(f"{name} must be a finite number > 0, got {v!r}")
@@ -206,13 +210,29 @@ class RealTimeSolver:
         st = fun.stats()
         w = sn.unlift(np.array(sol["x"]).ravel())
         ok = bool(st.get("success", False))
+        switch = self._mode_must_change(w, pv, mode, np.array(sol["lam_g"]).ravel(), sn)
+        verdict = "mode must change" if ok and switch else ("solved" if ok else "not converged")
+        ok = ok and not switch
         stats = {"objective": float(sol["f"]), "iterations": int(st.get("iter_count", 0)),
                  "homotopy_steps": 0, "homotopy_log": [], "solve_time_s": wall,
-                 "final_delta": delta, "replan_solver": "realtime",
-                 "realtime_status": "solved" if ok else "not converged",
-                 "ipopt_status": None}  # fmt: skip
+                 "final_delta": delta, "replan_solver": "realtime", "realtime_status": verdict,
+                 "realtime_mode_switches": int(switch), "ipopt_status": None}  # fmt: skip
         return full.point_plan(w, None, None, pv, lbx, ubx, "solved" if ok else "not_converged",
                                stats)  # fmt: skip
+
+    def _mode_must_change(self, w, pv, mode, lam_g, sn: StageNLP) -> int:
+        """Pairs whose held mode the solution would leave: biactive, the held side pulled up.
+
+        At a pair with both sides at their bounds the MPCC lets the held side leave its bound
+        without the other moving; when the held row's multiplier says the cost falls as it
+        does (the multiplier of ``side = 0`` is positive: ∂f/∂side < 0), the held-mode
+        solution is not a solution of the MPCC, and the re-plan goes to the full MPCC.
+        """
+        a, b = (np.array(v).ravel() for v in self.tr.comp_fun(w, pv))
+        other = np.where(mode, b, a)
+        lam = lam_g[sn.row_kind == "mode"]
+        tol = self.realtime.realtime_mode_tol
+        return int(np.sum((other <= tol) & (lam > tol * (1.0 + np.max(np.abs(lam), initial=0)))))
 
 
 __all__ = ["REPLAN_SOLVERS", "RealTime", "RealTimeSolver", "StagewiseError", "pair_sides"]
