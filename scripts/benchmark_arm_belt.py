@@ -4,9 +4,10 @@ Each layout is planned in two stages (the belt routing's hand paths, then both a
 paths on them) and run in MuJoCo under computed-torque control; a success is a solved plan
 whose run routes the belt (wrap >= 120 deg on both pulleys after a revolution, ratio within
 10 %) with no arm collision, no joint-limit overshoot (<= 1e-3 rad), torques within the
-limits and the grasp within 5 mm of its path. Plan CPU time (routing + joint paths,
-``time.process_time``) is recorded beside wall time. Writes the report file and the page
-docs/benchmarks/arm_belt.md.
+limits, the planned Coal clearances kept (arms 1 cm apart, 2 mm from the pulleys, the
+tensioner and the table) and the grasp within 5 mm of its path. Plan CPU time (routing +
+joint paths, ``time.process_time``) is recorded beside wall time. Writes the report file
+and the page docs/benchmarks/arm_belt.md.
 
 Usage:
     python scripts/benchmark_arm_belt.py [--layouts 10] [--seed 0] [--out FILE]
@@ -64,6 +65,8 @@ def one(scen) -> dict:
                                 "transmission_ratio", "expected_ratio", "ratio_error",
                                 "stays_on")}  # fmt: skip
     row |= {k: arms[k] for k in ("arm_collisions", "min_link_clearance_m",
+                                 "min_arm_arm_clearance_m", "min_obstacle_clearance_m",
+                                 "clearance_kept",
                                  "max_joint_limit_violation_rad", "max_torque_ratio",
                                  "max_grasp_tracking_error_m", "belt_arm_contacts")}  # fmt: skip
     row["sim_cpu_s"] = time.process_time() - c1
@@ -110,7 +113,8 @@ def _cells(r: dict) -> tuple:
     return (r["layout"], f"{r['x2']:.3f}, {r['y2']:.3f}", f"{r['r1']:.3f} / {r['r2']:.3f}",
             r["status"], _f(r.get("plan_cpu_s"), ".1f"), _f(r.get("plan_wall_s"), ".1f"), its,
             _mm(r.get("routing_hand_radius_m")), wraps, _f(r.get("ratio_error"), ".1%"),
-            r.get("arm_collisions"), _mm(r.get("min_link_clearance_m")),
+            r.get("arm_collisions"),
+            f"{_mm(r.get('min_arm_arm_clearance_m'))} / {_mm(r.get('min_obstacle_clearance_m'))}",
             _f(r.get("max_joint_limit_violation_rad"), ".1e"), _f(r.get("max_torque_ratio"), ".2f"),
             _mm(r.get("max_grasp_tracking_error_m")), r.get("belt_arm_contacts"),
             r["success"])  # fmt: skip
@@ -121,7 +125,8 @@ def _table(rows: list) -> str:
     head = ("layout", "pulley 2 x, y [m]", "r1 / r2 [m]", "plan status", "plan CPU [s]",
             "plan wall [s]", "iterations (routing / joints)", "routing hand radius [mm]",
             "wrap after 1 rev [deg]", "ratio error", "arm collisions [steps]",
-            "min planned clearance [mm]", "joint-limit overshoot [rad]", "torque / limit",
+            "planned clearance arm-arm / obstacles [mm]", "joint-limit overshoot [rad]",
+            "torque / limit",
             "grasp tracking [mm]", "belt-arm contacts [steps]", "routed")  # fmt: skip
     return markdown_table(head, out)
 

@@ -107,6 +107,7 @@ def run(args: argparse.Namespace) -> int:
         f"{report['plan_cpu_s'] or 0:.1f} s CPU); MuJoCo: routed={report.get('routed')} "
         f"wrap={[round(w, 1) for w in sim.get('wrap_angle_deg', [])]} "
         f"ratio={sim.get('transmission_ratio')}; arm collisions {arms.get('arm_collisions')}, "
+        f"arm-arm clearance {1e3 * (arms.get('min_arm_arm_clearance_m') or 0):.1f} mm, "
         f"torque ratio {arms.get('max_torque_ratio')}, tracking "
         f"{1e3 * (arms.get('max_grasp_tracking_error_m') or 0):.1f} mm -> {out}"
     )

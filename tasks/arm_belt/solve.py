@@ -44,13 +44,21 @@ def route(scenario: Scenario, model: ArmBeltModel) -> tuple[Plan, float]:
 
     Returns:
         The routing plan (the last one tried if none solved) and its hand radius [m].
+
+    Raises:
+        InfeasibleError: The layout is out of the belt's reach with the narrowest hands.
     """
     for i, radius in enumerate(HAND_RADII):
         # the wider hands on the coarse grid only: where they do not route there, the
         # narrower ones get the belt planner's whole grid schedule
         last = i == len(HAND_RADII) - 1
         grid = {} if last else {"dt_schedule": (ROUTING_DT,)}
-        routing = plan_routing(scenario.belt, replace(model.belt, hand_radius=radius), **grid)
+        try:
+            routing = plan_routing(scenario.belt, replace(model.belt, hand_radius=radius), **grid)
+        except InfeasibleError:  # e.g. the wider hands' strand needs more belt than there is
+            if last:
+                raise
+            continue
         if routing.success:
             break
     return routing, radius
@@ -174,6 +182,22 @@ def joint_paths(plan: Plan, model: ArmBeltModel) -> list[np.ndarray]:
     return [plan.x(f"q_{arm.name}") for arm in model.arms]
 
 
+def clearances(model: ArmBeltModel, Qs) -> dict[str, float]:
+    """Smallest Coal clearance [m] on joint paths Qs: ``obstacles`` and ``arm_arm``."""
+    pairs = cl.all_pairs(model)
+    low = {}
+    for key, arm_arm in (("obstacles", False), ("arm_arm", True)):
+        low[key] = float(cl.minimum(model, Qs, [p for p in pairs if p.arm_arm == arm_arm]).min())
+    return low
+
+
+def clearance_kept(model: ArmBeltModel, low: dict[str, float]) -> bool:
+    """Whether :func:`clearances` meets the scenario's margins (within CLEARANCE_TOL)."""
+    sc = model.scenario
+    return (low["obstacles"] >= sc.obstacle_margin - CLEARANCE_TOL
+            and low["arm_arm"] >= sc.arm_margin - CLEARANCE_TOL)  # fmt: skip
+
+
 def track(model: ArmBeltModel, ref: Reference) -> Plan:
     """Solve the tracking problem, re-linearising the clearances until Coal agrees."""
     Qs = ik_guess(model, ref)
@@ -182,13 +206,14 @@ def track(model: ArmBeltModel, ref: Reference) -> Plan:
         tp, pairs = tracking_problem(model, ref, Qs, pairs)
         result = tp.solve()
         Qs_new = joint_paths(result, model)
-        low = float(cl.minimum(model, Qs_new).min())
+        low = clearances(model, Qs_new)
         rounds.append({"status": result.status, "iterations": result.stats.get("iterations"),
-                       "pairs": len(pairs), "min_clearance_m": low})  # fmt: skip
+                       "pairs": len(pairs), "min_clearance_m": min(low.values())} | {
+                       f"min_{k}_m": v for k, v in low.items()})  # fmt: skip
         if not result.success:
             break
         Qs = Qs_new
-        if low >= min(model.scenario.obstacle_margin, model.scenario.arm_margin) - CLEARANCE_TOL:
+        if clearance_kept(model, low):
             break
         pairs = None  # re-screen at the new solution
     result.stats["rounds"] = rounds

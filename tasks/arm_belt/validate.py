@@ -8,11 +8,10 @@ import time
 import mujoco
 import numpy as np
 
-from tasks.arm_belt import clearance as cl
 from tasks.arm_belt.execute import HOLD_S, RETRACT_S, Controller, arm_paths
 from tasks.arm_belt.model import ArmBeltModel
 from tasks.arm_belt.scenarios import Scenario
-from tasks.arm_belt.solve import check, joint_paths, plan_reference
+from tasks.arm_belt.solve import check, clearance_kept, clearances, joint_paths, plan_reference
 from tasks.belt_drive import (
     MAX_LENGTH_STRETCH,
     MAX_RATIO_ERROR,
@@ -131,14 +130,14 @@ def execute(plan: Plan, scenario: Scenario, model: ArmBeltModel, record_dt: floa
         mujoco.set_mjcb_control(None)
     w = ctl.watch
     sim = _belt_entry(model, drv, stretch, float(d.time))
-    pairs = cl.all_pairs(model)
-    low = cl.minimum(model, Qs, pairs)
-    low_arms = cl.minimum(model, Qs, [p for p in pairs if p.arm_arm])
+    low = clearances(model, Qs)
     arms = {
         "arm_collisions": int(w.arm_collisions),
         "collision_pairs": w.collision_pairs,
-        "min_link_clearance_m": float(low.min()),
-        "min_arm_arm_clearance_m": float(low_arms.min()),
+        "min_link_clearance_m": min(low.values()),
+        "min_arm_arm_clearance_m": low["arm_arm"],
+        "min_obstacle_clearance_m": low["obstacles"],
+        "clearance_kept": clearance_kept(model, low),
         "clearance_source": "Coal on the planned nodes (pairs beyond 3 cm not measured)",
         "max_joint_limit_violation_rad": w.max_joint_limit_violation_rad,
         "max_torque_ratio": w.max_torque_ratio,
@@ -148,7 +147,7 @@ def execute(plan: Plan, scenario: Scenario, model: ArmBeltModel, record_dt: floa
         "steps": int(w.steps),
         "sim_cpu_s": time.process_time() - c0,
     }
-    arms["ok"] = bool(arms["arm_collisions"] == 0
+    arms["ok"] = bool(arms["arm_collisions"] == 0 and arms["clearance_kept"]
                       and arms["max_joint_limit_violation_rad"] <= MAX_LIMIT_RAD
                       and arms["max_torque_ratio"] <= 1.0
                       and arms["max_grasp_tracking_error_m"] <= MAX_TRACKING_M)  # fmt: skip
