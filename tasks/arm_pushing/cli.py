@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from tasks.arm_pushing.control import closed_loop_defaults
-from tasks.arm_pushing.model import load_model
+from tasks.arm_pushing.model import ROBOTS, load_model
 from tasks.arm_pushing.outputs import make_report, write_outputs
 from tasks.arm_pushing.scenarios import SCENARIOS, Scenario, check_reachable
 from tasks.arm_pushing.solve import plan as plan_push
@@ -66,9 +66,16 @@ def parse(argv=None) -> argparse.Namespace:
         action="store_true",
         help="plan without the arm's clearances (the slider still avoids obstacles)",
     )
+    ap.add_argument(
+        "--robot",
+        choices=ROBOTS,
+        default=ROBOTS[0],
+        help="which Panda: example-robot-data's URDF (default) or the MuJoCo Menagerie's MJCF "
+        "(models/menagerie/panda.xml)",
+    )
     ap.add_argument("--open-loop", action="store_true", help="MuJoCo open loop only")
     ap.add_argument("--closed-loop", action="store_true", help="MuJoCo closed loop only")
-    add_common_flags(ap, "out/arm_pushing/<scenario>[-<what changed>]")
+    add_common_flags(ap, "out/arm_pushing/<scenario>[-<what changed>][-menagerie]")
     add_condition_flags(ap)
     return ap.parse_args(argv)
 
@@ -171,13 +178,14 @@ def run(args) -> int:
     sc = scenario_of(args)
     check_reachable(sc)
     options = replan_options(closed_loop_defaults(), args.replan_rate)
-    out = args.out or Path("out") / "arm_pushing" / sc.name
+    robot = "" if args.robot == ROBOTS[0] else f"-{args.robot}"
+    out = args.out or Path("out") / "arm_pushing" / f"{sc.name}{robot}"
     check_out(out)
     dist, speed, duration = _horizon(sc)
     why = None if duration is None else reach_limit(dist, speed, duration)
     if why is not None:
         return _out_of_reach(out, sc, why, started)
-    model = load_model(sc)
+    model = load_model(sc, robot=args.robot)
     how = (f"mode sequence {' then '.join(sc.faces)}, free durations" if sc.sequence
            else f"N = {sc.N}, {sc.duration:g} s")  # fmt: skip
     print(f"planning {sc.name}: goal {np.round(sc.absolute_goal(), 3).tolist()} [m, m, rad], "
@@ -195,6 +203,7 @@ def run(args) -> int:
                              closed_loop=both or args.closed_loop, options=options,
                              log=_log(args.replan_rate, ticker.write), world=world)  # fmt: skip
     report = make_report(sc, model, plan, val.report, replan_rate_hz=args.replan_rate)
+    report["robot"] = args.robot
     roll = val.closed_loop if val.closed_loop is not None else val.open_loop
     label = "closed loop" if val.closed_loop is not None else "open loop"
     recs = val.controller.mpc.records if val.controller is not None else None

@@ -39,6 +39,29 @@ def test_a_tiny_push_writes_every_file_it_lists_and_ends_in_a_verdict(tmp_path, 
     assert "arm pushing" in (tmp_path / "playback.html").read_text()
 
 
+def test_robot_menagerie_runs_the_push_on_the_menagerie_panda_and_says_so(
+    tmp_path, capsys, monkeypatch
+):
+    import tasks.arm_pushing.cli as cli
+
+    asked = []
+    real = cli.load_model
+
+    def spy(sc, **kw):
+        asked.append(kw)
+        return real(sc, **kw)
+
+    monkeypatch.setattr(cli, "load_model", spy)
+    args = [*TINY, "--replan-rate", "5", "--robot", "menagerie", "--open-loop", "--no-html"]
+    code = main([*args, "--out", str(tmp_path)])
+    assert asked == [{"robot": "menagerie"}]
+    rep = json.loads((tmp_path / "report.json").read_text())
+    assert rep["robot"] == "menagerie" and rep["status"] == "solved"
+    assert code in (0, 1)  # open loop only: the verdict judges the plan and its audit
+    assert capsys.readouterr().out.splitlines()[-1].startswith("result: ")
+    assert parse([]).robot == "example-robot-data"
+
+
 def test_a_goal_beyond_the_tools_speed_is_out_of_reach_names_the_limit_and_a_duration(
     tmp_path, capsys
 ):
