@@ -159,18 +159,6 @@ def _print_runs(report: dict) -> None:
         print_conditions(cl)
 
 
-def _log(rate_hz: float, write=print):
-    """Print the validation's progress lines, with the re-plan rate the run really uses.
-
-    (tasks.arm_pushing.validate announces "re-planning at 10 Hz" whatever the rate.)
-    """
-
-    def show(line: str) -> None:
-        write(line.replace("at 10 Hz", f"at {rate_hz:g} Hz"))
-
-    return show
-
-
 def run(args) -> int:
     """Plan, validate, write the outputs; return the exit code."""
     started = time.perf_counter()
@@ -201,7 +189,7 @@ def run(args) -> int:
     with Elapsed("MuJoCo runs") as ticker:  # the arm's runs report no progress themselves
         val = run_validation(plan, sc, model, open_loop=both or args.open_loop,
                              closed_loop=both or args.closed_loop, options=options,
-                             log=_log(args.replan_rate, ticker.write), world=world)  # fmt: skip
+                             log=ticker.write, world=world)  # fmt: skip
     report = make_report(sc, model, plan, val.report, replan_rate_hz=args.replan_rate)
     report["robot"] = args.robot
     roll = val.closed_loop if val.closed_loop is not None else val.open_loop

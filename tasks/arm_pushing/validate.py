@@ -95,7 +95,7 @@ def run_open_loop(plan: Plan, sc: Scenario, model: ArmPushingModel):
 def run_closed_loop(plan: Plan, sc: Scenario, model: ArmPushingModel,
                     options: ClosedLoopOptions | None = None,
                     world: Mismatch | None = None):  # fmt: skip
-    """The push re-planned at 10 Hz from MuJoCo's state (see :class:`ArmMPC`).
+    """The push re-planned from MuJoCo's state (see :class:`ArmMPC`; 10 Hz by default).
 
     The sensing of ``options`` applies as in the point pusher's closed loop: the controller
     sees the slider through the camera model (noise, latency) and a filter; MuJoCo's slider
@@ -153,7 +153,8 @@ def run_validation(plan: Plan, sc: Scenario, model: ArmPushingModel, open_loop: 
         out.open_loop, out.report["sim"] = run_open_loop(plan, sc, model)
     if closed_loop:
         if log:
-            log("closed loop: re-planning at 10 Hz in MuJoCo ...")
+            grid = (options or closed_loop_defaults()).grid
+            log(f"closed loop: re-planning at {1.0 / grid.replan_period:g} Hz in MuJoCo ...")
         out.closed_loop, out.report["closed_loop"], out.controller = run_closed_loop(
             plan, sc, model, options, world
         )
