@@ -33,8 +33,10 @@ def check(scenario: Scenario, model: ArmBeltModel) -> None:
 
 #: Hand radii [m] the routing is tried with, in turn: the fingers with room to spare (the
 #: closed fingers' widest part, 11 mm, and 5 mm of the belt planner's hand margin), then
-#: the pads' half width (layouts where the wider hands leave the belt no way round).
-HAND_RADII = (0.011, 0.00875)
+#: the pads' half width (layouts where the wider hands leave the belt no way round), then
+#: the belt planner's own mocap hands (8 mm: the pads keep 4.25 mm of its margin; the
+#: tracking's Coal rows keep the fingers 2 mm clear in any case).
+HAND_RADII = (0.011, 0.00875, 0.008)
 #: The routing's coarse grid step [s] (the belt planner's default, the first of its schedule).
 ROUTING_DT = RoutingStage().dt
 
@@ -191,6 +193,14 @@ def clearances(model: ArmBeltModel, Qs) -> dict[str, float]:
     return low
 
 
+def _shortfall(model: ArmBeltModel, low: dict[str, float]) -> float:
+    """How far [m] the clearances fall short of their margins (<= 0: kept within tolerance)."""
+    sc = model.scenario
+    return (
+        max(sc.obstacle_margin - low["obstacles"], sc.arm_margin - low["arm_arm"]) - CLEARANCE_TOL
+    )
+
+
 def clearance_kept(model: ArmBeltModel, low: dict[str, float]) -> bool:
     """Whether :func:`clearances` meets the scenario's margins (within CLEARANCE_TOL)."""
     sc = model.scenario
@@ -202,6 +212,7 @@ def track(model: ArmBeltModel, ref: Reference) -> Plan:
     """Solve the tracking problem, re-linearising the clearances until Coal agrees."""
     Qs = ik_guess(model, ref)
     rounds, pairs, result, t0 = [], None, None, time.process_time()
+    last_gap = np.inf
     for _ in range(MAX_ROUNDS):
         tp, pairs = tracking_problem(model, ref, Qs, pairs)
         result = tp.solve()
@@ -213,8 +224,10 @@ def track(model: ArmBeltModel, ref: Reference) -> Plan:
         if not result.success:
             break
         Qs = Qs_new
-        if clearance_kept(model, low):
+        gap = _shortfall(model, low)
+        if gap <= 0.0 or gap > last_gap - CLEARANCE_TOL:  # kept, or no longer improving
             break
+        last_gap = gap
         pairs = None  # re-screen at the new solution
     result.stats["rounds"] = rounds
     result.stats["tracking_cpu_s"] = time.process_time() - t0
@@ -247,7 +260,8 @@ def plan(scenario: Scenario, model: ArmBeltModel) -> Plan:
     if not routing.success:
         routing.meta.update(stage="routing", routing=info, task="arm_belt")
         return routing
-    ref = reference(routing, model.belt, scenario.dt)
+    # the keypoint belt (its grasp offset) depends on the hand radius the routing used
+    ref = reference(routing, replace(model.belt, hand_radius=hand), scenario.dt)
     result = track(model, ref)
     result.meta.update(
         task="arm_belt", stage="tracking", scenario=scenario.name, routing=info,
@@ -285,8 +299,9 @@ def build(scenario: Scenario, model: ArmBeltModel) -> TaskProblem:
     """
     check(scenario, model)
     check_reach(model)
-    routing, _ = route(scenario, model)
+    routing, hand = route(scenario, model)
     if not routing.success:
         raise SolverError(f"arm_belt: the belt routing did not solve ({routing.status})")
-    ref = reference(routing, model.belt, scenario.dt)
+    # the keypoint belt (its grasp offset) depends on the hand radius the routing used
+    ref = reference(routing, replace(model.belt, hand_radius=hand), scenario.dt)
     return tracking_problem(model, ref, ik_guess(model, ref))[0]
