@@ -24,18 +24,26 @@ W_ACCEL, W_YAW, W_POSTURE = 1e-3, 1.0, 1e-3
 #: Weight of the clearance rows' slack [1/(m s)] (an exact L1 penalty: a row gives way only
 #: where the hand paths leave the arms no room; the report measures what is left).
 W_SLACK = 1e3
+#: Largest tilt of the gripper axis from the vertical [rad] where the vertical hands leave the
+#: wrists too close (:func:`tasks.arm_belt.solve.track`), and the cost weight of the tilt.
+TILT_MAX, W_TILT = np.radians(20.0), 1.0
 #: Trust region of a round: the joints stay within this of the linearisation point [rad].
 TRUST = 0.3
 #: Name of the tracking phase (from the grasp to the release).
 PHASE = "carry"
 
 
-def solve_options(max_iter: int = 500) -> SolveOptions:
-    """Ipopt settings of the tracking problem (no complementarity: one step)."""
+def solve_options(max_iter: int = 500, expand: bool = False) -> SolveOptions:
+    """Ipopt settings of the tracking problem (no complementarity: one step).
+
+    Args:
+        max_iter: Ipopt iterations.
+        expand: Expand the NLP to SX: a slower build (about 5 s) for iterations several
+            times faster, worth it for the tilted grippers' solves (hundreds of iterations).
+    """
     return SolveOptions(
         ipopt={"max_iter": max_iter, "print_level": 0, "mu_strategy": "adaptive"},
-        # the expanded Hessian of both arms' kinematics takes longer to build than to use
-        expand=False,
+        expand=expand,
     )
 
 
@@ -74,16 +82,17 @@ def _clearance_rows(ph, model: ArmBeltModel, qs, pairs: list[Pair], sig, slack):
 
 
 def build_tracking(model: ArmBeltModel, ref: Reference, q0: list[np.ndarray],
-                   pairs: list[Pair]) -> Problem:  # fmt: skip
+                   pairs: list[Pair], tilt: float = 0.0) -> Problem:  # fmt: skip
     """The joint-space tracking problem of both arms on a belt plan's grasp paths.
 
     States: each arm's joint angles q [rad] and speeds v [rad/s]; controls: joint
     accelerations [rad/s^2]. At every node the grasp site is on its planned point (signal
-    ``grasp_<arm>``) with the gripper pointing down; q within the joint limits less
-    LIMIT_MARGIN, v within SPEED_SHARE of the speed limits, the torques rnea(q, v, a) - J^T f
-    (f the belt's planned pull, signal ``pull_<arm>``) within the motors' limits, and the
-    linearised Coal clearance of every pair in ``pairs`` (signal ``clr_<j>``) at least the
-    scenario's margins, less a slack (algebraic ``slack``, L1-penalised by W_SLACK).
+    ``grasp_<arm>``) with the gripper pointing down (within ``tilt``, costed, if > 0); q
+    within the joint limits less LIMIT_MARGIN, v within SPEED_SHARE of the speed limits,
+    the torques rnea(q, v, a) - J^T f (f the belt's planned pull, signal ``pull_<arm>``)
+    within the motors' limits, and the linearised Coal clearance of every pair in ``pairs``
+    (signal ``clr_<j>``) at least the scenario's margins, less a slack (algebraic
+    ``slack``, L1-penalised by W_SLACK).
     Cost: accelerations, the hand's yaw off the line of centres, the posture's distance to
     the guess (signal ``posture_<arm>``).
 
@@ -92,6 +101,7 @@ def build_tracking(model: ArmBeltModel, ref: Reference, q0: list[np.ndarray],
         ref: The grasp paths and pulls on the tracking grid.
         q0: Initial joint angles of the left and right arm [rad].
         pairs: The clearance pairs given rows.
+        tilt: Largest tilt of the gripper axis from the vertical [rad] (0: vertical).
     """
     prob = Problem("arm_belt")
     N = len(ref.times) - 1
@@ -109,7 +119,12 @@ def build_tracking(model: ArmBeltModel, ref: Reference, q0: list[np.ndarray],
         ph.ode(q, v)
         ph.ode(v, a)
         p, R = hand_frame(arm, q)
-        ph.equation(ca.vertcat(p - grasp, R[:2, 2]))
+        ph.equation(p - grasp)
+        if tilt > 0.0:  # tilting the hands apart parts the wrists, 0.2 m above the grasps
+            ph.constraint(R[2, 2], -1.0, -np.cos(tilt))
+            cost += W_TILT * (1.0 + R[2, 2])
+        else:
+            ph.equation(R[:2, 2])
         ph.constraint(torques(model, i, q, v, a, pull), -arm.effort, arm.effort)
         cost += W_ACCEL * ca.sumsqr(a) + W_YAW * yaw_error(R, ref.ew)
         cost += W_POSTURE * ca.sumsqr(q - posture)

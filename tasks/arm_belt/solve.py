@@ -10,7 +10,7 @@ import numpy as np
 from tasks.arm_belt import clearance as cl
 from tasks.arm_belt.ik import GraspIK
 from tasks.arm_belt.model import ArmBeltModel
-from tasks.arm_belt.problem import PHASE, build_tracking, solve_options
+from tasks.arm_belt.problem import PHASE, TILT_MAX, build_tracking, solve_options
 from tasks.arm_belt.reference import Reference, reference
 from tasks.arm_belt.scenarios import Scenario
 from tasks.belt_drive import RoutingStage, keypoint_belt
@@ -166,16 +166,17 @@ def _guess(model: ArmBeltModel, ref: Reference, Qs) -> dict:
     return out
 
 
-def tracking_problem(model: ArmBeltModel, ref: Reference, Qs, pairs=None) -> tuple:
+def tracking_problem(model: ArmBeltModel, ref: Reference, Qs, pairs=None,
+                     tilt: float = 0.0) -> tuple:  # fmt: skip
     """The tracking TaskProblem linearised at joint paths Qs, and its clearance pairs."""
     everything = cl.all_pairs(model)
     rows_all = cl.measure(model, Qs, everything)
     if pairs is None:
         pairs = cl.screened(rows_all, everything)
     rows = [rows_all[everything.index(p)] for p in pairs]
-    prob = build_tracking(model, ref, [Q[0] for Q in Qs], pairs)
+    prob = build_tracking(model, ref, [Q[0] for Q in Qs], pairs, tilt)
     tp = TaskProblem(prob, _guess(model, ref, Qs), _signals(model, ref, Qs, pairs, rows),
-                     solve_options())  # fmt: skip
+                     solve_options(expand=tilt > 0.0))  # fmt: skip
     return tp, pairs
 
 
@@ -208,28 +209,41 @@ def clearance_kept(model: ArmBeltModel, low: dict[str, float]) -> bool:
             and low["arm_arm"] >= sc.arm_margin - CLEARANCE_TOL)  # fmt: skip
 
 
-def track(model: ArmBeltModel, ref: Reference) -> Plan:
-    """Solve the tracking problem, re-linearising the clearances until Coal agrees."""
-    Qs = ik_guess(model, ref)
-    rounds, pairs, result, t0 = [], None, None, time.process_time()
-    last_gap = np.inf
+def _rounds(model: ArmBeltModel, ref: Reference, Qs, tilt: float, log: list) -> tuple:
+    """Solve and re-linearise (MAX_ROUNDS at most); (plan, its joint paths, its shortfall)."""
+    pairs, result, last_gap, gap = None, None, np.inf, np.inf
     for _ in range(MAX_ROUNDS):
-        tp, pairs = tracking_problem(model, ref, Qs, pairs)
+        tp, pairs = tracking_problem(model, ref, Qs, pairs, tilt)
         result = tp.solve()
         Qs_new = joint_paths(result, model)
         low = clearances(model, Qs_new)
-        rounds.append({"status": result.status, "iterations": result.stats.get("iterations"),
-                       "pairs": len(pairs), "min_clearance_m": min(low.values())} | {
-                       f"min_{k}_m": v for k, v in low.items()})  # fmt: skip
+        log.append({"status": result.status, "iterations": result.stats.get("iterations"),
+                    "pairs": len(pairs), "tilt_deg": float(np.degrees(tilt)),
+                    "min_clearance_m": min(low.values())} | {
+                    f"min_{k}_m": v for k, v in low.items()})  # fmt: skip
         if not result.success:
             break
-        Qs = Qs_new
-        gap = _shortfall(model, low)
+        Qs, gap = Qs_new, _shortfall(model, low)
         if gap <= 0.0 or gap > last_gap - CLEARANCE_TOL:  # kept, or no longer improving
             break
         last_gap = gap
         pairs = None  # re-screen at the new solution
-    result.stats["rounds"] = rounds
+    return result, Qs, gap
+
+
+def track(model: ArmBeltModel, ref: Reference) -> Plan:
+    """Solve the tracking problem, re-linearising the clearances until Coal agrees.
+
+    With the grippers vertical first; if that leaves a clearance short of its margin, again
+    from there with the grippers free to tilt by TILT_MAX (kept if it falls shorter less).
+    """
+    t0, log = time.process_time(), []
+    result, Qs, gap = _rounds(model, ref, ik_guess(model, ref), 0.0, log)
+    if result.success and gap > 0.0:
+        tilted, _, tgap = _rounds(model, ref, Qs, TILT_MAX, log)
+        if tilted.success and tgap < gap:
+            result = tilted
+    result.stats["rounds"] = log
     result.stats["tracking_cpu_s"] = time.process_time() - t0
     return result
 
