@@ -11,13 +11,14 @@ import math
 from typing import Any
 
 from toolkit.cli import RequestError, seconds
+from toolkit.control.replanning import REPLAN_SOLVERS
 
 REPLAN_RATE_HZ = 10.0
 """Default re-plan rate of the closed loop [Hz] (``ReplanGrid.replan_period`` = 0.1 s)."""
 
 
 def add_push_flags(ap: argparse.ArgumentParser, start: str, thing: str = "object") -> None:
-    """Add --goal, --obstacle, --add-obstacle, --no-obstacles, --duration, --N, --replan-rate.
+    """Add the goal, obstacle, horizon and re-plan flags (--replan-rate, --replan-solver).
 
     The flags mean the same in every pushing runner: --obstacle replaces the scenario's
     obstacles, --add-obstacle adds to them.
@@ -54,10 +55,14 @@ def add_push_flags(ap: argparse.ArgumentParser, start: str, thing: str = "object
     ap.add_argument("--N", type=int, help="grid intervals per phase (>= 2)")
     ap.add_argument("--replan-rate", type=float, default=REPLAN_RATE_HZ, metavar="HZ",
                     help=f"closed-loop re-plan rate [Hz] (default {REPLAN_RATE_HZ:g})")  # fmt: skip
+    ap.add_argument("--replan-solver", choices=REPLAN_SOLVERS, default=REPLAN_SOLVERS[0],
+                    help="how each re-plan is solved: ipopt (the full MPCC, default) or realtime "
+                    "(the contact mode held, FATROP; the full MPCC when the mode must change; "
+                    "experimental)")  # fmt: skip
 
 
-def replan_options(options: Any, rate_hz: float) -> Any:
-    """``options`` re-planning at ``rate_hz`` [Hz] (``replan_period`` = 1 / rate).
+def replan_options(options: Any, rate_hz: float, solver: str = REPLAN_SOLVERS[0]) -> Any:
+    """``options`` re-planning at ``rate_hz`` [Hz] (``replan_period`` = 1 / rate) with ``solver``.
 
     ``options`` is a closed loop's settings with ``grid.replan_period``,
     ``execution.control_period`` [s] and ``changed(**fields)`` (as the pushing tasks'); when
@@ -73,6 +78,8 @@ def replan_options(options: Any, rate_hz: float) -> Any:
     if rate_hz > fastest:
         raise RequestError(f"{rate_hz:g} Hz is above the command rate of {fastest:g} Hz",
                            "--replan-rate")  # fmt: skip
+    if solver != options.replanning.replan_solver:
+        options = options.changed(replan_solver=solver)
     if rate_hz == 1.0 / options.grid.replan_period:
         return options
     if hasattr(options, "at_rate"):
@@ -133,6 +140,13 @@ def closed_loop_line(cl: dict) -> str:
         f"re-plans: {n} at {cl['control_rate_hz']:g} Hz, median "
         f"{seconds(cl['replan_time_median_s'])}, max {seconds(cl['replan_time_max_s'])}"
     )
+    if cl.get("replan_cpu_time_median_s") is not None and cl.get("replan_cpu_time_p95_s"):
+        text += (
+            f" (CPU median {seconds(cl['replan_cpu_time_median_s'])}, "
+            f"p95 {seconds(cl['replan_cpu_time_p95_s'])})"
+        )
+    if cl.get("replan_solver", "ipopt") != "ipopt":
+        text += f"; {cl.get('realtime_solved', 0)} of {n} by the {cl['replan_solver']} path"
     bad = [
         (cl.get("fallbacks", 0), "fallbacks (kept the last plan)"),
         (cl.get("failed_solves", 0), "failed re-plans"),

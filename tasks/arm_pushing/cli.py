@@ -128,6 +128,8 @@ def scenario_of(args) -> Scenario:
         changes["link_clearance"], tags = False, [*tags, "no_link_clearance"]
     if args.replan_rate != 10.0:
         tags.append(f"replan_{args.replan_rate:g}hz")
+    if args.replan_solver != "ipopt":
+        tags.append(f"replan_{args.replan_solver}")
     name = "-".join([sc.name, *tags])
     return replace(sc, name=name, **changes)
 
@@ -165,7 +167,7 @@ def run(args) -> int:
     check_conditions(args)
     sc = scenario_of(args)
     check_reachable(sc)
-    options = replan_options(closed_loop_defaults(), args.replan_rate)
+    options = replan_options(closed_loop_defaults(), args.replan_rate, args.replan_solver)
     robot = "" if args.robot == ROBOTS[0] else f"-{args.robot}"
     out = args.out or Path("out") / "arm_pushing" / f"{sc.name}{robot}"
     check_out(out)

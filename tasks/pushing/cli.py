@@ -107,7 +107,11 @@ def closed_loop_options(args: argparse.Namespace) -> tuple[ClosedLoopOptions, Mi
     re-plan rate (--replan-rate).
     """
     sensing, world = conditions(args)
-    options = replan_options(closed_loop_defaults(), getattr(args, "replan_rate", 10.0))
+    options = replan_options(
+        closed_loop_defaults(),
+        getattr(args, "replan_rate", 10.0),
+        getattr(args, "replan_solver", "ipopt"),
+    )
     return replace(options, sensing=sensing), world
 
 

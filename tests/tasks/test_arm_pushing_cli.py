@@ -62,6 +62,18 @@ def test_robot_menagerie_runs_the_push_on_the_menagerie_panda_and_says_so(
     assert parse([]).robot == "example-robot-data"
 
 
+def test_replan_solver_realtime_runs_the_closed_loop_on_the_real_time_path(tmp_path, capsys):
+    args = [*TINY, "--replan-rate", "5", "--replan-solver", "realtime", "--closed-loop"]
+    main([*args, "--no-html", "--out", str(tmp_path)])
+    cl = json.loads((tmp_path / "report.json").read_text())["closed_loop"]
+    assert cl["replan_solver"] == "realtime" and cl["replans"] >= 10
+    assert cl["final_position_error_m"] < 0.01
+    assert 0 <= cl["realtime_solved"] <= cl["replans"]
+    line = next(x for x in capsys.readouterr().out.splitlines() if x.startswith("re-plans: "))
+    assert f"{cl['realtime_solved']} of {cl['replans']} by the realtime path" in line
+    assert parse([]).replan_solver == "ipopt"
+
+
 def test_a_goal_beyond_the_tools_speed_is_out_of_reach_names_the_limit_and_a_duration(
     tmp_path, capsys
 ):
