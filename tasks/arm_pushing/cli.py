@@ -27,10 +27,15 @@ from tasks.arm_pushing.outputs import make_report, write_outputs
 from tasks.arm_pushing.scenarios import SCENARIOS, Scenario, check_reachable
 from tasks.arm_pushing.solve import plan as plan_push
 from tasks.arm_pushing.validate import run_validation
-from tasks.pushing import add_condition_flags, check_conditions, conditions, print_conditions
+from tasks.pushing import (
+    ClosedLoopBar,
+    add_condition_flags,
+    check_conditions,
+    conditions,
+    print_conditions,
+)
 from toolkit.cli import (
     ArgParser,
-    Elapsed,
     RequestError,
     add_common_flags,
     check_out,
@@ -188,10 +193,14 @@ def run(args) -> int:
     both = not (args.open_loop or args.closed_loop)
     sensing, world = conditions(args)
     options = replace(options, sensing=sensing)
-    with Elapsed("MuJoCo runs") as ticker:  # the arm's runs report no progress themselves
+    bar = ClosedLoopBar()
+    try:
         val = run_validation(plan, sc, model, open_loop=both or args.open_loop,
                              closed_loop=both or args.closed_loop, options=options,
-                             log=ticker.write, world=world)  # fmt: skip
+                             log=lambda line: print(line, flush=True), world=world,
+                             progress=bar)  # fmt: skip
+    finally:
+        bar.close()
     report = make_report(sc, model, plan, val.report, replan_rate_hz=args.replan_rate)
     report["robot"] = args.robot
     roll = val.closed_loop if val.closed_loop is not None else val.open_loop

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import mujoco
@@ -238,11 +239,12 @@ class ArmMPC:
     """
 
     def __init__(self, sc: Scenario, model: ArmPushingModel, nominal: Plan,
-                 options: ClosedLoopOptions | None = None) -> None:  # fmt: skip
+                 options: ClosedLoopOptions | None = None,
+                 on_tick: Callable[[float, dict], None] | None = None) -> None:  # fmt: skip
         self.sc, self.model = sc, model
         self.options = closed_loop_defaults() if options is None else options
         self.push = replan_task(sc, model, nominal)
-        self.mpc = PushMPC(self.push, model.params, nominal, self.options)
+        self.mpc = PushMPC(self.push, model.params, nominal, self.options, on_tick=on_tick)
         self.nominal = OpenLoop(nominal, sc, model)
         self.ik = ToolIK(model)
         self.q_ref = self.nominal.q[0].copy()

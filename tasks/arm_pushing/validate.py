@@ -94,7 +94,8 @@ def run_open_loop(plan: Plan, sc: Scenario, model: ArmPushingModel):
 
 def run_closed_loop(plan: Plan, sc: Scenario, model: ArmPushingModel,
                     options: ClosedLoopOptions | None = None,
-                    world: Mismatch | None = None):  # fmt: skip
+                    world: Mismatch | None = None,
+                    progress: Callable[[float, float, dict], None] | None = None):  # fmt: skip
     """The push re-planned from MuJoCo's state (see :class:`ArmMPC`; 10 Hz by default).
 
     The sensing of ``options`` applies as in the point pusher's closed loop: the controller
@@ -111,15 +112,19 @@ def run_closed_loop(plan: Plan, sc: Scenario, model: ArmPushingModel,
         model: Its model.
         options: Closed-loop settings (None: :func:`closed_loop_defaults`, the arm's).
         world: How MuJoCo's slider differs from the planner's (None: not at all).
+        progress: called at every control tick with (simulated time [s], the rollout's
+            length [s], the re-plan summary), e.g. ``tasks.pushing.ClosedLoopBar``.
     """
     opt = closed_loop_defaults() if options is None else options
     world = Mismatch() if world is None else world
     ref = pusher_reference(plan, push_task(sc), model.params)
-    ctrl = ArmMPC(sc, model, plan, opt)
+    ex = opt.execution
+    length = ref.duration + ex.settle_s
+    tick = None if progress is None else (lambda t, summary: progress(t, length, summary))
+    ctrl = ArmMPC(sc, model, plan, opt, on_tick=tick)
     sim = ArmSim(mismatched(model, world))
     sim.reset(sc.start, joint_path(plan, sc, model).q[0])
-    ex = opt.execution
-    roll = sim.rollout(ctrl, ref.duration + ex.settle_s, control_period=ex.control_period)
+    roll = sim.rollout(ctrl, length, control_period=ex.control_period)
     rep = replay_report(ref, roll)
     rep.update(arm_report(roll, model))
     rep.update(ctrl.summary())
@@ -133,11 +138,13 @@ def run_closed_loop(plan: Plan, sc: Scenario, model: ArmPushingModel,
 def run_validation(plan: Plan, sc: Scenario, model: ArmPushingModel, open_loop: bool = True,
                    closed_loop: bool = True, options: ClosedLoopOptions | None = None,
                    log: Callable[[str], None] | None = None,
-                   world: Mismatch | None = None) -> Validation:  # fmt: skip
+                   world: Mismatch | None = None,
+                   progress: Callable[[float, float, dict], None] | None = None,
+                   ) -> Validation:  # fmt: skip
     """Audit the plan, then run it open loop and in closed loop (a failed audit runs nothing).
 
-    ``options`` and ``world`` are those of :func:`run_closed_loop` (the open loop runs the
-    planner's world).
+    ``options``, ``world`` and ``progress`` are those of :func:`run_closed_loop` (the open
+    loop runs the planner's world).
     """
     out = Validation({"min_clearance_m": None, "sim": None, "closed_loop": None, "audit": None})
     if not plan.success:
@@ -156,7 +163,7 @@ def run_validation(plan: Plan, sc: Scenario, model: ArmPushingModel, open_loop: 
             grid = (options or closed_loop_defaults()).grid
             log(f"closed loop: re-planning at {1.0 / grid.replan_period:g} Hz in MuJoCo ...")
         out.closed_loop, out.report["closed_loop"], out.controller = run_closed_loop(
-            plan, sc, model, options, world
+            plan, sc, model, options, world, progress
         )
     return out
 

@@ -18,7 +18,7 @@ model (:mod:`tasks.arm_pushing` imports only the names in ``__all__``):
   :class:`Execution` and the toolkit's ``Replanning``), :func:`closed_loop_defaults`,
   :class:`PushMPC` (its public seams: ``records``, ``reference``, ``reference_t0``,
   ``deadline``, ``options``);
-- runner pieces: :func:`add_condition_flags`, :func:`check_conditions`,
+- runner pieces: :class:`ClosedLoopBar`, :func:`add_condition_flags`, :func:`check_conditions`,
   :func:`conditions`, :func:`print_conditions`.
 """
 
@@ -43,6 +43,7 @@ from tasks.pushing.model import (
     read_slider_params,
 )
 from tasks.pushing.problem import build, build_problem, solve_options
+from tasks.pushing.progress import ClosedLoopBar
 from tasks.pushing.reference import PushReference, pusher_reference
 from tasks.pushing.replay import replay, replay_report
 from tasks.pushing.request import add_condition_flags, check_conditions, conditions
@@ -68,6 +69,7 @@ __all__ = [
     "SUPPORT_PREFIX",
     "TABLE_GEOM",
     "Calibration",
+    "ClosedLoopBar",
     "ClosedLoopOptions",
     "Execution",
     "Mismatch",

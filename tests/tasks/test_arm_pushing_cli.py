@@ -22,7 +22,9 @@ def one_error_line(capsys) -> str:
 def test_a_tiny_push_writes_every_file_it_lists_and_ends_in_a_verdict(tmp_path, capsys):
     # the default command crashed writing its playback: this path writes it too
     assert main([*TINY, "--replan-rate", "5", "--out", str(tmp_path)]) == 0
-    out = capsys.readouterr().out.splitlines()
+    captured = capsys.readouterr()
+    out = captured.out.splitlines()
+    assert "s simulated" in captured.err and "re-plans" in captured.err  # the closed-loop bar
     assert sorted(p.name for p in tmp_path.iterdir()) == FILES
     assert out[-1] == "result: achieved (solved, audit passed, closed loop on target)"
     assert out[-2].startswith(f"wrote {tmp_path}/{{plan.npz, report.json, playback.html, "
