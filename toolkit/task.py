@@ -25,8 +25,8 @@ them instead of matching names.
 from __future__ import annotations
 
 import inspect
-from collections.abc import Mapping
-from dataclasses import dataclass, field, is_dataclass
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field, is_dataclass, replace
 from types import ModuleType
 from typing import Any, Protocol
 
@@ -60,6 +60,10 @@ class TaskProblem:
             raise ProblemError(f"TaskProblem needs a toolkit Problem, got {type(self.problem)}")
         if not isinstance(self.solve_options, SolveOptions):
             raise ProblemError("TaskProblem.solve_options must be a toolkit SolveOptions")
+
+    def with_progress(self, progress: Callable[[dict], None] | None) -> TaskProblem:
+        """The same problem with ``progress`` in its solve options (a dict per homotopy step)."""
+        return replace(self, solve_options=replace(self.solve_options, progress=progress))
 
     def solve(self, **kwargs: Any) -> Plan:
         """Solve with the task's guess, signals and options (kwargs go to Solver.solve)."""

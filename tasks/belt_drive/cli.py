@@ -35,6 +35,7 @@ from toolkit.cli import (
     check_out,
     count,
     files_line,
+    homotopy_printer,
     metres,
     print_result,
     run_main,
@@ -215,9 +216,13 @@ def _files(out: Path, report: dict) -> list[str]:
 
 def _summary(scen: Scenario, report: dict, rst: dict, audit, source) -> None:
     """The console lines of a run: plan, MuJoCo replay, the seated belt's contact forces."""
+    its = count(report["iterations"], "iterations")
+    seat = (report.get("seat") or {}).get("iterations")
+    if seat is not None and report["iterations"] is not None:  # the homotopy lines: routing
+        its += f": routing {report['iterations'] - seat}, seat {seat}"
     print(
         f"{scen.name}: plan {report['status']} in {seconds(report['solve_time_s'])} "
-        f"({count(report['iterations'], 'iterations')}; residual "
+        f"({its}; residual "
         f"{rst['max_complementarity_residual']:.1e}, defect {rst['max_dynamics_defect']:.1e}, "
         f"clearance {metres(audit.min_distance)})"
     )
@@ -263,9 +268,8 @@ def run(args: argparse.Namespace) -> int:
         model = load_model(scen)
         report["layout_numbers"] = layout_numbers(scen, model)
         print(f"planning the belt routing of {scen.name} (Ipopt, homotopy) ...", flush=True)
-        with Elapsed("Ipopt"):
-            plan = make_plan(scen, model, max_iter=args.max_iter, guess=args.guess,
-                             seat=args.seat)  # fmt: skip
+        plan = make_plan(scen, model, max_iter=args.max_iter, guess=args.guess,
+                         seat=args.seat, progress=homotopy_printer())  # fmt: skip
     except InfeasibleError as err:
         report.update(status="infeasible", message=str(err), solve_time_s=0.0, sim=None)
         report["wall_time_s"] = time.perf_counter() - t0

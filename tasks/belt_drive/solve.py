@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from tasks.belt_drive.keypoints import keypoint_belt
 from tasks.belt_drive.model import BeltModel
 from tasks.belt_drive.problem import RoutingStage, build_stage
@@ -11,7 +13,8 @@ from tasks.belt_drive.tuning import DT_SCHEDULE, MAX_ITER, SEAT_MAX_ITER, TOL
 from toolkit.plan import Plan
 
 
-def _route(scenario: Scenario, model: BeltModel, max_iter: int, guess: str, dts) -> Plan:
+def _route(scenario: Scenario, model: BeltModel, max_iter: int, guess: str, dts,
+           progress: Callable[[dict], None] | None = None) -> Plan:  # fmt: skip
     """The routing solved on the grids ``dts`` [s] in turn, until one solves to TOL.
 
     The plan's statistics add up the attempts' times and iterations; ``stats["attempts"]``
@@ -21,7 +24,8 @@ def _route(scenario: Scenario, model: BeltModel, max_iter: int, guess: str, dts)
     attempts, result = [], None
     for dt in dts:
         stage = RoutingStage(dt=dt, max_iter=max_iter, guess=guess)
-        result = build_stage(scenario, model, stage).solve()
+        tp = build_stage(scenario, model, stage)
+        result = (tp if progress is None else tp.with_progress(progress)).solve()
         st = result.stats
         attempts.append({"dt_s": dt, "status": result.status} | {
             k: st.get(k) for k in ("iterations", "solve_time_s", "build_time_s")})  # fmt: skip
@@ -41,6 +45,7 @@ def plan(
     guess: str = "geometry",
     seat: bool = False,
     dt_schedule: tuple[float, ...] = DT_SCHEDULE,
+    progress: Callable[[dict], None] | None = None,
 ) -> Plan:
     """Build and solve the routing (homotopy from the initial guess); metadata for replay.
 
@@ -59,6 +64,8 @@ def plan(
             solve_seat`: the hands let go, the tensioner seats the belt) and join the two: the
             plan ends with the belt seated, its pulley contacts carrying the load.
         dt_schedule: Grid steps [s] tried in turn until the routing solves.
+        progress: called with one dict per homotopy step of the routing (delta, status,
+            iterations, residual, time_s), e.g. :func:`toolkit.cli.homotopy_printer`.
 
     Returns:
         The plan, ``meta`` holding the layout, keypoint model, keypoint and grasp vertices.
@@ -66,7 +73,7 @@ def plan(
     Raises:
         InfeasibleError: The layout is out of the belt's reach (before any solve).
     """
-    result = _route(scenario, model, max_iter, guess, dt_schedule)
+    result = _route(scenario, model, max_iter, guess, dt_schedule, progress)
     belt = keypoint_belt(model)
     if seat and result.success:
         result = solve_seat(model, result, max_iter=min(max_iter, SEAT_MAX_ITER))

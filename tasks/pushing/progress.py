@@ -1,42 +1,14 @@
-"""Progress of a pushing run on the console: homotopy steps by attempt, the closed-loop bar."""
+"""Progress of a pushing run on the console: the closed-loop bar (homotopy lines: toolkit.cli)."""
 
 from __future__ import annotations
 
-import sys
-from collections.abc import Callable
 from typing import TextIO
 
 from tqdm import tqdm
 
+from toolkit.cli import homotopy_line, homotopy_printer
 
-def homotopy_line(entry: dict, attempt: str | None = None) -> str:
-    """One homotopy step in words: attempt, step (of those planned), δ, status, residual.
-
-    Steps beyond the planned schedule (backtracks, δ below the floor) print as
-    "step 10 (9 planned)" rather than "10/9".
-    """
-    step, planned = entry["step"], entry.get("steps_planned")
-    if planned is None:
-        count = f"step {step:2d}"
-    elif step <= planned:
-        count = f"step {step:2d}/{planned}"
-    else:
-        count = f"step {step:2d} ({planned} planned)"
-    res = entry.get("residual", float("nan"))
-    head = f"  {attempt} solve, " if attempt else "  "
-    return (
-        f"{head}homotopy {count}: delta={entry['delta']:.0e} {entry['status']:<10s} "
-        f"{entry['iterations']:4d} it  residual={res:.1e}  {entry['time_s']:.2f} s"
-    )
-
-
-def homotopy_printer(stream: TextIO | None = None) -> Callable[[dict], None]:
-    """A progress callback printing :func:`homotopy_line` (the attempt from ``entry``)."""
-
-    def show(entry: dict) -> None:
-        print(homotopy_line(entry, entry.get("attempt")), file=stream or sys.stdout, flush=True)
-
-    return show
+__all__ = ["ClosedLoopBar", "homotopy_line", "homotopy_printer"]
 
 
 class ClosedLoopBar:

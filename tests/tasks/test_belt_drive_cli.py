@@ -125,3 +125,6 @@ def test_a_routing_without_seat_and_html_runs_end_to_end_and_lists_its_files(tmp
     assert out[0].startswith("planning the belt routing of nominal")
     rep = json.loads((tmp_path / "report.json").read_text())
     assert rep["sim"]["success"] and "playback" not in rep
+    steps = [line for line in out if line.lstrip().startswith("homotopy step")]
+    assert len(steps) == rep["homotopy_steps"] >= 1  # one line per routing homotopy step
+    assert sum(int(line.split(" it ")[0].split()[-1]) for line in steps) == rep["iterations"]
