@@ -13,11 +13,6 @@ from toolkit.plan import Plan
 WARM_DELTA = 1e-2
 
 
-def _with_progress(tp, progress):
-    opts = dataclasses.replace(tp.solve_options, progress=progress)
-    return dataclasses.replace(tp, solve_options=opts)
-
-
 def plan(scenario: Scenario, model: ReachModel, *, progress=None, warm_start: bool = True) -> Plan:
     """Solve the reach in ``scenario.formulation``.
 
@@ -45,11 +40,11 @@ def plan(scenario: Scenario, model: ReachModel, *, progress=None, warm_start: bo
         warm = sd.stats["solve_time_s"]
         if sd.success:
             tp = build_with_guess(scenario, model, q_guess=sd.x("q"), tau_guess=sd.u("tau"))
-            p = _with_progress(tp, progress).solve(delta_start=WARM_DELTA)
+            p = tp.with_progress(progress).solve(delta_start=WARM_DELTA)
         else:
-            p = _with_progress(build(scenario, model), progress).solve()
+            p = build(scenario, model).with_progress(progress).solve()
     else:
-        p = _with_progress(build(scenario, model), progress).solve()
+        p = build(scenario, model).with_progress(progress).solve()
     p.stats["warm_start_solve_time_s"] = warm
     p.stats["total_solve_time_s"] = p.stats["solve_time_s"] + warm
     return p
