@@ -16,10 +16,7 @@ COMMANDS = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["scri
 """Console command -> "module:function" of every runner (pyproject's [project.scripts])."""
 
 
-NOT_YET = {
-    "contact-plan-arm-belt-drive": "tasks/arm_belt/cli.py (issue 25) does not use toolkit.cli yet: "
-    "no --debug, --out unchecked (a traceback), argparse's usage dump on bad flags",
-}
+NOT_YET: dict[str, str] = {}
 """Runners that do not follow the convention yet (a strict xfail: fixing one fails the test
 until its entry here is removed)."""
 

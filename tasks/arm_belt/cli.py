@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from pathlib import Path
 
@@ -11,9 +10,20 @@ from tasks.arm_belt.model import load_model
 from tasks.arm_belt.outputs import plot_plan, write_playback
 from tasks.arm_belt.scenarios import SCENARIOS, Scenario, scenario
 from tasks.arm_belt.solve import plan as make_plan
-from tasks.arm_belt.validate import execute
+from tasks.arm_belt.validate import MAX_LIMIT_RAD, MAX_TRACKING_M, execute
 from tasks.belt_drive import SCENARIOS as BELT_SCENARIOS
-from toolkit.errors import InfeasibleError, ProblemError, ToolkitError
+from toolkit.cli import (
+    ArgParser,
+    Elapsed,
+    RequestError,
+    add_common_flags,
+    check_out,
+    files_line,
+    metres,
+    print_result,
+    run_main,
+    seconds,
+)
 from toolkit.fileio import write_json
 from toolkit.plan import Plan
 
@@ -23,7 +33,7 @@ RECORD_DT = 1 / 30
 
 def parse(argv: list[str] | None = None) -> argparse.Namespace:
     """The runner's command line (the layout options of plan_belt_drive)."""
-    ap = argparse.ArgumentParser(description=__doc__)
+    ap = ArgParser(description=__doc__)
     named = "a named scenario (default nominal; not with the numbers below)"
     ap.add_argument("--layout", default=None, choices=sorted(SCENARIOS), help=named)
     for key, what in (("x2", "retracted x of pulley 2"), ("y2", "y of pulley 2"),
@@ -31,8 +41,7 @@ def parse(argv: list[str] | None = None) -> argparse.Namespace:
         ap.add_argument(f"--{key}", type=float, default=None, help=f"{what} [m] (default nominal)")
     length = "belt rest length [m] (default: taut with the tensioner at mid-travel)"
     ap.add_argument("--belt-length", type=float, default=None, help=length)
-    ap.add_argument("--out", default=None, help="output folder (default out/arm_belt/LAYOUT)")
-    ap.add_argument("--no-html", dest="html", action="store_false", help="skip playback.html")
+    add_common_flags(ap, "out/arm_belt/LAYOUT")
     return ap.parse_args(argv)
 
 
@@ -40,13 +49,14 @@ def scenario_from(args: argparse.Namespace) -> Scenario:
     """The named scenario, or one for the layout numbers given (the rest the nominal's).
 
     Raises:
-        ProblemError: Both a name and numbers, or numbers the belt cannot span.
+        RequestError: Both a name and numbers.
+        ProblemError: Numbers the belt cannot span.
     """
     nums = {k: getattr(args, k) for k in ("x2", "y2", "r1", "r2", "belt_length")}
     if all(v is None for v in nums.values()):
         return SCENARIOS[args.layout or "nominal"]
     if args.layout is not None:
-        raise ProblemError("give either --layout or the layout's numbers, not both")
+        raise RequestError("give either --layout or the layout's numbers, not both", "--layout")
     nominal = BELT_SCENARIOS["nominal"]
     length = nums.pop("belt_length")
     geo = {k: (getattr(nominal, k) if v is None else v) for k, v in nums.items()}
@@ -78,40 +88,77 @@ def plan_report(plan: Plan) -> dict:
     }
 
 
+def verdict(report: dict) -> tuple[int, str]:
+    """0 and why when the belt was routed with the arms within their limits, else 1 and why."""
+    if report["status"] != "solved":
+        return 1, f"plan {report['status']}"
+    sim, arms = report.get("sim") or {}, report.get("arms") or {}
+    misses = []
+    if not sim.get("success"):
+        wrap = ", ".join(f"{w:.0f}" for w in sim.get("wrap_angle_deg", []))
+        misses.append(f"the belt not routed in MuJoCo (wrap {wrap} deg)")
+    if arms.get("arm_collisions"):
+        misses.append(f"{arms['arm_collisions']} steps with an arm collision")
+    if not arms.get("clearance_kept", True):
+        misses.append("a planned clearance not kept")
+    if (arms.get("max_joint_limit_violation_rad") or 0.0) > MAX_LIMIT_RAD:
+        misses.append(
+            f"a joint limit overrun by {1e3 * arms['max_joint_limit_violation_rad']:.1f} mrad"
+        )
+    if (arms.get("max_torque_ratio") or 0.0) > 1.0:
+        misses.append(f"torque {arms['max_torque_ratio']:.2f} x its limit")
+    if (arms.get("max_grasp_tracking_error_m") or 0.0) > MAX_TRACKING_M:
+        misses.append(f"grasp tracking {metres(arms['max_grasp_tracking_error_m'])}")
+    if misses:
+        return 1, "; ".join(misses)
+    return 0, "solved, the belt routed in MuJoCo, the arms within their limits and clear"
+
+
 def run(args: argparse.Namespace) -> int:
     """Plan, execute and write the outputs of one layout; the exit code."""
+    started = time.perf_counter()
     scen = scenario_from(args)
     out = Path(args.out or f"out/arm_belt/{scen.name}")
-    out.mkdir(parents=True, exist_ok=True)
-    t0 = time.time()
+    check_out(out)
     report: dict = {"task": "arm_belt", "scenario": scen.name, "layout": scen.to_dict()}
     model = load_model(scen)
-    plan = make_plan(scen, model)
+    print(f"planning {scen.name}: the belt's hand paths, then both arms in joint space ...",
+          flush=True)  # fmt: skip
+    with Elapsed("planning"):
+        plan = make_plan(scen, model)
     plan.save(out / "plan.npz")
+    files = ["plan.npz", "report.json"]
     report.update(plan_report(plan))
-    solved = report["status"] == "solved"
     recording = None
     if plan.meta.get("stage") == "tracking":
-        run_report, recording = execute(plan, scen, model, record_dt=RECORD_DT)
+        print("running both arms under computed torque in MuJoCo, then the drive ...", flush=True)
+        with Elapsed("MuJoCo"):
+            run_report, recording = execute(plan, scen, model, record_dt=RECORD_DT)
         report.update(run_report)
         plot_plan(out / "plots.png", model, plan, f"arm_belt {scen.name}: plan {plan.status}")
         report["plots"] = str(out / "plots.png")
-    if args.html and recording is not None:
+        files.append("plots.png")
+    if not args.no_html and recording is not None:
         write_playback(out / "playback.html", model, plan, recording)
         report["playback"] = str(out / "playback.html")
-    report["wall_time_s"] = time.time() - t0
+        files.append("playback.html")
+    report["wall_time_s"] = time.perf_counter() - started
     write_json(out / "report.json", report)
     sim, arms = report.get("sim") or {}, report.get("arms") or {}
-    print(
-        f"{scen.name}: plan {report['status']} ({report['formulation']}, "
-        f"{report['plan_cpu_s'] or 0:.1f} s CPU); MuJoCo: routed={report.get('routed')} "
-        f"wrap={[round(w, 1) for w in sim.get('wrap_angle_deg', [])]} "
-        f"ratio={sim.get('transmission_ratio')}; arm collisions {arms.get('arm_collisions')}, "
-        f"arm-arm clearance {1e3 * (arms.get('min_arm_arm_clearance_m') or 0):.1f} mm, "
-        f"torque ratio {arms.get('max_torque_ratio')}, tracking "
-        f"{1e3 * (arms.get('max_grasp_tracking_error_m') or 0):.1f} mm -> {out}"
-    )
-    return 0 if solved and report.get("routed") else 1
+    ratio = sim.get("transmission_ratio")
+    print(f"{scen.name}: plan {report['status']} ({report['formulation']}, "
+          f"{seconds(report['plan_cpu_s'] or 0)} CPU)")  # fmt: skip
+    if sim:
+        wrap = ", ".join(f"{w:.0f}" for w in sim.get("wrap_angle_deg", []))
+        print(f"MuJoCo: routed {report.get('routed')}, wrap angles [{wrap}] deg, transmission "
+              f"ratio {'n/a' if ratio is None else f'{ratio:.3f}'} (expected "
+              f"{sim.get('expected_ratio', float('nan')):.3f})")  # fmt: skip
+        print(f"arms: collisions {arms.get('arm_collisions')}, arm-arm clearance "
+              f"{metres(arms.get('min_arm_arm_clearance_m'))}, torque / limit "
+              f"{arms.get('max_torque_ratio', float('nan')):.2f}, grasp tracking "
+              f"{metres(arms.get('max_grasp_tracking_error_m'))}")  # fmt: skip
+    print(files_line(out, files, started))
+    return print_result(*verdict(report))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -119,14 +166,7 @@ def main(argv: list[str] | None = None) -> int:
 
     Returns the exit code: 0 the plan was solved and routed the belt in MuJoCo with the arms
     within their limits and clear of each other and the drive; 1 a valid request not met; 2
-    bad input or a layout out of the belt's or the arms' reach (one line ``error: ...``).
+    bad input or a layout out of the belt's or the arms' reach (one line ``error: ...``;
+    --debug: the traceback).
     """
-    args = parse(argv)
-    try:
-        return run(args)
-    except InfeasibleError as err:
-        print(f"error: infeasible: {err}", file=sys.stderr)
-        return 2
-    except ToolkitError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+    return run_main(lambda a: run(parse(a)), argv)
