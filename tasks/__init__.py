@@ -16,7 +16,16 @@ from types import ModuleType
 from toolkit.errors import ProblemError
 
 #: Task package names.
-TASKS = ("pendulum", "acrobot", "cartpole", "pushing", "reach", "belt_drive", "arm_pushing")
+TASKS = (
+    "pendulum",
+    "acrobot",
+    "cartpole",
+    "pushing",
+    "reach",
+    "belt_drive",
+    "arm_pushing",
+    "arm_belt",
+)
 
 
 def get(name: str) -> ModuleType:
