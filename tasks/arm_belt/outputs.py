@@ -101,6 +101,7 @@ def plot_plan(path: str | os.PathLike, model: ArmBeltModel, plan: Plan, title: s
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
 
     from toolkit.viz import save_figure
 
@@ -118,6 +119,12 @@ def plot_plan(path: str | os.PathLike, model: ArmBeltModel, plan: Plan, title: s
         span = arm.q_hi - arm.q_lo
         ax[1].plot(t, (Q - arm.q_lo) / span, ls="-" if arm.name == "left" else "--")
     ax[1].set(ylim=(-0.05, 1.05), xlabel="t [s]", title="joints in their range (0 low, 1 high)")
+    names = [
+        Line2D([], [], color=f"C{j}", label=f"joint {j + 1}") for j in range(pn["Qs"][0].shape[1])
+    ]
+    styles = [Line2D([], [], color="k", ls="-" if a.name == "left" else "--", label=f"{a.name} arm")
+              for a in model.arms]  # fmt: skip
+    ax[1].legend(handles=names + styles, fontsize=7, ncol=3, loc="lower right")
     for arm, tau in zip(model.arms, pn["tau"], strict=True):
         ax[2].step(t[1:], np.abs(tau) / arm.effort, ls="-" if arm.name == "left" else "--")
     ax[2].axhline(1.0, color="r", lw=1)
@@ -130,7 +137,7 @@ def plot_plan(path: str | os.PathLike, model: ArmBeltModel, plan: Plan, title: s
     ax[3].set(
         xlabel="t [s]",
         ylabel="[mm]",
-        title=f"Coal clearance (not measured beyond ~{1e3 * cl.SCREEN:.0f})",
+        title=f"Coal clearance (not measured beyond ~{1e3 * cl.SCREEN:.0f} mm)",
     )
     for a in (ax[0], ax[3]):
         a.legend(fontsize=8)
