@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from tasks.arm_pushing.benchmark import main
+from toolkit.cli import count
 from toolkit.provenance import machine, markdown_table, write_page
 
 PAGES = Path(__file__).resolve().parents[1] / "docs" / "benchmarks"
@@ -51,7 +52,7 @@ def sections(res: dict) -> list[tuple[str, str]]:
         runs = [cor[k] for k in cor if k.startswith("closed_loop")]
         rows = [("closed loop", _budget(r.get("time_budget_s")), *_closed(r)) for r in runs]
         text = (f"Plan {cor.get('status')} in {_f(cor.get('plan_time_s'), '.2f')} s "
-                f"({cor.get('iterations')} iterations), audit {cor.get('audit')}.\n\n"
+                f"({count(cor.get('iterations'), 'iterations')}), audit {cor.get('audit')}.\n\n"
                 + markdown_table(("run", "re-plan budget", *CLOSED), rows))  # fmt: skip
         out.append(("Corridor", text))
     lo = res.get("link_obstacle") or {}
