@@ -60,8 +60,8 @@ def page_sections(res: dict) -> list[tuple[str, str]]:
     text = (
         f"Scenario `{res['scenario']}` (N = {res['N']}), each formulation planned "
         f"{REPEATS} times with `tasks.reach.plan` (the polytope formulation starts from the "
-        "signed-distance plan: its solve time includes that plan's), then replayed with joint torques "
-        "in MuJoCo (`tasks.reach.validate.replay`).\n\n" + markdown_table(head, rows)
+        "signed-distance plan: its solve time includes that plan's), then replayed with joint "
+        "torques in MuJoCo (`tasks.reach.validate.replay`).\n\n" + markdown_table(head, rows)
     )
     return [("Obstacle formulations", text)]
 
