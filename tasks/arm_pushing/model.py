@@ -29,7 +29,7 @@ from tasks.pushing import (
 from toolkit.errors import ModelError
 from toolkit.geometry.shapes import CollisionBody, Obstacle, bodies_from_robot, box
 from toolkit.robot.model import Robot
-from toolkit.robot.urdf_scene import urdf_to_mujoco
+from toolkit.robot.urdf_scene import name_geoms, urdf_to_mujoco
 from toolkit.sim.scene import add_box, compile_spec, geom_id, load_spec
 
 if TYPE_CHECKING:
@@ -87,12 +87,7 @@ def _arm_spec(base: tuple[float, float, float]):
     scene = urdf_to_mujoco(urdf, [share], lock_joints=FINGERS, base_pos=base, contype=1,
                            conaffinity=2)  # fmt: skip
     spec = scene.spec
-    count: dict[str, int] = {}
-    for g in spec.geoms:
-        if not g.name:
-            body = g.parent.name
-            g.name = f"{body}_{count.get(body, 0)}"
-            count[body] = count.get(body, 0) + 1
+    name_geoms(spec)
     tool = load_spec(TOOL)
     with _quiet():
         spec.body(HAND).add_frame().attach_body(tool.body("pusher_tool"), "", "")
@@ -134,12 +129,7 @@ def _menagerie_arm_spec(base: tuple[float, float, float]):
         act.set_to_motor()
         act.ctrllimited = 1
         act.ctrlrange = [-limits[name], limits[name]]
-    count: dict[str, int] = {}
-    for g in spec.geoms:
-        if not g.name:
-            body = g.parent.name
-            g.name = f"{body}_{count.get(body, 0)}"
-            count[body] = count.get(body, 0) + 1
+    name_geoms(spec)
     with _quiet():
         spec.body(HAND).add_frame().attach_body(load_spec(TOOL).body("pusher_tool"), "", "")
     urdf, _ = panda_urdf()  # the same Franka joint speed limits (the MJCF has none)
