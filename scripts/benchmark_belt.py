@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 import tasks.belt_drive as belt_drive
-from tasks.belt_drive.scenarios import layout
+from tasks.belt_drive import random_layouts
 from tasks.belt_drive.tuning import DT_SCHEDULE
 from toolkit.errors import ToolkitError
 from toolkit.fileio import write_json
@@ -31,22 +31,6 @@ from toolkit.provenance import machine, markdown_table, write_page
 #: Layouts of the default run (``scripts/benchmark.py`` runs :func:`run` with it).
 LAYOUTS = 2
 PAGE = Path(__file__).resolve().parents[1] / "docs" / "benchmarks" / "belt.md"
-#: The issue's range: distance [m], direction [deg], radii [m].
-DISTANCE, ANGLE, RADIUS = (0.15, 0.30), (-30.0, 30.0), (0.02, 0.05)
-
-
-def random_layouts(n: int, seed: int = 0) -> list:
-    """``n`` seeded layouts in the issue's range, each with its default belt."""
-    rng = np.random.default_rng(seed)
-    out = []
-    while len(out) < n:
-        d, a = rng.uniform(*DISTANCE), math.radians(rng.uniform(*ANGLE))
-        r1, r2 = rng.uniform(*RADIUS, size=2)
-        try:
-            out.append(layout(d * math.cos(a), d * math.sin(a), r1, r2))
-        except ToolkitError:  # pulleys overlapping at the short end of the range
-            continue
-    return out
 
 
 def one(scen, dts: tuple[float, ...] | None = None) -> dict:

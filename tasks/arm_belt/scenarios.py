@@ -9,11 +9,8 @@ import numpy as np
 
 from tasks.belt_drive import SCENARIOS as BELT_SCENARIOS
 from tasks.belt_drive import Scenario as BeltScenario
-from tasks.belt_drive import layout
-from toolkit.errors import ProblemError, ToolkitError
-
-#: The belt benchmark's range: centre distance [m], direction [deg], pulley radii [m].
-DISTANCE, ANGLE, RADIUS = (0.15, 0.30), (-30.0, 30.0), (0.02, 0.05)
+from tasks.belt_drive import layout, random_layouts
+from toolkit.errors import ProblemError
 
 
 @dataclass(frozen=True)
@@ -87,17 +84,8 @@ def scenario(
 
 
 def random_scenarios(n: int, seed: int = 0) -> list[Scenario]:
-    """``n`` seeded layouts in the belt benchmark's range (the same draws as its layouts)."""
-    rng = np.random.default_rng(seed)
-    out: list[Scenario] = []
-    while len(out) < n:
-        d, a = rng.uniform(*DISTANCE), math.radians(rng.uniform(*ANGLE))
-        r1, r2 = rng.uniform(*RADIUS, size=2)
-        try:
-            out.append(scenario(d * math.cos(a), d * math.sin(a), r1, r2))
-        except ToolkitError:  # pulleys overlapping at the short end of the range
-            continue
-    return out
+    """``n`` seeded layouts in the belt benchmark's range (its draws, ``random_layouts``)."""
+    return [Scenario(name=lay.name, belt=lay) for lay in random_layouts(n, seed)]
 
 
 #: The built-in scenarios: the belt's nominal layout and the README's two others.

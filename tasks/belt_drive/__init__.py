@@ -19,7 +19,13 @@ from tasks.belt_drive.replay import (
     drive_test,
     stretch,
 )
-from tasks.belt_drive.scenarios import SCENARIOS, Scenario, default_belt_length, layout
+from tasks.belt_drive.scenarios import (
+    SCENARIOS,
+    Scenario,
+    default_belt_length,
+    layout,
+    random_layouts,
+)
 from tasks.belt_drive.scene import scene_xml
 from tasks.belt_drive.solve import plan
 from tasks.belt_drive.validate import validate
@@ -41,6 +47,7 @@ __all__ = [
     "keypoint_belt",
     "keypoint_path",
     "layout",
+    "random_layouts",
     "load_model",
     "plan",
     "scene_xml",

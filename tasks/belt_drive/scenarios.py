@@ -9,7 +9,7 @@ import numpy as np
 
 from tasks.belt_drive.grasp import GRASP_OFFSETS, HAND_RADIUS, pick_offset, strand_need
 from tasks.belt_drive.tuning import CARRY_MIN, CARRY_ROOM, STRAND_MARGIN
-from toolkit.errors import ProblemError
+from toolkit.errors import ProblemError, ToolkitError
 
 
 @dataclass(frozen=True)
@@ -317,3 +317,23 @@ SCENARIOS: dict[str, Scenario] = {
     "far": replace(NOMINAL, name="far", x2=NOMINAL.x2 + 0.02),
     "too_far": replace(NOMINAL, name="too_far", x2=0.40),
 }
+
+#: The range of the random layouts: centre distance [m], direction of pulley 2 [deg], radii [m].
+DISTANCE, ANGLE, RADIUS = (0.15, 0.30), (-30.0, 30.0), (0.02, 0.05)
+
+
+def random_layouts(n: int, seed: int = 0) -> list[Scenario]:
+    """``n`` seeded layouts in the range above, each with its default belt.
+
+    Draws whose pulleys overlap (the short end of the range) are skipped.
+    """
+    rng = np.random.default_rng(seed)
+    out: list[Scenario] = []
+    while len(out) < n:
+        d, a = rng.uniform(*DISTANCE), math.radians(rng.uniform(*ANGLE))
+        r1, r2 = rng.uniform(*RADIUS, size=2)
+        try:
+            out.append(layout(d * math.cos(a), d * math.sin(a), r1, r2))
+        except ToolkitError:
+            continue
+    return out
