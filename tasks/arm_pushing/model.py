@@ -100,18 +100,19 @@ def _menagerie_arm_spec(base: tuple[float, float, float]):
     Bodies and arm joints get the URDF's ``panda_`` names (``link0`` -> ``panda_link0``,
     ``hand`` -> ``panda_hand``, ``joint1`` -> ``panda_joint1``); the finger joints, their tendon,
     equality and actuator go (the fingers stay closed, as the URDF's locked ones); the arm's
-    position servos become torque motors ``<joint>_motor`` limited to the servos' forcerange
-    (87 / 12 N m), which the task's computed-torque execution commands. Collision geoms get the
-    task's contact bits (contype 1, conaffinity 2: no self-collision).
+    position servos stay, named ``<joint>_motor`` as the URDF arm's torque motors: the task's
+    computed-torque execution drives them through their own gain and bias (a servo's ctrl is
+    the position whose force is the wanted torque), within their forcerange (87 / 12 N m).
+    Collision geoms get the task's contact bits (contype 1, conaffinity 2: no self-collision).
     """
     spec = load_spec(MENAGERIE_PANDA)
     spec.option.integrator = load_spec(WORLD).option.integrator  # the world's (no warning)
     fingers = [j for j in spec.joints if j.name.startswith("finger_joint")]
-    limits = {}
     for act in list(spec.actuators):
-        if act.trntype == mujoco.mjtTrn.mjTRN_JOINT:
-            limits[f"panda_{act.target}"] = float(max(abs(x) for x in act.forcerange))
-        spec.delete(act)
+        if act.trntype == mujoco.mjtTrn.mjTRN_JOINT:  # the arm's position servos stay
+            act.name, act.target = f"panda_{act.target}_motor", f"panda_{act.target}"
+        else:
+            spec.delete(act)
     for el in [*spec.tendons, *spec.equalities, *spec.keys, *fingers]:
         spec.delete(el)
     for b in spec.bodies:
@@ -123,12 +124,6 @@ def _menagerie_arm_spec(base: tuple[float, float, float]):
         if g.contype or g.conaffinity:
             g.contype, g.conaffinity = 1, 2
     spec.body("panda_link0").pos = list(base)
-    for name in joints:
-        act = spec.add_actuator(name=f"{name}_motor", target=name)
-        act.trntype = mujoco.mjtTrn.mjTRN_JOINT
-        act.set_to_motor()
-        act.ctrllimited = 1
-        act.ctrlrange = [-limits[name], limits[name]]
     name_geoms(spec)
     with _quiet():
         spec.body(HAND).add_frame().attach_body(load_spec(TOOL).body("pusher_tool"), "", "")
@@ -257,7 +252,11 @@ def build_model(
         q_lo=model.jnt_range[jid, 0].copy(),
         q_hi=model.jnt_range[jid, 1].copy(),
         v_max=v_max,
-        effort=model.actuator_ctrlrange[aid, 1].copy(),
+        effort=np.where(
+            model.actuator_forcelimited[aid],
+            model.actuator_forcerange[aid, 1],
+            model.actuator_ctrlrange[aid, 1],
+        ),
         tip_height=slider_z,
         obstacles=tuple(obstacles),
         table=table,

@@ -74,6 +74,32 @@ class ArmRollout:
     collision_pairs: dict = field(default_factory=dict)
 
 
+def actuator_ctrl(m: mujoco.MjModel, d: mujoco.MjData, ids: np.ndarray, force) -> np.ndarray:
+    """Controls that make actuators ``ids`` give ``force`` [N m] at ``d``'s state.
+
+    MuJoCo's actuator force is ``gain * ctrl + bias`` with affine gain and bias in the
+    actuator's length and velocity (a motor: gain 1, bias 0, so ctrl = force; a position
+    servo: gain kp, bias -kp q - kv v). Call after ``mj_step1`` (lengths and velocities).
+
+    Raises:
+        ModelError: an actuator with a gain or bias type other than fixed/affine/none, or a
+            zero gain.
+    """
+    length, vel = d.actuator_length[ids], d.actuator_velocity[ids]
+    if np.any(m.actuator_gaintype[ids] > int(mujoco.mjtGain.mjGAIN_AFFINE)) or np.any(
+        m.actuator_biastype[ids] > int(mujoco.mjtBias.mjBIAS_AFFINE)
+    ):
+        raise ModelError("an arm actuator has a gain or bias other than fixed/affine")
+    g, b = m.actuator_gainprm[ids], m.actuator_biasprm[ids]
+    affine = m.actuator_gaintype[ids] == int(mujoco.mjtGain.mjGAIN_AFFINE)
+    gain = g[:, 0] + affine * (g[:, 1] * length + g[:, 2] * vel)
+    has_bias = m.actuator_biastype[ids] == int(mujoco.mjtBias.mjBIAS_AFFINE)
+    bias = has_bias * (b[:, 0] + b[:, 1] * length + b[:, 2] * vel)
+    if np.any(gain == 0):
+        raise ModelError("an arm actuator has zero gain")
+    return (np.asarray(force, float) - bias) / gain
+
+
 def _ids(m, kind, names) -> np.ndarray:
     out = np.array([mujoco.mj_name2id(m, kind, n) for n in names])
     if np.any(out < 0):
@@ -159,7 +185,7 @@ class ArmSim:
         bias = d.qfrc_bias[self.va] - d.qfrc_passive[self.va]
         tau = M @ acc + bias + J.T @ np.asarray(cmd.force, float)
         lim = self.am.effort
-        d.ctrl[self.act] = np.clip(tau, -lim, lim)
+        d.ctrl[self.act] = actuator_ctrl(m, d, self.act, np.clip(tau, -lim, lim))
         mujoco.mj_step2(m, d)
         if not np.all(np.isfinite(d.qpos)):
             raise SimulationError(f"MuJoCo diverged at t = {d.time:.3f} s")

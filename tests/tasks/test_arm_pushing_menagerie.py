@@ -11,6 +11,7 @@ import pytest
 import tasks.arm_pushing as ap
 from tasks.arm_pushing.control import closed_loop_defaults
 from tasks.arm_pushing.model import MENAGERIE_PANDA, ROBOTS, TIP_SITE, build_model
+from tasks.arm_pushing.sim import actuator_ctrl
 from tasks.arm_pushing.validate import audit, run_closed_loop, run_open_loop
 from toolkit.errors import ModelError
 from toolkit.robot.model import Robot
@@ -75,3 +76,25 @@ def test_the_corridor_on_the_menagerie_panda_meets_the_arm_pushing_targets():
     assert cl["final_position_error_m"] < 0.01 and cl["final_heading_error_rad"] < np.radians(3)
     assert cl["arm_collisions"] == 0 and cl["max_joint_limit_violation_rad"] == 0.0
     assert cl["max_torque_ratio"] <= 1.0 and cl["max_penetration_m"] < 1e-3
+
+
+def test_the_menagerie_world_drives_its_own_position_servos_to_the_wanted_torques(
+    menagerie_world,
+):
+    m = menagerie_world
+    world = m.model
+    aid = [mujoco.mj_name2id(world, mujoco.mjtObj.mjOBJ_ACTUATOR, f"{n}_motor") for n in m.joints]
+    servo = int(mujoco.mjtBias.mjBIAS_AFFINE)  # position servos: bias -kp q - kv v
+    assert all(world.actuator_biastype[i] == servo for i in aid)
+    d = mujoco.MjData(world)
+    rng = np.random.default_rng(0)
+    jid = [mujoco.mj_name2id(world, mujoco.mjtObj.mjOBJ_JOINT, n) for n in m.joints]
+    qa, va = world.jnt_qposadr[jid], world.jnt_dofadr[jid]
+    for _ in range(5):
+        d.qpos[qa] = rng.uniform(m.q_lo + 0.3, m.q_hi - 0.3)
+        d.qvel[va] = rng.uniform(-0.5, 0.5, 7)
+        tau = rng.uniform(-0.5, 0.5, 7) * m.effort
+        mujoco.mj_forward(world, d)
+        d.ctrl[aid] = actuator_ctrl(world, d, np.array(aid), tau)
+        mujoco.mj_forward(world, d)
+        assert np.abs(d.actuator_force[aid] - tau).max() < 1e-9 * m.effort.max()
