@@ -193,25 +193,23 @@ def _aggregate(name: str, rows: list[dict]) -> dict:
 
 
 def _table(summary: list[dict]) -> str:
-    head = ("| condition | corridor cm / deg | random within 2 cm / 5 deg | penetrating runs | "
-            "deadline misses / re-plans | late plans used | late commands | median re-plan ms "
-            "(CPU) | max re-plan ms | re-plan CPU p50 / p95 / max ms | "
-            "estimate rms mm (raw) |")  # fmt: skip
-    lines = [head, "|" + "---|" * 11]
-    for a in summary:
-        lines.append(
-            f"| {a['condition']} | {100 * a['corridor_position_error_m']:.2f} / "
-            f"{a['corridor_heading_error_deg']:.1f} | {a['random_within_target']}/"
-            f"{a['random_count']} | {a['penetrating_runs']} | {a['deadline_misses']}/"
-            f"{a['replans']} ({100 * a['deadline_miss_share']:.1f}%) | {a['late_plans_used']} | "
-            f"{a['late_commands']} | {1e3 * a['median_of_run_median_replan_s']:.0f} "
-            f"({1e3 * a['median_of_run_median_replan_cpu_s']:.0f}) | "
-            f"{1e3 * a['max_replan_s']:.0f} | {1e3 * a['replan_cpu_p50_s']:.1f} / "
-            f"{1e3 * a['replan_cpu_p95_s']:.1f} / {1e3 * a['replan_cpu_max_s']:.0f} | "
-            f"{1e3 * a['estimate_rms_error_m']:.2f} "
-            f"({1e3 * a['measurement_rms_error_m']:.2f}) |"
-        )
-    return "\n".join(lines)
+    head = ("condition", "corridor cm / deg", "random within 2 cm / 5 deg", "penetrating runs",
+            "deadline misses / re-plans", "late plans used", "late commands",
+            "median re-plan ms (CPU)", "max re-plan ms", "re-plan CPU p50 / p95 / max ms",
+            "estimate rms mm (raw)")  # fmt: skip
+    rows = [(a["condition"],
+             f"{100 * a['corridor_position_error_m']:.2f} / {a['corridor_heading_error_deg']:.1f}",
+             f"{a['random_within_target']}/{a['random_count']}", a["penetrating_runs"],
+             f"{a['deadline_misses']}/{a['replans']} ({100 * a['deadline_miss_share']:.1f}%)",
+             a["late_plans_used"], a["late_commands"],
+             f"{1e3 * a['median_of_run_median_replan_s']:.0f} "
+             f"({1e3 * a['median_of_run_median_replan_cpu_s']:.0f})",
+             f"{1e3 * a['max_replan_s']:.0f}",
+             f"{1e3 * a['replan_cpu_p50_s']:.1f} / {1e3 * a['replan_cpu_p95_s']:.1f} / "
+             f"{1e3 * a['replan_cpu_max_s']:.0f}",
+             f"{1e3 * a['estimate_rms_error_m']:.2f} ({1e3 * a['measurement_rms_error_m']:.2f})")
+            for a in summary]  # fmt: skip
+    return markdown_table(head, rows)
 
 
 def run_conditions(random_goals: int = RANDOM_GOALS, seed: int = 0, out: Path = CONDITIONS_FILE,

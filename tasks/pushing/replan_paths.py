@@ -17,6 +17,7 @@ from tasks.pushing.sim import Mismatch
 from tasks.pushing.solve import plan as plan_task
 from toolkit.control.compare import replay_recorded, side_by_side
 from toolkit.fileio import write_json
+from toolkit.provenance import markdown_table
 
 WORLD = ("friction_scale", "mass_scale")
 """The condition fields that describe the simulated world (:class:`Mismatch`)."""
@@ -76,19 +77,16 @@ def run_side_by_side(random_goals: int, rate_hz: float, every: int, conditions: 
 
 
 def _side_table(summary: list[dict]) -> str:
-    head = ("| path | problems | solved | by the held-mode solve | CPU p50 / p95 / max ms | "
-            "iterations (median) | abs(cost - Ipopt's) median / max | max violation | "
-            "max complementarity |")  # fmt: skip
-    lines = [head, "|" + "---|" * 9]
-    for a in summary:
-        lines.append(
-            f"| {a['path']} | {a['problems']} | {a['solved']} | {a['by_realtime']} | "
-            f"{1e3 * a['cpu_p50_s']:.1f} / {1e3 * a['cpu_p95_s']:.1f} / "
-            f"{1e3 * a['cpu_max_s']:.0f} | {a['iterations_median']:.0f} | "
-            f"{a['cost_diff_median']:.1e} / {a['cost_diff_max']:.1e} | "
-            f"{a['max_violation']:.1e} | {a['max_complementarity']:.1e} |"
-        )
-    return "\n".join(lines)
+    head = ("path", "problems", "solved", "by the held-mode solve", "CPU p50 / p95 / max ms",
+            "iterations (median)", "abs(cost - Ipopt's) median / max", "max violation",
+            "max complementarity")  # fmt: skip
+    rows = [(a["path"], a["problems"], a["solved"], a["by_realtime"],
+             f"{1e3 * a['cpu_p50_s']:.1f} / {1e3 * a['cpu_p95_s']:.1f} / "
+             f"{1e3 * a['cpu_max_s']:.0f}", f"{a['iterations_median']:.0f}",
+             f"{a['cost_diff_median']:.1e} / {a['cost_diff_max']:.1e}",
+             f"{a['max_violation']:.1e}", f"{a['max_complementarity']:.1e}")
+            for a in summary]  # fmt: skip
+    return markdown_table(head, rows)
 
 
 def side_by_side_sections(res: dict) -> list[tuple[str, str]]:
