@@ -63,14 +63,8 @@ def test_no_toolkit_module_names_a_task_in_its_code(path):
 
 @pytest.mark.parametrize("path", _py_files("toolkit"), ids=lambda p: str(p.relative_to(ROOT)))
 def test_the_toolkit_never_imports_tasks_or_scripts(path):
-    for node in ast.walk(ast.parse(path.read_text())):
-        names = []
-        if isinstance(node, ast.Import):
-            names = [a.name for a in node.names]
-        elif isinstance(node, ast.ImportFrom) and node.module:
-            names = [node.module]
-        for n in names:
-            assert n.split(".")[0] not in ("tasks", "scripts"), f"{path.name} imports {n}"
+    for n, _ in _imported(path):
+        assert n.split(".")[0] not in ("tasks", "scripts"), f"{path.name} imports {n}"
 
 
 @pytest.mark.parametrize(
@@ -353,11 +347,5 @@ def test_task_packages_that_build_on_each_other_form_no_cycle():
 
 @pytest.mark.parametrize("path", _py_files("toolkit/sim"), ids=lambda p: str(p.relative_to(ROOT)))
 def test_the_simulator_only_rolls_out_it_neither_plans_nor_builds_controllers(path):
-    for node in ast.walk(ast.parse(path.read_text())):
-        names = []
-        if isinstance(node, ast.Import):
-            names = [a.name for a in node.names]
-        elif isinstance(node, ast.ImportFrom) and node.module:
-            names = [node.module]
-        for n in names:
-            assert not n.startswith(("toolkit.solve", "toolkit.control")), f"{path.name}: {n}"
+    for n, _ in _imported(path):
+        assert not n.startswith(("toolkit.solve", "toolkit.control")), f"{path.name}: {n}"
