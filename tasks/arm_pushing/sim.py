@@ -74,30 +74,41 @@ class ArmRollout:
     collision_pairs: dict = field(default_factory=dict)
 
 
-def actuator_ctrl(m: mujoco.MjModel, d: mujoco.MjData, ids: np.ndarray, force) -> np.ndarray:
-    """Controls that make actuators ``ids`` give ``force`` [N m] at ``d``'s state.
+class ActuatorInverse:
+    """Controls that make actuators ``ids`` give a wanted force [N m]: ``ctrl = (f - bias) / gain``.
 
-    MuJoCo's actuator force is ``gain * ctrl + bias`` with affine gain and bias in the
+    MuJoCo's actuator force is ``gain * ctrl + bias`` with gain and bias affine in the
     actuator's length and velocity (a motor: gain 1, bias 0, so ctrl = force; a position
-    servo: gain kp, bias -kp q - kv v). Call after ``mj_step1`` (lengths and velocities).
+    servo: gain kp, bias -kp q - kv v). The model's numbers are read and checked once here;
+    a call is arithmetic on the state (after ``mj_step1``: lengths and velocities).
 
     Raises:
-        ModelError: an actuator with a gain or bias type other than fixed/affine/none, or a
-            zero gain.
+        ModelError: an actuator whose gain or bias is not fixed/affine/none, or whose gain can
+            vanish (a zero constant gain).
     """
-    length, vel = d.actuator_length[ids], d.actuator_velocity[ids]
-    if np.any(m.actuator_gaintype[ids] > int(mujoco.mjtGain.mjGAIN_AFFINE)) or np.any(
-        m.actuator_biastype[ids] > int(mujoco.mjtBias.mjBIAS_AFFINE)
-    ):
-        raise ModelError("an arm actuator has a gain or bias other than fixed/affine")
-    g, b = m.actuator_gainprm[ids], m.actuator_biasprm[ids]
-    affine = m.actuator_gaintype[ids] == int(mujoco.mjtGain.mjGAIN_AFFINE)
-    gain = g[:, 0] + affine * (g[:, 1] * length + g[:, 2] * vel)
-    has_bias = m.actuator_biastype[ids] == int(mujoco.mjtBias.mjBIAS_AFFINE)
-    bias = has_bias * (b[:, 0] + b[:, 1] * length + b[:, 2] * vel)
-    if np.any(gain == 0):
-        raise ModelError("an arm actuator has zero gain")
-    return (np.asarray(force, float) - bias) / gain
+
+    def __init__(self, m: mujoco.MjModel, ids: np.ndarray) -> None:
+        ids = np.asarray(ids)
+        gtype, btype = m.actuator_gaintype[ids], m.actuator_biastype[ids]
+        if np.any(gtype > int(mujoco.mjtGain.mjGAIN_AFFINE)) or np.any(
+            btype > int(mujoco.mjtBias.mjBIAS_AFFINE)
+        ):
+            raise ModelError("an arm actuator has a gain or bias other than fixed/affine")
+        affine = gtype == int(mujoco.mjtGain.mjGAIN_AFFINE)
+        self.ids = ids
+        self.gain = m.actuator_gainprm[ids, :3] * np.c_[np.ones(len(ids)), affine, affine]
+        self.bias = (
+            m.actuator_biasprm[ids, :3] * (btype == int(mujoco.mjtBias.mjBIAS_AFFINE))[:, None]
+        )
+        if np.any(self.gain[:, 0] == 0) and not np.all(affine):
+            raise ModelError("an arm actuator has zero gain")
+
+    def __call__(self, d: mujoco.MjData, force) -> np.ndarray:
+        """The controls for ``force`` (one per actuator) at ``d``'s state."""
+        length, vel = d.actuator_length[self.ids], d.actuator_velocity[self.ids]
+        gain = self.gain[:, 0] + self.gain[:, 1] * length + self.gain[:, 2] * vel
+        bias = self.bias[:, 0] + self.bias[:, 1] * length + self.bias[:, 2] * vel
+        return (np.asarray(force, float) - bias) / gain
 
 
 def _ids(m, kind, names) -> np.ndarray:
@@ -117,6 +128,7 @@ class ArmSim:
         jnt = _ids(m, mujoco.mjtObj.mjOBJ_JOINT, model.joints)
         self.qa, self.va = m.jnt_qposadr[jnt], m.jnt_dofadr[jnt]
         self.act = _ids(m, mujoco.mjtObj.mjOBJ_ACTUATOR, [f"{n}_motor" for n in model.joints])
+        self.ctrl_for = ActuatorInverse(m, self.act)
         sj = _ids(m, mujoco.mjtObj.mjOBJ_JOINT, SLIDER_JOINTS)
         self.qs, self.vs = m.jnt_qposadr[sj], m.jnt_dofadr[sj]
         self.site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, TIP_SITE)
@@ -185,7 +197,7 @@ class ArmSim:
         bias = d.qfrc_bias[self.va] - d.qfrc_passive[self.va]
         tau = M @ acc + bias + J.T @ np.asarray(cmd.force, float)
         lim = self.am.effort
-        d.ctrl[self.act] = actuator_ctrl(m, d, self.act, np.clip(tau, -lim, lim))
+        d.ctrl[self.act] = self.ctrl_for(d, np.clip(tau, -lim, lim))
         mujoco.mj_step2(m, d)
         if not np.all(np.isfinite(d.qpos)):
             raise SimulationError(f"MuJoCo diverged at t = {d.time:.3f} s")

@@ -11,7 +11,7 @@ import pytest
 import tasks.arm_pushing as ap
 from tasks.arm_pushing.control import closed_loop_defaults
 from tasks.arm_pushing.model import MENAGERIE_PANDA, ROBOTS, TIP_SITE, build_model
-from tasks.arm_pushing.sim import actuator_ctrl
+from tasks.arm_pushing.sim import ActuatorInverse
 from tasks.arm_pushing.validate import audit, run_closed_loop, run_open_loop
 from toolkit.errors import ModelError
 from toolkit.robot.model import Robot
@@ -87,6 +87,7 @@ def test_the_menagerie_world_drives_its_own_position_servos_to_the_wanted_torque
     servo = int(mujoco.mjtBias.mjBIAS_AFFINE)  # position servos: bias -kp q - kv v
     assert all(world.actuator_biastype[i] == servo for i in aid)
     d = mujoco.MjData(world)
+    ctrl_for = ActuatorInverse(world, np.array(aid))
     rng = np.random.default_rng(0)
     jid = [mujoco.mj_name2id(world, mujoco.mjtObj.mjOBJ_JOINT, n) for n in m.joints]
     qa, va = world.jnt_qposadr[jid], world.jnt_dofadr[jid]
@@ -95,6 +96,6 @@ def test_the_menagerie_world_drives_its_own_position_servos_to_the_wanted_torque
         d.qvel[va] = rng.uniform(-0.5, 0.5, 7)
         tau = rng.uniform(-0.5, 0.5, 7) * m.effort
         mujoco.mj_forward(world, d)
-        d.ctrl[aid] = actuator_ctrl(world, d, np.array(aid), tau)
+        d.ctrl[aid] = ctrl_for(d, tau)
         mujoco.mj_forward(world, d)
         assert np.abs(d.actuator_force[aid] - tau).max() < 1e-9 * m.effort.max()
