@@ -2,7 +2,8 @@
 
 The figures go to OUT/benchmark.json (``--formulations``: OUT/formulations.json) as
 ``tasks.arm_pushing.benchmark.main`` writes them, and to a page under docs/benchmarks/
-(``--page PATH``, ``--no-page``).
+(``--page PATH``, ``--no-page``): arm_pushing.md at the default 10 Hz, arm_pushing_25hz.md
+with ``--replan-rate 25`` (one page per rate).
 """
 
 import argparse
@@ -100,6 +101,7 @@ def run(argv: list[str] | None = None) -> int:
     peek = argparse.ArgumentParser(add_help=False, allow_abbrev=False)
     peek.add_argument("--out", type=Path, default=Path("out/arm_pushing"))
     peek.add_argument("--formulations", action="store_true")
+    peek.add_argument("--replan-rate", type=float, default=10.0)
     known, _ = peek.parse_known_args(task_args)
     if "-h" in task_args or "--help" in task_args:
         print("page options: --page PATH (the Markdown page of the figures), --no-page")
@@ -113,7 +115,8 @@ def run(argv: list[str] | None = None) -> int:
         page = mine.page or PAGES / "arm_pushing_formulations.md"
         title, secs = "Arm pushing: obstacle formulations", formulation_sections(res)
     else:
-        page = mine.page or PAGES / "arm_pushing.md"
+        rate = "" if known.replan_rate == 10.0 else f"_{known.replan_rate:g}hz"
+        page = mine.page or PAGES / f"arm_pushing{rate}.md"  # one page per re-plan rate
         title, secs = "Arm pushing: corridor, link obstacle, random goals", sections(res)
     write_page(page, title, argv, secs, program=PROGRAM, started=started)
     return status

@@ -84,16 +84,30 @@ class Execution:
                 raise ProblemError(f"{name} must be a finite number >= 0, got {v}")
 
 
+REPLAN_IPOPT = {
+    "max_iter": 200,
+    "tol": 1e-6,
+    "constr_viol_tol": 1e-8,
+    "mumps_permuting_scaling": 0,
+    "mumps_scaling": 0,
+}
+"""Ipopt options of the re-plans, chosen on recorded re-plan problems (docs/realtime_replan.md,
+"Ipopt's own settings"): MUMPS without its scaling pass (the same iterates, ~10 % less CPU on
+these small KKT systems) and a re-plan done at tol 1e-6 and a feasibility of 1e-8 (one or two
+polishing iterations fewer; the audit checks the plan against 1e-8)."""
+
+
 def mpc_solve_options(reformulation: str = "penalty") -> SolveOptions:
     """Solve options of the re-plans: warm duals, the penalty form resumed per solve.
 
     The penalty reformulation is the default: on the built-in scenarios and random goals it
     needed fewer fallbacks than the per-pair relaxation (``scripts/benchmark_closed_loop.py``).
+    Ipopt runs with :data:`REPLAN_IPOPT`.
     """
     return SolveOptions(
         reformulation=reformulation,
         warm_start_duals=True,
-        ipopt={"max_iter": 200},
+        ipopt=dict(REPLAN_IPOPT),
         homotopy=Homotopy(),
     )
 
@@ -102,6 +116,11 @@ DEFAULT_RATE_HZ = 10.0
 """The re-plan rate the point pusher's budget (0.14 s) was chosen for [Hz]."""
 BUDGET_SHARE = 0.875
 """At other rates, the share of the period a re-plan may take (35 ms at 25 Hz) [-]."""
+FAST_RATE_N = 20
+"""Above :data:`DEFAULT_RATE_HZ`, the most intervals of a re-plan: at 25 Hz, 20 intervals kept
+the accuracy of 30 (the corridor and 19 of 20 random goals under noise, latency and friction
+x0.8, untimed) at a third less re-plan CPU, and 15 did not (the corridor 3.2 cm off);
+docs/realtime_replan.md."""
 
 
 def _replanning() -> Replanning:
@@ -178,7 +197,12 @@ class ClosedLoopOptions:
 
         The period is 1/hz; at :data:`DEFAULT_RATE_HZ` the budget and late window stay as they
         are (today's 10 Hz settings), at any other rate the budget is :data:`BUDGET_SHARE` of
-        the period (35 ms at 25 Hz) and late results stay of use for one more period.
+        the period (35 ms at 25 Hz) and late results stay of use for one more period. Above
+        :data:`DEFAULT_RATE_HZ` the re-plans have at most :data:`FAST_RATE_N` intervals
+        (fewer intervals where they already had fewer; change ``N`` afterwards to choose),
+        and a re-plan stopped by its budget warms the next one (``warm_from_unfinished``:
+        at 25 Hz its iterations carry on in the next period instead of starting again from
+        the last solution; fewer deadline misses in docs/realtime_replan.md).
 
         Raises:
             ProblemError: a rate that is not a finite number > 0.
@@ -186,6 +210,11 @@ class ClosedLoopOptions:
         if not (isinstance(hz, int | float) and math.isfinite(hz) and hz > 0):
             raise ProblemError(f"the re-plan rate must be a finite number > 0 [Hz], got {hz!r}")
         opts = self.changed(replan_period=1.0 / hz)
+        if hz > DEFAULT_RATE_HZ:
+            opts = opts.changed(warm_from_unfinished=True)
+            if opts.grid.N > FAST_RATE_N:
+                fewest = min(opts.grid.fewest_intervals, FAST_RATE_N)
+                opts = opts.changed(N=FAST_RATE_N, fewest_intervals=fewest)
         if hz == DEFAULT_RATE_HZ or self.deadline.time_budget_s is None:
             return opts
         return opts.changed(time_budget_s=BUDGET_SHARE / hz, late_window_s=1.0 / hz)

@@ -7,10 +7,11 @@ problems (:func:`tasks.pushing.run_closed_loop` with ``record=True``), and
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 from tasks.pushing.closed_loop import run_closed_loop
-from tasks.pushing.closed_loop_options import closed_loop_defaults
+from tasks.pushing.closed_loop_options import closed_loop_defaults, mpc_solve_options
 from tasks.pushing.model import load_model
 from tasks.pushing.scenarios import random_tasks, scenario
 from tasks.pushing.sim import Mismatch
@@ -25,6 +26,16 @@ WORLD = ("friction_scale", "mass_scale")
 SIDE_BY_SIDE_FILE = Path("out/benchmark_closed_loop_side_by_side.json")
 
 
+def ipopt_variants() -> dict:
+    """Other Ipopt settings replayed beside the re-plans' own: the toolkit's class defaults.
+
+    ``ipopt_class_defaults`` is the re-plan solve without :data:`tasks.pushing.
+    closed_loop_options.REPLAN_IPOPT` (only its iteration cap), so the side-by-side shows
+    what those settings change.
+    """
+    return {"ipopt_class_defaults": replace(mpc_solve_options(), ipopt={"max_iter": 200})}
+
+
 def run_side_by_side(random_goals: int, rate_hz: float, every: int, conditions: dict,
                      seed: int = 0, out: Path = SIDE_BY_SIDE_FILE) -> dict:  # fmt: skip
     """Today's Ipopt re-plan and the real-time path on the same recorded re-plan problems.
@@ -32,7 +43,8 @@ def run_side_by_side(random_goals: int, rate_hz: float, every: int, conditions: 
     The corridor and ``random_goals`` random goals run in closed loop at ``rate_hz`` under
     each condition, untimed (deterministic), with the Ipopt path; every ``every``-th re-plan
     problem (warm start, measured state, constants) is solved again by each path of
-    :data:`toolkit.control.compare.PATHS`, CPU time by ``time.process_time``.
+    :data:`toolkit.control.compare.PATHS` and of :func:`ipopt_variants`, CPU time by
+    ``time.process_time``.
 
     Args:
         random_goals: random goals besides the corridor (``random_tasks(n, seed=0)``).
@@ -59,7 +71,7 @@ def run_side_by_side(random_goals: int, rate_hz: float, every: int, conditions: 
             opts = opts.changed(time_budget_s=None)
             _, _, ctrl = run_closed_loop(task, scene, plan, opts, world=world, record=True)
             ctrl.rh.recorded = ctrl.rh.recorded[::every]
-            for r in replay_recorded(ctrl.rh):
+            for r in replay_recorded(ctrl.rh, variants=ipopt_variants()):
                 rows.append({"task": task.name, "condition": name, **r})
             a = rows[-1]
             print(f"  {task.name:14s} {name:28s} {len(ctrl.rh.recorded)} problems; last: ipopt "
@@ -95,12 +107,15 @@ def side_by_side_sections(res: dict) -> list[tuple[str, str]]:
             f"th re-plan of the corridor and {res['tasks'] - 1} random goals at "
             f"{res['replan_rate_hz']:g} Hz, untimed, under {', '.join(res['conditions'])}), "
             "each solved from the same warm start by today's path (the full MPCC through "
-            "Ipopt), the real-time path (contact mode held, FATROP on the stage-wise NLP, "
-            "Ipopt's MPCC as fallback) and the held-mode solve alone. CPU time is this "
-            "process's (`time.process_time`) on a shared machine. Cost: the objective without "
-            "the pair penalty; violation: dynamics defects, bounds and path constraints.\n\n"
+            "Ipopt with the re-plans' settings), the real-time path (contact mode held, FATROP on "
+            "the stage-wise NLP, Ipopt's MPCC as fallback), the held-mode solve alone and "
+            "Ipopt with the toolkit's class defaults instead of the re-plans' settings "
+            "(`ipopt_class_defaults`: MUMPS scaling on, tol 1e-8, feasibility 1e-10). CPU "
+            "time is this process's (`time.process_time`) on a shared machine. Cost: the "
+            "objective without the pair penalty; violation: dynamics defects, bounds and "
+            "path constraints.\n\n"
             + res["table"])  # fmt: skip
     return [("Re-plan paths side by side", text)]
 
 
-__all__ = ["run_side_by_side", "side_by_side_sections"]
+__all__ = ["ipopt_variants", "run_side_by_side", "side_by_side_sections"]

@@ -3,10 +3,12 @@
 import numpy as np
 import pytest
 
+from tasks.arm_pushing import closed_loop_defaults as arm_closed_loop_defaults
 from tasks.pushing.closed_loop import mpc_solve_options, run_closed_loop
-from tasks.pushing.closed_loop_options import closed_loop_defaults
+from tasks.pushing.closed_loop_options import FAST_RATE_N, closed_loop_defaults
 from tasks.pushing.model import load_model
 from tasks.pushing.problem import build_problem
+from tasks.pushing.replan_paths import ipopt_variants
 from tasks.pushing.scenarios import scenario
 from tasks.pushing.solve import plan
 from toolkit.control.compare import replay_recorded, side_by_side
@@ -44,19 +46,27 @@ def test_the_corridor_closed_loop_at_25_hz_without_a_budget_ends_within_the_targ
 def test_the_held_mode_solve_reaches_ipopts_solution_on_recorded_re_plans(corridor_25hz):
     _, _, ctrl = corridor_25hz
     ctrl.rh.recorded = ctrl.rh.recorded[-12:]  # the last re-plans: 10 intervals
-    rows = replay_recorded(ctrl.rh)
+    rows = replay_recorded(ctrl.rh, variants=ipopt_variants())
     alone = [(r["realtime_alone"], r["ipopt"]) for r in rows]
     converged = [(a, b) for a, b in alone if a["status"] == "solved"]
-    assert len(converged) >= 10
+    assert len(converged) >= 9  # 9 of 12 at 25 Hz's 20 intervals (10 of 12 at 30)
     for a, b in converged:
         assert b["status"] == "solved"
         assert abs(a["objective"] - b["objective"]) <= 1e-5 * (1 + abs(b["objective"]))
         assert a["max_violation"] <= 1e-8 and a["max_complementarity"] <= 1e-8
     for r in rows:  # with its fallback the path always ends with a solved plan
         assert r["realtime"]["status"] == "solved"
+        # Ipopt's re-plans stop at tol 1e-6 (REPLAN_IPOPT): still feasible to 1e-8
+        assert r["ipopt"]["status"] == "solved" and r["ipopt"]["max_violation"] <= 1e-8
+        ref = r["ipopt_class_defaults"]  # Ipopt's class defaults: the same solution, tighter
+        assert ref["status"] == "solved" and ref["max_violation"] <= 1e-10
+        assert abs(ref["objective"] - r["ipopt"]["objective"]) <= 1e-5 * (1 + abs(ref["objective"]))
     summ = {s["path"]: s for s in side_by_side(rows)}
     assert summ["realtime_alone"]["by_realtime"] == len(converged)
     assert summ["ipopt"]["cost_diff_max"] == 0.0
+    assert summ["ipopt_class_defaults"]["solved"] == len(rows)
+    with pytest.raises(ProblemError, match="taken"):
+        replay_recorded(ctrl.rh, variants={"ipopt": mpc_solve_options()})
 
 
 @pytest.mark.parametrize(
@@ -69,11 +79,17 @@ def test_the_real_time_path_refuses_a_problem_it_cannot_state(name, why):
         RealTimeSolver(prob, mpc_solve_options())
 
 
-def test_the_rate_sets_the_period_and_a_35_ms_budget_at_25_hz_and_leaves_10_hz_as_it_was():
+def test_the_rate_sets_the_period_a_35_ms_budget_and_20_intervals_at_25_hz_and_leaves_10_hz():
     base = closed_loop_defaults()
     fast = base.at_rate(25)
     assert fast.grid.replan_period == pytest.approx(0.04)
     assert fast.deadline.time_budget_s == pytest.approx(0.035)
+    assert (fast.grid.N, fast.grid.fewest_intervals) == (FAST_RATE_N, base.grid.fewest_intervals)
+    assert fast.replanning.warm_from_unfinished and not base.replanning.warm_from_unfinished
+    arm = arm_closed_loop_defaults().at_rate(25).grid  # 30 intervals that never coarsen
+    assert (arm.N, arm.fewest_intervals) == (FAST_RATE_N, FAST_RATE_N)
+    assert fast.changed(N=30).grid.N == 30  # a choice made after the rate stays
+    assert base.changed(N=12, fewest_intervals=12).at_rate(25).grid.N == 12
     assert base.at_rate(10) == base
     assert base.changed(time_budget_s=None).at_rate(25).deadline.time_budget_s is None
     with pytest.raises(ProblemError, match="re-plan rate"):

@@ -3,9 +3,10 @@
 A :class:`~toolkit.control.mpc.RecedingHorizon` whose ``recorded`` is a list keeps every
 timed re-plan's problem (its structure's key and the solve's arguments: warm start, measured
 initial state, constants). :func:`replay_recorded` solves each of them again with the full
-MPCC (Ipopt, the Solver the run used) and with the real-time path, from the same warm start,
-and :func:`side_by_side` summarises the CPU time, iterations, cost and constraint violation
-of each path, so a reader sees what the speed costs.
+MPCC (Ipopt, the Solver the run used), with the real-time path and with any other Ipopt
+settings asked for (``variants``), from the same warm start, and :func:`side_by_side`
+summarises the CPU time, iterations, cost and constraint violation of each path, so a reader
+sees what the speed costs.
 """
 
 from __future__ import annotations
@@ -18,7 +19,9 @@ from toolkit.control.mpc import RecedingHorizon
 from toolkit.control.realtime import RealTime, RealTimeSolver
 from toolkit.control.stagewise import StagewiseError
 from toolkit.errors import ProblemError
+from toolkit.options import SolveOptions
 from toolkit.plan import Plan
+from toolkit.solve import Solver
 
 PATHS = ("ipopt", "realtime", "realtime_alone")
 """The paths replayed: the full MPCC, the real-time path (with its fallback) and its held-mode
@@ -41,12 +44,15 @@ def _row(path: str, plan: Plan, cpu: float) -> dict:
     }
 
 
-def replay_recorded(rh: RecedingHorizon, realtime: RealTime | None = None) -> list[dict]:
-    """Solve every recorded re-plan of ``rh`` with each path of :data:`PATHS`.
+def replay_recorded(rh: RecedingHorizon, realtime: RealTime | None = None,
+                    variants: dict[str, SolveOptions] | None = None) -> list[dict]:  # fmt: skip
+    """Solve every recorded re-plan of ``rh`` with each path of :data:`PATHS` and ``variants``.
 
     Args:
         rh: a receding horizon that ran with ``recorded`` a list (and Ipopt re-plans).
         realtime: settings of the real-time path (None: ``RealTime()``).
+        variants: more paths: name -> solve options of an Ipopt Solver of the same problems
+            (e.g. other Ipopt settings), solved after the paths of :data:`PATHS`.
 
     Returns:
         One dict per problem: ``index``, ``key`` (repr) and, per path, a dict of status,
@@ -55,23 +61,30 @@ def replay_recorded(rh: RecedingHorizon, realtime: RealTime | None = None) -> li
         max_complementarity.
 
     Raises:
-        ProblemError: nothing recorded.
+        ProblemError: nothing recorded, or a variant named like a path of :data:`PATHS`.
         StagewiseError: a recorded problem the real-time path cannot state.
     """
     if not rh.recorded:
         raise ProblemError("no re-plan was recorded: set rh.recorded = [] before the run")
+    variants = dict(variants or {})
+    if clash := sorted(set(variants) & set(PATHS)):
+        raise ProblemError(f"variant names {clash} are taken by the paths {list(PATHS)}")
     realtime = realtime or RealTime()
     fast: dict = {}
+    other: dict = {}
     rows = []
     for i, (key, kwargs) in enumerate(rh.recorded):
         base = rh.solvers[key]
         ipopt = base.full if isinstance(base, RealTimeSolver) else base
         if key not in fast:
             fast[key] = RealTimeSolver(ipopt.problem, ipopt.options, realtime)
+            other[key] = {n: Solver(ipopt.problem, o) for n, o in variants.items()}
         fast[key].skip = 0  # each problem on its own: the held mode is tried on every one
         row = {"index": i, "key": repr(key)}
-        for path, solve in (("ipopt", ipopt.solve), ("realtime", fast[key].solve),
-                            ("realtime_alone", _attempt(fast[key]))):  # fmt: skip
+        paths = [("ipopt", ipopt.solve), ("realtime", fast[key].solve),
+                 ("realtime_alone", _attempt(fast[key]))]  # fmt: skip
+        paths += [(n, sv.solve) for n, sv in other[key].items()]
+        for path, solve in paths:
             cpu0 = time.process_time()
             plan = solve(**kwargs)
             row[path] = _row(path, plan, time.process_time() - cpu0)
@@ -88,7 +101,7 @@ def _attempt(solver: RealTimeSolver):
 
 
 def side_by_side(rows: list[dict]) -> list[dict]:
-    """One summary per path of :func:`replay_recorded`'s rows.
+    """One summary per path of :func:`replay_recorded`'s rows (its variants included).
 
     Returns:
         Per path: problems, solved, by_realtime (plans the held-mode solve produced),
@@ -97,7 +110,8 @@ def side_by_side(rows: list[dict]) -> list[dict]:
         max_complementarity (over the solved plans).
     """
     out = []
-    for path in PATHS:
+    names = [k for k in rows[0] if k not in ("index", "key")] if rows else list(PATHS)
+    for path in names:
         rs = [r[path] for r in rows]
         cpu = np.array([r["cpu_time_s"] for r in rs])
         ok = [(r[path], r["ipopt"]) for r in rows if r[path]["status"] == "solved"]
