@@ -126,6 +126,8 @@ def targets(res: dict) -> dict:
     within = sum(_ok(r.get("closed_loop"), 0.02, np.radians(5)) for r in rnd)
     times = [r["replan_time_median_s"] for r in [cor] if r]
     lo = res["link_obstacle"] or {"without_link_clearance": {}, "with_link_clearance": {}}
+    runs = [r["closed_loop"] for r in [res["corridor"], *rnd] if r.get("closed_loop")]
+    misses, replans = (sum(c.get(k, 0) for c in runs) for k in ("deadline_misses", "replans"))
     return {
         "corridor_closed_loop_1cm_3deg": _ok(cor, 0.01, np.radians(3))
         and cor.get("max_joint_limit_violation_rad", 1) == 0
@@ -138,6 +140,9 @@ def targets(res: dict) -> dict:
         "replan_median_s": times[0] if times else None,
         "replan_median_under_100ms": bool(times and times[0] <= 0.1),
         "replan_max_under_250ms": bool(cor and cor.get("replan_time_max_s", 1) <= 0.25),
+        "corridor_replan_cpu_p95_s": cor.get("replan_cpu_time_p95_s"),
+        "deadline_misses_all_runs": f"{misses} / {replans} "
+        f"({100 * misses / max(replans, 1):.1f} %, target <= 2 %)",
         "link_obstacle_shown": bool(
             lo["without_link_clearance"].get("arm_collisions", 0) > 0
             and lo["with_link_clearance"].get("arm_collisions", 1) == 0

@@ -92,7 +92,7 @@ REPLAN_IPOPT = {
     "mumps_scaling": 0,
 }
 """Ipopt options of the re-plans, chosen on recorded re-plan problems (docs/realtime_replan.md,
-"Ipopt's own settings"): MUMPS without its scaling pass (the same iterates, ~10 % less CPU on
+"Second session"): MUMPS without its scaling pass (the same iterates, ~10 % less CPU on
 these small KKT systems) and a re-plan done at tol 1e-6 and a feasibility of 1e-8 (one or two
 polishing iterations fewer; the audit checks the plan against 1e-8)."""
 
