@@ -84,17 +84,11 @@ class Execution:
                 raise ProblemError(f"{name} must be a finite number >= 0, got {v}")
 
 
-REPLAN_IPOPT = {
-    "max_iter": 200,
-    "tol": 1e-6,
-    "constr_viol_tol": 1e-8,
-    "mumps_permuting_scaling": 0,
-    "mumps_scaling": 0,
-}
+REPLAN_IPOPT = {"max_iter": 200, "mumps_permuting_scaling": 0, "mumps_scaling": 0}
 """Ipopt options of the re-plans, chosen on recorded re-plan problems (docs/realtime_replan.md,
-"Second session"): MUMPS without its scaling pass (the same iterates, ~10 % less CPU on
-these small KKT systems) and a re-plan done at tol 1e-6 and a feasibility of 1e-8 (one or two
-polishing iterations fewer; the audit checks the plan against 1e-8)."""
+"Second session"): MUMPS without its scaling pass, the same iterates at ~10 % less CPU on
+these small KKT systems. (Stopping at tol 1e-6 / feasibility 1e-8 saved another ~10 % per
+re-plan but made the noisy corridor at 25 Hz fail 7 re-plans and end 2.4 cm off.)"""
 
 
 def mpc_solve_options(reformulation: str = "penalty") -> SolveOptions:

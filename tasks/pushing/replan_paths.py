@@ -110,7 +110,7 @@ def side_by_side_sections(res: dict) -> list[tuple[str, str]]:
             "Ipopt with the re-plans' settings), the real-time path (contact mode held, FATROP on "
             "the stage-wise NLP, Ipopt's MPCC as fallback), the held-mode solve alone and "
             "Ipopt with the toolkit's class defaults instead of the re-plans' settings "
-            "(`ipopt_class_defaults`: MUMPS scaling on, tol 1e-8, feasibility 1e-10). CPU "
+            "(`ipopt_class_defaults`: MUMPS's scaling pass on). CPU "
             "time is this process's (`time.process_time`) on a shared machine. Cost: the "
             "objective without the pair penalty; violation: dynamics defects, bounds and "
             "path constraints.\n\n"

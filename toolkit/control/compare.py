@@ -110,7 +110,7 @@ def side_by_side(rows: list[dict]) -> list[dict]:
         max_complementarity (over the solved plans).
     """
     out = []
-    names = [k for k in rows[0] if k not in ("index", "key")] if rows else list(PATHS)
+    names = [k for k, v in rows[0].items() if isinstance(v, dict)] if rows else list(PATHS)
     for path in names:
         rs = [r[path] for r in rows]
         cpu = np.array([r["cpu_time_s"] for r in rs])
