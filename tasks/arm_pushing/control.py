@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import mujoco
 import numpy as np
@@ -51,14 +51,20 @@ the closed loop may end at [m] (half the plan's margin: the guard leaves the pla
 
 
 def closed_loop_defaults() -> ClosedLoopOptions:
-    """The arm's closed loop: the point pusher's, with its own grid and warm start.
+    """The arm's closed loop: the point pusher's, with its own grid, warm start and Ipopt.
 
     Every slider-level re-plan has 30 intervals (the arm's targets were measured without the
     point pusher's coarsening as the horizon shrinks), and each is warm started from the
     last one interpolated to the new time ("shifted"; from the previous solution as it is,
-    the point pusher's choice, a random goal ended far off: docs/benchmarks).
+    the point pusher's choice, a random goal ended far off: docs/benchmarks). Its re-plans
+    keep Ipopt's class defaults (only the iteration cap): without MUMPS's scaling pass (the
+    point pusher's :data:`tasks.pushing.closed_loop_options.REPLAN_IPOPT`) 3 of the corridor's
+    96 re-plans failed, untimed, where the defaults fail none.
     """
-    return pushing_closed_loop_defaults().changed(N=30, fewest_intervals=30, warm_start="shifted")
+    base = pushing_closed_loop_defaults()
+    cap = {"max_iter": base.replanning.solve_options.ipopt["max_iter"]}
+    solve = replace(base.replanning.solve_options, ipopt=cap)
+    return base.changed(N=30, fewest_intervals=30, warm_start="shifted", solve_options=solve)
 
 
 class OpenLoop:

@@ -91,6 +91,9 @@ def test_the_rate_sets_the_period_a_35_ms_budget_and_20_intervals_at_25_hz_and_l
     arm = arm_closed_loop_defaults().at_rate(25).grid  # 30 intervals that never coarsen
     assert (arm.N, arm.fewest_intervals) == (FAST_RATE_N, FAST_RATE_N)
     assert fast.changed(N=30).grid.N == 30  # a choice made after the rate stays
+    # the point pusher's re-plans drop MUMPS's scaling pass; the arm's keep Ipopt's defaults
+    assert base.replanning.solve_options.ipopt["mumps_scaling"] == 0
+    assert arm_closed_loop_defaults().replanning.solve_options.ipopt == {"max_iter": 200}
     assert base.changed(N=12, fewest_intervals=12).at_rate(25).grid.N == 12
     assert base.at_rate(10) == base
     assert base.changed(time_budget_s=None).at_rate(25).deadline.time_budget_s is None
