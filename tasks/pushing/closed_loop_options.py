@@ -86,9 +86,11 @@ class Execution:
 
 REPLAN_IPOPT = {"max_iter": 200, "mumps_permuting_scaling": 0, "mumps_scaling": 0}
 """Ipopt options of the re-plans, chosen on recorded re-plan problems (docs/realtime_replan.md,
-"Second session"): MUMPS without its scaling pass, the same iterates at ~10 % less CPU on
-these small KKT systems. (Stopping at tol 1e-6 / feasibility 1e-8 saved another ~10 % per
-re-plan but made the noisy corridor at 25 Hz fail 7 re-plans and end 2.4 cm off.)"""
+"Second session"): MUMPS without its scaling pass, the same iteration counts and costs on
+recorded re-plans at ~10 % less CPU on these small KKT systems (closed loops drift apart in
+the last digits, as any change of rounding makes them). Stopping at tol 1e-6 / feasibility
+1e-8 saved another ~10 % per re-plan but made the noisy corridor at 25 Hz fail 7 re-plans and
+end 2.4 cm off: not kept."""
 
 
 def mpc_solve_options(reformulation: str = "penalty") -> SolveOptions:
