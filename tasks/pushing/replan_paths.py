@@ -11,7 +11,11 @@ from dataclasses import replace
 from pathlib import Path
 
 from tasks.pushing.closed_loop import run_closed_loop
-from tasks.pushing.closed_loop_options import closed_loop_defaults, mpc_solve_options
+from tasks.pushing.closed_loop_options import (
+    REPLAN_IPOPT,
+    closed_loop_defaults,
+    mpc_solve_options,
+)
 from tasks.pushing.model import load_model
 from tasks.pushing.scenarios import random_tasks, scenario
 from tasks.pushing.sim import Mismatch
@@ -33,7 +37,8 @@ def ipopt_variants() -> dict:
     closed_loop_options.REPLAN_IPOPT` (only its iteration cap), so the side-by-side shows
     what those settings change.
     """
-    return {"ipopt_class_defaults": replace(mpc_solve_options(), ipopt={"max_iter": 200})}
+    cap = {"max_iter": REPLAN_IPOPT["max_iter"]}
+    return {"ipopt_class_defaults": replace(mpc_solve_options(), ipopt=cap)}
 
 
 def run_side_by_side(random_goals: int, rate_hz: float, every: int, conditions: dict,
