@@ -317,14 +317,14 @@ def write_closed_loop_page(
     name = "closed_loop" + ("_conditions" if args.conditions else "")
     name += "_untimed" if args.conditions and args.untimed else ""
     name += f"_{args.replan_rate:g}hz" if args.replan_rate != DEFAULT_RATE_HZ else ""
-    name += "_realtime" if args.replan_solver != "ipopt" else ""
+    name += f"_{args.replan_solver}" if args.replan_solver != "ipopt" else ""
     name = "closed_loop_side_by_side" if args.side_by_side else name
     if args.side_by_side:
         secs = side_by_side_sections(result)
     else:
         secs = conditions_sections(result) if args.conditions else page_sections(result)
     title = "Pushing in closed loop" + (": sensing and plant conditions" if args.conditions else "")
-    title = "Pushing re-plans: today's path and the real-time path" if args.side_by_side else title
+    title = "Pushing re-plans: today's path and the real-time paths" if args.side_by_side else title
     write_page(args.page or PAGES / f"{name}.md", title, argv, secs,
                program="python scripts/benchmark_closed_loop.py", started=started)  # fmt: skip
 

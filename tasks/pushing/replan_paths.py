@@ -1,4 +1,4 @@
-"""Today's Ipopt re-plan and the real-time path side by side on recorded pushing re-plans.
+"""Today's Ipopt re-plan and the real-time paths side by side on recorded pushing re-plans.
 
 Used by ``scripts/benchmark_closed_loop.py --side-by-side``: closed loops record their re-plan
 problems (:func:`tasks.pushing.run_closed_loop` with ``record=True``), and
@@ -81,8 +81,9 @@ def run_side_by_side(random_goals: int, rate_hz: float, every: int, conditions: 
             a = rows[-1]
             print(f"  {task.name:14s} {name:28s} {len(ctrl.rh.recorded)} problems; last: ipopt "
                   f"{1e3 * a['ipopt']['cpu_time_s']:.1f} ms, realtime "
-                  f"{1e3 * a['realtime']['cpu_time_s']:.1f} ms ({a['realtime']['solver']})",
-                  flush=True)  # fmt: skip
+                  f"{1e3 * a['realtime']['cpu_time_s']:.1f} ms ({a['realtime']['solver']}), "
+                  f"interior {1e3 * a['interior']['cpu_time_s']:.1f} ms "
+                  f"({a['interior']['solver']})", flush=True)  # fmt: skip
     result = {"replan_rate_hz": rate_hz, "every": every, "seed": seed,
               "conditions": list(conditions), "tasks": len(tasks), "rows": rows,
               "summary": side_by_side(rows),
@@ -94,7 +95,7 @@ def run_side_by_side(random_goals: int, rate_hz: float, every: int, conditions: 
 
 
 def _side_table(summary: list[dict]) -> str:
-    head = ("path", "problems", "solved", "by the held-mode solve", "CPU p50 / p95 / max ms",
+    head = ("path", "problems", "solved", "by the fast path", "CPU p50 / p95 / max ms",
             "iterations (median)", "abs(cost - Ipopt's) median / max", "max violation",
             "max complementarity")  # fmt: skip
     rows = [(a["path"], a["problems"], a["solved"], a["by_realtime"],
@@ -113,7 +114,9 @@ def side_by_side_sections(res: dict) -> list[tuple[str, str]]:
             f"{res['replan_rate_hz']:g} Hz, untimed, under {', '.join(res['conditions'])}), "
             "each solved from the same warm start by today's path (the full MPCC through "
             "Ipopt with the re-plans' settings), the real-time path (contact mode held, FATROP on "
-            "the stage-wise NLP, Ipopt's MPCC as fallback), the held-mode solve alone and "
+            "the stage-wise NLP, Ipopt's MPCC as fallback), the held-mode solve alone, the "
+            "interior-point path (the same NLP as Ipopt's, the toolkit's interior-point "
+            "iterations in compiled calls, Ipopt's MPCC as fallback), its iterations alone and "
             "Ipopt with the toolkit's class defaults instead of the re-plans' settings "
             "(`ipopt_class_defaults`: MUMPS's scaling pass on). CPU "
             "time is this process's (`time.process_time`) on a shared machine. Cost: the "

@@ -12,6 +12,7 @@ from tasks.pushing.replan_paths import ipopt_variants
 from tasks.pushing.scenarios import scenario
 from tasks.pushing.solve import plan
 from toolkit.control.compare import replay_recorded, side_by_side
+from toolkit.control.interior import InteriorError, InteriorSolver
 from toolkit.control.realtime import RealTimeSolver
 from toolkit.control.stagewise import StagewiseError
 from toolkit.errors import ProblemError
@@ -43,7 +44,7 @@ def test_the_corridor_closed_loop_at_25_hz_without_a_budget_ends_within_the_targ
     assert rep["replan_cpu_time_p95_s"] == pytest.approx(np.percentile(cpu, 95))
 
 
-def test_the_held_mode_solve_reaches_ipopts_solution_on_recorded_re_plans(corridor_25hz):
+def test_the_fast_paths_reach_ipopts_solution_on_recorded_re_plans(corridor_25hz):
     _, _, ctrl = corridor_25hz
     ctrl.rh.recorded = ctrl.rh.recorded[-12:]  # the last re-plans: 10 intervals
     rows = replay_recorded(ctrl.rh, variants=ipopt_variants())
@@ -55,7 +56,13 @@ def test_the_held_mode_solve_reaches_ipopts_solution_on_recorded_re_plans(corrid
         assert abs(a["objective"] - b["objective"]) <= 1e-5 * (1 + abs(b["objective"]))
         assert a["max_violation"] <= 1e-8 and a["max_complementarity"] <= 1e-8
     for r in rows:  # with its fallback the path always ends with a solved plan
-        assert r["realtime"]["status"] == "solved"
+        assert r["realtime"]["status"] == r["interior"]["status"] == "solved"
+        # the interior-point iterations alone reach Ipopt's solution on each (measured: 12 of 12,
+        # costs within 6e-7, in 7-13 iterations)
+        a, b = r["interior_alone"], r["ipopt"]
+        assert a["status"] == "solved" and a["solver"] == "interior"
+        assert abs(a["objective"] - b["objective"]) <= 1e-5 * (1 + abs(b["objective"]))
+        assert a["max_violation"] <= 1e-7 and a["max_complementarity"] <= 1e-7
         # without MUMPS's scaling pass (REPLAN_IPOPT) Ipopt reaches the class defaults' point
         ref, mine = r["ipopt_class_defaults"], r["ipopt"]
         assert ref["status"] == mine["status"] == "solved"
@@ -63,8 +70,10 @@ def test_the_held_mode_solve_reaches_ipopts_solution_on_recorded_re_plans(corrid
         assert abs(ref["objective"] - mine["objective"]) <= 1e-9 * (1 + abs(ref["objective"]))
     tagged = [{"task": "corridor", "condition": "clean", **r} for r in rows]  # as the benchmark's
     summ = {s["path"]: s for s in side_by_side(tagged)}
-    assert list(summ) == ["ipopt", "realtime", "realtime_alone", "ipopt_class_defaults"]
+    assert list(summ) == ["ipopt", "realtime", "realtime_alone", "interior", "interior_alone",
+                          "ipopt_class_defaults"]  # fmt: skip
     assert summ["realtime_alone"]["by_realtime"] == len(converged)
+    assert summ["interior_alone"]["by_realtime"] == summ["interior"]["by_realtime"] == len(rows)
     assert summ["ipopt"]["cost_diff_max"] == 0.0
     assert summ["ipopt_class_defaults"]["solved"] == len(rows)
     with pytest.raises(ProblemError, match="taken"):
@@ -79,6 +88,16 @@ def test_the_real_time_path_refuses_a_problem_it_cannot_state(name, why):
     prob, _ = build_problem(task, load_model(task).params)
     with pytest.raises(StagewiseError, match=why):
         RealTimeSolver(prob, mpc_solve_options())
+
+
+def test_the_interior_path_takes_the_pushing_problems_the_held_mode_path_cannot_state():
+    for name in ("mode_sequence", "min_time"):  # several phases, a free duration
+        task = scenario(name)
+        prob, _ = build_problem(task, load_model(task).params)
+        solver = InteriorSolver(prob, mpc_solve_options())
+        solver.prepare()
+        assert solver.path == "interior" and solver._instances
+    assert issubclass(InteriorError, ProblemError)
 
 
 def test_the_rate_sets_the_period_a_35_ms_budget_and_20_intervals_at_25_hz_and_leaves_10_hz():
@@ -111,3 +130,16 @@ def test_the_corridor_at_25_hz_on_the_real_time_path_ends_within_the_targets():
     assert rep["final_position_error_m"] <= 0.015
     assert np.degrees(rep["final_heading_error_rad"]) <= 4.0
     assert rep["max_penetration_m"] == 0.0
+
+
+@pytest.mark.slow
+def test_the_corridor_at_25_hz_on_the_interior_point_path_ends_within_the_targets():
+    task = scenario("corridor")
+    model = load_model(task)
+    nominal = plan(task, model)
+    _, rep, _ = run_closed_loop(task, model, nominal, AT_25_HZ.changed(replan_solver="interior"))
+    assert rep["replan_solver"] == "interior"
+    assert rep["realtime_solved"] >= 0.7 * rep["replans"]  # measured: 200 of 242 (untimed)
+    assert rep["final_position_error_m"] <= 0.015
+    assert np.degrees(rep["final_heading_error_rad"]) <= 4.0
+    assert rep["max_penetration_m"] == 0.0 and rep["late_commands"] == 0

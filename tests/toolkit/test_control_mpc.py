@@ -46,7 +46,7 @@ def nominal(cartpole):
     return solver, plan
 
 
-def run_closed_loop(cartpole, f, nominal_plan, every=3, options=None, N=50):
+def run_closed_loop(cartpole, f, nominal_plan, every=3, options=None, N=50, replan_solver="ipopt"):
     def shrinking_problem():
         return cartpole.swing_up(N=N, dt=T_END / N, horizon_constant=True)
 
@@ -58,9 +58,8 @@ def run_closed_loop(cartpole, f, nominal_plan, every=3, options=None, N=50):
             constants={"H": max(T_END - t, 0.3)},
         )
 
-    rh = RecedingHorizon(
-        builder, Replanning(solve_options=options or SolveOptions()), control_names=["u"]
-    )
+    replanning = Replanning(solve_options=options or SolveOptions(), replan_solver=replan_solver)
+    rh = RecedingHorizon(builder, replanning, control_names=["u"])
     rh.set_plan(nominal_plan, 0.0)
 
     def policy(t, x, k):
@@ -83,6 +82,19 @@ def test_re_planning_reaches_upright_where_open_loop_falls(cartpole, real_system
     assert upright_error(x_cl) < 0.1, x_cl
     s = rh.summary()
     assert s["replans"] >= 25 and s["fallbacks"] == 0
+
+
+def test_re_planning_on_the_interior_point_path_reaches_upright_as_with_ipopt(
+    cartpole, real_system, nominal
+):
+    _, plan = nominal
+    opts = SolveOptions(warm_start_duals=True)
+    x_ipopt, _ = run_closed_loop(cartpole, real_system, plan, options=opts)
+    x_end, rh = run_closed_loop(cartpole, real_system, plan, options=opts, replan_solver="interior")
+    summary = rh.summary()
+    assert summary["replan_solver"] == "interior"
+    assert summary["realtime_solved"] >= 0.8 * summary["replans"]
+    assert upright_error(x_end) < 0.05 and upright_error(x_ipopt) < 0.05
 
 
 def test_failed_re_plans_fall_back_to_the_previous_plan(cartpole, real_system, nominal):

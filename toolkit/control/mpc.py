@@ -9,6 +9,8 @@ from time import process_time
 
 import numpy as np
 
+from toolkit.control.fallback import FallbackSolver
+from toolkit.control.interior import InteriorSolver
 from toolkit.control.realtime import RealTimeSolver
 from toolkit.control.replanning import Deadline, Replanning, ReplanReason
 from toolkit.errors import ProblemError
@@ -61,8 +63,9 @@ class ReplanRecord:
             no usable result).
         cpu_time_s: CPU time of the solve [s] (this process; on a loaded machine the wall
             time exceeds it by the share of the cores the process got).
-        solver: which path produced the result: "ipopt" (the full MPCC) or "realtime" (the
-            held contact mode, :mod:`toolkit.control.realtime`).
+        solver: which path produced the result: "ipopt" (the full MPCC), "realtime" (the
+            held contact mode, :mod:`toolkit.control.realtime`) or "interior"
+            (:mod:`toolkit.control.interior`).
     """
 
     t: float
@@ -125,7 +128,7 @@ class RecedingHorizon:
         self.pending: list[tuple[Plan, float, Hashable, ReplanRecord]] = []
         self.builder = builder
         self.control_names = control_names
-        self.solvers: dict[Hashable, Solver | RealTimeSolver] = {}
+        self.solvers: dict[Hashable, Solver | FallbackSolver] = {}
         self.recorded: list[tuple[Hashable, dict]] | None = None
         """With a list here, every timed re-plan appends (key, the solve's keyword arguments)."""
         self.plan: Plan | None = None
@@ -140,11 +143,13 @@ class RecedingHorizon:
         clock = self.deadline.clock
         return clock() if clock is not None else time.perf_counter()
 
-    def _solver(self, req: HorizonRequest) -> Solver | RealTimeSolver:
+    def _solver(self, req: HorizonRequest) -> Solver | FallbackSolver:
         if req.key not in self.solvers:
             rp, problem = self.replanning, req.problem()
             if rp.replan_solver == "realtime":
                 solver = RealTimeSolver(problem, rp.solver_options(), rp.realtime)
+            elif rp.replan_solver == "interior":
+                solver = InteriorSolver(problem, rp.solver_options(), rp.interior)
             else:
                 solver = Solver(problem, rp.solver_options())
             self.solvers[req.key] = solver
@@ -166,11 +171,16 @@ class RecedingHorizon:
     def prepare(self, key: Hashable, problem: Callable) -> None:
         """Build the Solver of a problem structure now, outside the timed re-plans.
 
+        A real-time path also builds its own statement for the problem's declared initial
+        state (its ``prepare``).
+
         Args:
             key: the structure's key (as a :class:`HorizonRequest` would name it).
             problem: callable returning its Problem.
         """
-        self._solver(HorizonRequest(key=key, problem=problem, initial={}))
+        solver = self._solver(HorizonRequest(key=key, problem=problem, initial={}))
+        if isinstance(solver, FallbackSolver):
+            solver.prepare()
 
     def set_plan(self, plan: Plan, t0: float = 0.0, key: Hashable | None = None) -> None:
         """Install a plan (e.g. the nominal one) to follow and to warm start from."""
@@ -331,8 +341,8 @@ class RecedingHorizon:
             steps), fallbacks, failed_solves,
             deadline_misses, late_plans_used (followed from a later tick), late_plans_dropped,
             replan_cpu_time_p95_s, replan_cpu_time_max_s, replan_solver (the configured path:
-            "ipopt" or "realtime") and realtime_solved (re-plans the real-time path solved
-            without falling back to the full MPCC).
+            "ipopt", "realtime" or "interior") and realtime_solved (re-plans the configured
+            real-time or interior-point path solved without falling back to the full MPCC).
         """
         times = [r.solve_time_s for r in self.records]
         its = [r.iterations for r in self.records]
@@ -356,7 +366,7 @@ class RecedingHorizon:
             "replan_cpu_time_max_s": float(np.max(cpus)) if cpus else 0.0,
             "replan_solver": self.replanning.replan_solver,
             "realtime_solved": sum(
-                r.solver == "realtime" and r.status == "solved" for r in self.records
+                r.solver != "ipopt" and r.status == "solved" for r in self.records
             ),  # fmt: skip
         }
 

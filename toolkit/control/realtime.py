@@ -20,16 +20,18 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from toolkit.control.fallback import FallbackSolver
 from toolkit.control.stagewise import StageNLP, StagewiseError, check_stagewise
 from toolkit.errors import ProblemError
 from toolkit.guess import initial_point
 from toolkit.options import SolveOptions
 from toolkit.plan import Plan
 from toolkit.problem import Problem
-from toolkit.solve import Solver
 
-REPLAN_SOLVERS = ("ipopt", "realtime")
-"""How :class:`~toolkit.control.mpc.RecedingHorizon` solves a re-plan (``Replanning``)."""
+REPLAN_SOLVERS = ("ipopt", "realtime", "interior")
+"""How :class:`~toolkit.control.mpc.RecedingHorizon` solves a re-plan (``Replanning``): the full
+MPCC through Ipopt, the held-mode FATROP path (this module) or the interior-point path
+(:mod:`toolkit.control.interior`), each of the last two with the full MPCC as fallback."""
 
 
 @dataclass(frozen=True)
@@ -103,12 +105,11 @@ def pair_sides(tr) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     return out[0], out[1], out[2], out[3]
 
 
-class RealTimeSolver:
+class RealTimeSolver(FallbackSolver):
     """A re-plan Solver holding the warm start's contact mode (see the module notes).
 
-    Same interface as :class:`toolkit.solve.Solver` (``solve``, ``tr``, ``problem``,
-    ``signature``, ``instance_options``); its plans record ``replan_solver`` ("realtime" or,
-    after a fallback, "ipopt") and the real-time attempt in their stats.
+    A :class:`~toolkit.control.fallback.FallbackSolver`: its plans record ``replan_solver``
+    ("realtime" or, after a fallback, "ipopt") and the real-time attempt in their stats.
 
     Args:
         problem: the problem statement.
@@ -120,21 +121,15 @@ class RealTimeSolver:
             durations, parameters, externals, pairs not on single variables).
     """
 
+    path = "realtime"
+
     def __init__(self, problem: Problem, options: SolveOptions, realtime: RealTime | None = None):
-        self.full = Solver(problem, options)
-        self.tr, self.problem = self.full.tr, problem
+        self.realtime = realtime or RealTime()
+        super().__init__(problem, options, self.realtime.realtime_fallback,
+                         self.realtime.realtime_retry_after)  # fmt: skip
         check_stagewise(self.tr)
         self.pairs = pair_sides(self.tr)
-        self.realtime = realtime or RealTime()
-        self.signature = self.full.signature
         self._nlps: dict[bytes, tuple[StageNLP, ca.Function]] = {}
-        self.skip = 0
-        """Re-plans left that go to the full MPCC at once (after a failed held-mode solve)."""
-
-    @property
-    def instance_options(self) -> dict:
-        """The Ipopt options of the fallback's instances."""
-        return self.full.instance_options
 
     def _nlp(self, pattern: np.ndarray) -> tuple[StageNLP, ca.Function]:
         key = pattern.tobytes()
@@ -152,36 +147,12 @@ class RealTimeSolver:
         """Build the stage-wise NLP for the initial-state entries ``initial`` fixes."""
         self._nlp(np.isfinite(self.tr.initial_state(initial)))
 
-    def solve(self, guess=None, initial=None, constants=None, signals=None, delta_start=None,
-              time_budget_s=None, duals=None) -> Plan:  # fmt: skip
-        """Solve with the mode held; fall back to the full MPCC (arguments of Solver.solve)."""
-        t0 = time.perf_counter()
-        fallback = self.realtime.realtime_fallback
-        if self.skip > 0 and fallback:
-            self.skip -= 1
-            plan = self.full.solve(guess=guess, initial=initial, constants=constants,
-                                   signals=signals, delta_start=delta_start,
-                                   time_budget_s=time_budget_s, duals=duals)  # fmt: skip
-            plan.stats.update(replan_solver="ipopt", realtime_status="skipped")
-            return plan
-        plan = self.attempt(guess, initial, constants, signals, delta_start)
-        if plan.success or not fallback:
-            return plan
-        self.skip = self.realtime.realtime_retry_after
-        spent = time.perf_counter() - t0
-        budget = None if time_budget_s is None else max(time_budget_s - spent, 1e-6)
-        full = self.full.solve(guess=guess, initial=initial, constants=constants,
-                               signals=signals, delta_start=delta_start,
-                               time_budget_s=budget, duals=duals)  # fmt: skip
-        full.stats.update(replan_solver="ipopt", realtime_status=plan.status,
-                          realtime_iterations=plan.stats["iterations"],
-                          realtime_time_s=plan.stats["solve_time_s"])  # fmt: skip
-        full.stats["solve_time_s"] = full.stats["solve_time_s"] + spent
-        return full
-
     def attempt(self, guess=None, initial=None, constants=None, signals=None,
-                delta_start=None) -> Plan:  # fmt: skip
-        """The held-mode solve alone (no fallback): its audited Plan, solved or not."""
+                delta_start=None, duals=None) -> Plan:  # fmt: skip
+        """The held-mode solve alone (no fallback): its audited Plan, solved or not.
+
+        ``duals`` is accepted for the common interface and not used (FATROP starts its own).
+        """
         tr, full = self.tr, self.full
         lbx, ubx = tr.bounds(initial)
         w0, _, _ = initial_point(tr, self.signature, guess)

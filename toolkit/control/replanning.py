@@ -7,6 +7,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import Enum
 
+from toolkit.control.interior import Interior
 from toolkit.control.realtime import REPLAN_SOLVERS, RealTime
 from toolkit.errors import ProblemError
 from toolkit.options import SolveOptions
@@ -116,10 +117,14 @@ class Replanning:
             did not converge (time or iteration limit); otherwise from the last success.
         deadline: the wall-time budget and the late policy.
         replan_solver: "ipopt" (every re-plan the full MPCC through the homotopy, as
-            :class:`~toolkit.solve.Solver` solves it) or "realtime" (the contact mode of the
+            :class:`~toolkit.solve.Solver` solves it), "realtime" (the contact mode of the
             warm start held, FATROP on the stage-wise NLP, the full MPCC as fallback:
-            :mod:`toolkit.control.realtime`).
+            :mod:`toolkit.control.realtime`) or "interior" (the same NLP as Ipopt's by the
+            toolkit's interior-point iterations in compiled calls, the full MPCC as fallback:
+            :mod:`toolkit.control.interior`).
         realtime: settings of the real-time path (:class:`~toolkit.control.realtime.RealTime`).
+        interior: settings of the interior-point path
+            (:class:`~toolkit.control.interior.Interior`).
     """
 
     solve_options: SolveOptions = field(default_factory=SolveOptions)
@@ -128,6 +133,7 @@ class Replanning:
     deadline: Deadline = part(Deadline)
     replan_solver: str = "ipopt"
     realtime: RealTime = part(RealTime)
+    interior: Interior = part(Interior)
 
     def __post_init__(self) -> None:
         if self.warm_start not in WARM_STARTS:
@@ -142,6 +148,8 @@ class Replanning:
             )
         if not isinstance(self.realtime, RealTime):
             raise ProblemError("Replanning.realtime must be a toolkit.control.RealTime")
+        if not isinstance(self.interior, Interior):
+            raise ProblemError("Replanning.interior must be a toolkit.control.Interior")
 
     def solver_options(self) -> SolveOptions:
         """The options a re-plan Solver is built with.

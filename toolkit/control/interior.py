@@ -1,0 +1,394 @@
+"""The interior-point re-plan path: the task's own NLP, a few iterations per compiled call.
+
+A warm-started re-plan converges in 10-20 interior-point iterations; Ipopt spends ~1.5 ms on
+each at the pushing re-plan's size (its adaptive barrier update, MUMPS, per-call overhead),
+where one sparse LDLᵀ of the KKT matrix takes ~0.04 ms (docs/realtime_replan.md). This path
+states the same NLP as Ipopt gets (:attr:`toolkit.transcription.Transcription.nlp`, nothing
+restated by hand) in Ipopt's form (a slack per inequality row, the bounds under a log
+barrier) and runs a primal-dual interior-point method whose iterations are casadi graphs:
+the KKT matrix and residuals of the NLP's own derivatives, casadi's ``ldl`` for the step, the
+fraction-to-the-boundary rule, and Fiacco-McCormick's monotone barrier update (μ ←
+max(tol/10, min(μ/5, μ^1.5)) once the barrier problem is solved to 10μ). ``interior_per_call``
+iterations are one casadi Function call; an iterate that meets the tolerances is held
+unchanged by the remaining iterations of its call, and no further call is made.
+
+It has no line search and no inertia correction (a call cannot branch on the factorisation),
+so it is a fast path only: its point is judged by the toolkit's audit
+(:meth:`toolkit.solve.Solver.point_plan`), and a re-plan it does not solve goes to the full
+MPCC (:class:`~toolkit.control.fallback.FallbackSolver`). Measured against Ipopt:
+``scripts/benchmark_closed_loop.py --side-by-side``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import math
+import re
+import sys
+import time
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from toolkit.control.fallback import FallbackSolver
+from toolkit.errors import ProblemError
+from toolkit.guess import initial_point
+from toolkit.options import SolveOptions
+from toolkit.plan import Plan
+from toolkit.problem import Problem
+
+_LDL_ZERO = "LDL factorization has zeros in D"
+"""casadi's warning (on sys.stderr) when a KKT matrix was singular: that attempt has failed."""
+_LDL_WARNING = re.compile(r"[^\n]*" + re.escape(_LDL_ZERO) + r"[^\n]*\n?")
+
+
+class InteriorError(ProblemError):
+    """A problem the interior-point path cannot take."""
+
+
+@dataclass(frozen=True)
+class Interior:
+    """Settings of the interior-point path (``Replanning(replan_solver="interior")``).
+
+    Attributes:
+        interior_iterations: iterations before the re-plan falls back to the full MPCC.
+        interior_per_call: iterations per casadi call (the loop checks convergence between
+            calls; more per call: less overhead, more iterations run past convergence).
+        interior_tol: tolerance of the scaled KKT error (Ipopt's ``tol`` measure) [-].
+        interior_mu_init: the initial barrier parameter (the warm start is near a
+            solution) [-].
+        interior_bound_push: how far a warm start on a bound is moved inside it, relative to
+            max(1, |bound|) [-].
+        interior_fallback: solve the full MPCC with Ipopt when the path fails; without it the
+            failed plan is returned (and not followed).
+    """
+
+    interior_iterations: int = 30
+    interior_per_call: int = 6
+    interior_tol: float = 1e-8
+    interior_mu_init: float = 1e-4
+    interior_bound_push: float = 1e-9
+    interior_fallback: bool = True
+
+    def __post_init__(self) -> None:
+        for name in ("interior_iterations", "interior_per_call"):
+            v = getattr(self, name)
+            if not (isinstance(v, int) and not isinstance(v, bool) and v >= 1):
+                raise ProblemError(f"{name} must be an integer >= 1, got {v!r}")
+        for name in ("interior_tol", "interior_mu_init", "interior_bound_push"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and 0 < v < 1):
+                raise ProblemError(f"{name} must be a number in (0, 1), got {v!r}")
+
+    def calls(self) -> int:
+        """Casadi calls at most: ``interior_iterations`` rounded up to whole calls."""
+        return -(-self.interior_iterations // self.interior_per_call)
+
+
+@dataclass
+class InteriorResult:
+    """What :meth:`InteriorPoint.solve` found.
+
+    Attributes:
+        w: the decision vector.
+        lam_g: constraint multipliers (casadi's sign convention).
+        lam_x: bound multipliers (casadi's sign: positive at an upper bound).
+        iterations: steps taken until the tolerances were met (or all that ran; a step that
+            broke down, NaN or overflow, ends them).
+        converged: whether the scaled KKT error met ``interior_tol`` and the rows the
+            feasibility tolerance.
+        error: the scaled KKT error at the returned point [-].
+    """
+
+    w: np.ndarray
+    lam_g: np.ndarray
+    lam_x: np.ndarray
+    iterations: int
+    converged: bool
+    error: float
+
+
+class InteriorPoint:
+    """The interior-point iterations for one NLP and one pattern of bounds (module notes).
+
+    Args:
+        nlp: casadi NLP ``{x, p, f, g}`` (MX or SX; expanded to SX).
+        lbg: lower row bounds; rows with ``lbg == ubg`` are equalities, the others get a
+            slack.
+        ubg: upper row bounds.
+        lbx: lower variable bounds (which are finite, and which variables are fixed,
+            is the pattern this instance is for).
+        ubx: upper variable bounds.
+        settings: the path's settings.
+        feas_tol: the largest row violation of a converged point.
+
+    Raises:
+        InteriorError: an NLP that cannot be expanded to SX (external functions).
+    """
+
+    def __init__(self, nlp: dict, lbg, ubg, lbx, ubx, settings: Interior, feas_tol: float):
+        self.settings, self.feas_tol = settings, float(feas_tol)
+        try:
+            fg = ca.Function("fg", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"]]).expand()
+        except RuntimeError as exc:
+            msg = f"the interior-point path expands the NLP to SX, which failed: {str(exc)[:200]}"
+            raise InteriorError(msg) from exc
+        self.fg = fg
+        lbg, ubg = np.asarray(lbg, dtype=float), np.asarray(ubg, dtype=float)
+        eq = lbg == ubg
+        self.iE, self.iI = np.where(eq)[0], np.where(~eq)[0]
+        self.nw = nlp["x"].numel()
+        xl0 = np.concatenate([lbx, lbg[self.iI]])
+        xu0 = np.concatenate([ubx, ubg[self.iI]])
+        self.fixed = _fixed(xl0, xu0)
+        self.iL = np.where(np.isfinite(xl0) & ~self.fixed)[0]
+        self.iU = np.where(np.isfinite(xu0) & ~self.fixed)[0]
+        self._build(fg, nlp["p"].numel(), lbg[eq])
+
+    @staticmethod
+    def pattern(lbg, ubg, lbx, ubx) -> bytes:
+        """The key of the bounds pattern an instance is built for."""
+        lbg, ubg = np.asarray(lbg), np.asarray(ubg)
+        iI = lbg != ubg
+        xl0, xu0 = np.concatenate([lbx, lbg[iI]]), np.concatenate([ubx, ubg[iI]])
+        parts = (lbg == ubg, np.isfinite(xl0), np.isfinite(xu0), _fixed(xl0, xu0))
+        return b"".join(np.packbits(p).tobytes() for p in parts)
+
+    def _build(self, fg: ca.Function, n_p: int, rhs_eq: np.ndarray) -> None:
+        iE, iI, iL, iU = (v.tolist() for v in (self.iE, self.iI, self.iL, self.iU))
+        w, p = ca.SX.sym("w", self.nw), ca.SX.sym("p", n_p)
+        s = ca.SX.sym("s", len(iI))
+        f, g = fg(w, p)
+        x = ca.vertcat(w, s)
+        c = ca.vertcat(g[iE] - ca.DM(rhs_eq), g[iI] - s)
+        nx, m = x.numel(), c.numel()
+        self.nx, self.m = nx, m
+        lam = ca.SX.sym("lam", m)
+        zl, zu = ca.SX.sym("zl", len(iL)), ca.SX.sym("zu", len(iU))
+        xl, xu = ca.SX.sym("xl", len(iL)), ca.SX.sym("xu", len(iU))
+        mu = ca.SX.sym("mu")
+        lag = f + ca.dot(lam, c)
+        keep = ca.DM(np.where(self.fixed, 0.0, 1.0))
+        grad = ca.gradient(lag, x) * keep  # a fixed variable's row is the identity
+        dl, du = x[iL] - xl, xu - x[iU]
+        sig = ca.SX(ca.DM(np.where(self.fixed, 1e14, 0.0)))
+        sig[iL] = sig[iL] + zl / dl
+        sig[iU] = sig[iU] + zu / du
+        kkt = ca.blockcat([[ca.hessian(lag, x)[0] + ca.diag(sig + 1e-8), ca.jacobian(c, x).T],
+                           [ca.jacobian(c, x), -1e-8 * mu**0.25 * ca.DM.eye(m)]])  # fmt: skip
+        gz = ca.SX(grad)
+        gz[iL] = gz[iL] - zl
+        gz[iU] = gz[iU] + zu
+        n = len(iL) + len(iU)
+        sd = ca.fmax(100.0, (ca.sum1(ca.fabs(lam)) + ca.sum1(zl) + ca.sum1(zu)) / max(m + n, 1))
+        sd = sd / 100.0
+        dual, prim = ca.mmax(ca.fabs(gz)) / sd, ca.mmax(ca.fabs(c))
+        compl = ca.fmax(ca.mmax(dl * zl), ca.mmax(du * zu)) / sd
+        err = ca.fmax(ca.fmax(dual, prim), compl)
+        err_mu = ca.fmax(
+            ca.fmax(dual, prim),
+            ca.fmax(ca.mmax(ca.fabs(dl * zl - mu)), ca.mmax(ca.fabs(du * zu - mu))) / sd,
+        )
+        ins = [x, p, lam, zl, zu, xl, xu, mu]
+        self.residual = ca.Function("residual", ins, [err, prim, ca.gradient(lag, x)]).expand()
+        point = ca.Function("point", ins, [kkt, grad, c, err, err_mu, prim, dl, du]).expand()
+        self.run = self._fold(point)
+
+    def _fold(self, point: ca.Function) -> ca.Function:
+        """``interior_per_call`` iterations as one Function (MX: ldl steps between SX parts)."""
+        st, iL, iU = self.settings, self.iL.tolist(), self.iU.tolist()
+        tol = st.interior_tol
+        x, p, lam = (
+            ca.MX.sym("x", self.nx),
+            ca.MX.sym("p", point.size1_in(1)),
+            ca.MX.sym("lam", self.m),
+        )
+        zl, zu = ca.MX.sym("zl", len(iL)), ca.MX.sym("zu", len(iU))
+        xl, xu = ca.MX.sym("xl", len(iL)), ca.MX.sym("xu", len(iU))
+        mu, flag = ca.MX.sym("mu"), ca.MX.sym("flag")
+        state, flags = [x, lam, zl, zu, mu, flag], []
+        free = ca.DM((~self.fixed).astype(float))
+        for _ in range(st.interior_per_call):
+            X, LAM, ZL, ZU, MU0, FLAG = state
+            kkt, grad, c, err, err_mu, prim, dl, du = point(X, p, LAM, ZL, ZU, xl, xu, MU0)
+            ok = ca.logic_and(err <= tol, prim <= self.feas_tol)
+            MU = ca.if_else(err_mu <= 10 * MU0, ca.fmax(tol / 10, ca.fmin(0.2 * MU0, MU0**1.5)),
+                            MU0)  # fmt: skip
+            bar = ca.MX.zeros(self.nx)
+            bar[iL] = bar[iL] - MU / dl
+            bar[iU] = bar[iU] + MU / du
+            step = ca.solve(kkt, -ca.vertcat(grad + bar * free, c), "ldl")
+            dx, dlam = step[: self.nx], step[self.nx :]
+            dzl = (MU - ZL * dl - ZL * dx[iL]) / dl
+            dzu = (MU - ZU * du + ZU * dx[iU]) / du
+            tau = ca.fmax(0.99, 1 - MU)
+            ap = ca.fmin(_boundary(dl, dx[iL], tau), _boundary(du, -dx[iU], tau))
+            ad = ca.fmin(_boundary(ZL, dzl, tau), _boundary(ZU, dzu, tau))
+            total = ca.sum1(dx) + ca.sum1(dlam) + ca.sum1(dzl) + ca.sum1(dzu) + ap + ad
+            broke = ca.logic_or(total != total, ca.fabs(total) > 1e200)  # NaN or overflow
+            # 0: iterating; 1: converged at this iterate; 2: the step broke down (kept out)
+            FLAG = ca.if_else(FLAG > 0, FLAG, ca.if_else(ok, 1, ca.if_else(broke, 2, 0)))
+            go = FLAG == 0
+            state = [X + go * ap * dx, LAM + go * ap * dlam, ZL + go * ad * dzl,
+                     ZU + go * ad * dzu, ca.if_else(go, MU, MU0), FLAG]  # fmt: skip
+            flags.append(FLAG)
+        return ca.Function("interior_run", [x, lam, zl, zu, mu, flag, p, xl, xu],
+                           [*state, ca.vertcat(*flags)])  # fmt: skip
+
+    def solve(self, w0, lbx, ubx, pv, lbg, ubg, lam_g0=None, lam_x0=None) -> InteriorResult:
+        """Iterate from ``w0`` (multipliers ``lam_g0``/``lam_x0`` if given, casadi's signs).
+
+        Args:
+            w0: the warm start (the transcription's decision vector).
+            lbx: lower variable bounds, of this instance's pattern.
+            ubx: upper variable bounds.
+            pv: NLP parameter values.
+            lbg: lower row bounds (the equality rows' values are this instance's).
+            ubg: upper row bounds.
+            lam_g0: warm constraint multipliers.
+            lam_x0: warm bound multipliers.
+        """
+        st, iI, iL, iU, nw = self.settings, self.iI, self.iL, self.iU, self.nw
+        g0 = np.array(self.fg(w0, pv)[1]).ravel()
+        x = np.concatenate([w0, g0[iI]])
+        xl0, xu0 = np.concatenate([lbx, lbg[iI]]), np.concatenate([ubx, ubg[iI]])
+        x[self.fixed] = xl0[self.fixed]
+        # Ipopt's relaxation of the bounds (bound_relax_factor 1e-8), then the warm push
+        xl = xl0[iL] - 1e-8 * np.maximum(1.0, np.abs(xl0[iL]))
+        xu = xu0[iU] + 1e-8 * np.maximum(1.0, np.abs(xu0[iU]))
+        push = st.interior_bound_push
+        x[iL] = np.maximum(x[iL], xl + push * np.maximum(1.0, np.abs(xl)))
+        x[iU] = np.minimum(x[iU], xu - push * np.maximum(1.0, np.abs(xu)))
+        lam, zx = np.zeros(self.m), np.zeros(self.nx)
+        if lam_g0 is not None:
+            lam = np.concatenate([lam_g0[self.iE], lam_g0[iI]])
+            zx[nw:] = lam_g0[iI]  # an inequality row's multiplier sits on its slack's bound
+        if lam_x0 is not None:
+            zx[:nw] = lam_x0
+        mu = st.interior_mu_init
+        zl = np.maximum(np.maximum(-zx[iL], 0.0), mu / (x[iL] - xl))
+        zu = np.maximum(np.maximum(zx[iU], 0.0), mu / (xu - x[iU]))
+        state, its, singular = (x, lam, zl, zu, mu, 0.0), 0, False
+        for _ in range(st.calls()):
+            with contextlib.redirect_stderr(io.StringIO()) as said:  # casadi warns there
+                *state, flags = self.run(*state, pv, xl, xu)
+            its += int(np.sum(np.array(flags).ravel() == 0))
+            singular = _LDL_ZERO in said.getvalue()
+            sys.stderr.write(_LDL_WARNING.sub("", said.getvalue()))
+            if float(state[5]) or singular:
+                break
+        x, lam, zl, zu = (np.array(v).ravel() for v in state[:4])
+        err, prim, grad = self.residual(x, pv, lam, zl, zu, xl, xu, state[4])
+        err, prim = float(err), float(prim)
+        finite = bool(np.all(np.isfinite(x)) and np.isfinite(err)) and not singular
+        # converged at an iterate, or by the last step of the last call
+        done = finite and err <= st.interior_tol and prim <= self.feas_tol
+        lam_x = self._lam_x(zl, zu)
+        fixed = self.fixed[:nw]
+        lam_x[fixed] = -np.array(grad).ravel()[:nw][fixed]  # stationarity at a fixed variable
+        return InteriorResult(x[:nw], self._lam_g(lam, lbg.size), lam_x, its, done, err)
+
+    def _lam_g(self, lam: np.ndarray, m: int) -> np.ndarray:
+        out = np.zeros(m)
+        out[self.iE], out[self.iI] = lam[: self.iE.size], lam[self.iE.size :]
+        return out
+
+    def _lam_x(self, zl: np.ndarray, zu: np.ndarray) -> np.ndarray:
+        z = np.zeros(self.nx)
+        z[self.iL] -= zl
+        z[self.iU] += zu
+        return z[: self.nw]
+
+
+class InteriorSolver(FallbackSolver):
+    """A re-plan Solver whose first attempt is the interior-point path (module notes).
+
+    A :class:`~toolkit.control.fallback.FallbackSolver`: its plans record ``replan_solver``
+    ("interior" or, after a fallback, "ipopt").
+
+    Args:
+        problem: the problem statement.
+        options: solve options of the full MPCC (the fallback).
+        interior: settings of the path.
+
+    Raises:
+        InteriorError: a problem with external functions (the path expands the NLP to SX).
+    """
+
+    path = "interior"
+
+    def __init__(self, problem: Problem, options: SolveOptions, interior: Interior | None = None):
+        self.interior = interior or Interior()
+        if any(ph.externals for ph in problem.phases):
+            raise InteriorError(f"'{problem.name}' has external functions: the interior-point "
+                                "path expands the NLP to SX and cannot take them")  # fmt: skip
+        super().__init__(problem, options, self.interior.interior_fallback, 0)
+        self._instances: dict[bytes, InteriorPoint] = {}
+        nlp = self.tr.nlp
+        self._f = ca.Function("f", [nlp["x"], nlp["p"]], [nlp["f"]])
+
+    def _objective(self, w: np.ndarray, pv: np.ndarray) -> float:
+        """The cost at w without the penalty form's pair term (as the Solver reports it)."""
+        tr = self.tr
+        f = float(self._f(w, pv))
+        if tr.reformulation == "penalty" and tr.n_pairs:
+            a, b = tr.comp_fun(w, pv)
+            f -= float(pv[tr.p_index["penalty"]] * np.sum(np.array(a) * np.array(b)))
+        return f
+
+    def _instance(self, lbg, ubg, lbx, ubx) -> InteriorPoint:
+        key = InteriorPoint.pattern(lbg, ubg, lbx, ubx)
+        if key not in self._instances:
+            feas = float(self.full.ipopt_used.get("constr_viol_tol", 1e-4))
+            self._instances[key] = InteriorPoint(self.tr.nlp, lbg, ubg, lbx, ubx, self.interior,
+                                                 feas)  # fmt: skip
+        return self._instances[key]
+
+    def prepare(self, initial: dict | None = None) -> None:
+        """Build the iterations for the bounds ``initial`` gives (outside the timed re-plans)."""
+        lbx, ubx = self.tr.bounds(initial)
+        delta = self.full._deltas(None, None)[0]
+        _, ubg = self.full._step_data(delta, self.tr.parameters())
+        self._instance(self.tr.lbg, ubg, lbx, ubx)
+
+    def attempt(self, guess=None, initial=None, constants=None, signals=None,
+                delta_start=None, duals=None) -> Plan:  # fmt: skip
+        """The interior-point path alone (no fallback): its audited Plan, solved or not."""
+        tr, full = self.tr, self.full
+        lbx, ubx = tr.bounds(initial)
+        w0, lam_x, lam_g = initial_point(tr, self.signature, guess)
+        if lam_x is None and duals is not None:
+            lx, lg = (np.asarray(d, dtype=float).ravel() for d in duals)
+            if lx.size == tr.layout.size and lg.size == tr.lbg.size:
+                lam_x, lam_g = lx, lg
+        w0 = np.clip(w0, lbx, ubx)
+        delta = full._deltas(guess, delta_start)[0]  # the homotopy's first step, as Ipopt's
+        pv, ubg = full._step_data(delta, tr.parameters(constants, signals))
+        t0 = time.perf_counter()
+        res = self._instance(tr.lbg, ubg, lbx, ubx).solve(w0, lbx, ubx, pv, tr.lbg, ubg,
+                                                          lam_g, lam_x)  # fmt: skip
+        wall = time.perf_counter() - t0
+        stats = {"iterations": res.iterations, "homotopy_steps": 0, "homotopy_log": [],
+                 "solve_time_s": wall, "final_delta": delta, "replan_solver": "interior",
+                 "realtime_status": "solved" if res.converged else "not converged",
+                 "interior_error": res.error, "ipopt_status": None}  # fmt: skip
+        stats["objective"] = self._objective(res.w, pv)
+        return full.point_plan(res.w, res.lam_x, res.lam_g, pv, lbx, ubx,
+                               "solved" if res.converged else "not_converged", stats)  # fmt: skip
+
+
+def _fixed(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Variables whose bounds coincide (to 1e-12 relative)."""
+    both = np.isfinite(lo) & np.isfinite(hi)
+    return both & (np.abs(np.where(both, hi - lo, 1.0)) <= 1e-12 * np.maximum(1.0, np.abs(lo)))
+
+
+def _boundary(v, dv, tau):
+    """The fraction-to-the-boundary step: the largest a <= 1 with v + a·dv >= (1 - tau)·v."""
+    ratio = ca.if_else(dv < 0, -tau * v / ca.fmin(dv, -1e-300), 1.0)
+    return ca.fmin(1.0, ca.mmin(ca.vertcat(ratio, 1.0)))
+
+
+__all__ = ["Interior", "InteriorError", "InteriorPoint", "InteriorResult", "InteriorSolver"]
