@@ -3,7 +3,8 @@
 The figures go to OUT/benchmark.json (``--formulations``: OUT/formulations.json) as
 ``tasks.arm_pushing.benchmark.main`` writes them, and to a page under docs/benchmarks/
 (``--page PATH``, ``--no-page``): arm_pushing.md at the default 10 Hz, arm_pushing_25hz.md
-with ``--replan-rate 25`` (one page per rate).
+with ``--replan-rate 25`` (one page per rate), arm_pushing_25hz_interior.md with
+``--replan-solver interior`` besides (one per re-plan path).
 """
 
 import argparse
@@ -102,6 +103,7 @@ def run(argv: list[str] | None = None) -> int:
     peek.add_argument("--out", type=Path, default=Path("out/arm_pushing"))
     peek.add_argument("--formulations", action="store_true")
     peek.add_argument("--replan-rate", type=float, default=10.0)
+    peek.add_argument("--replan-solver", default="ipopt")
     known, _ = peek.parse_known_args(task_args)
     if "-h" in task_args or "--help" in task_args:
         print("page options: --page PATH (the Markdown page of the figures), --no-page")
@@ -116,7 +118,8 @@ def run(argv: list[str] | None = None) -> int:
         title, secs = "Arm pushing: obstacle formulations", formulation_sections(res)
     else:
         rate = "" if known.replan_rate == 10.0 else f"_{known.replan_rate:g}hz"
-        page = mine.page or PAGES / f"arm_pushing{rate}.md"  # one page per re-plan rate
+        path = "" if known.replan_solver == "ipopt" else f"_{known.replan_solver}"
+        page = mine.page or PAGES / f"arm_pushing{rate}{path}.md"  # per rate and re-plan path
         title, secs = "Arm pushing: corridor, link obstacle, random goals", sections(res)
     write_page(page, title, argv, secs, program=PROGRAM, started=started)
     return status

@@ -56,9 +56,10 @@ def add_push_flags(ap: argparse.ArgumentParser, start: str, thing: str = "object
     ap.add_argument("--replan-rate", type=float, default=REPLAN_RATE_HZ, metavar="HZ",
                     help=f"closed-loop re-plan rate [Hz] (default {REPLAN_RATE_HZ:g})")  # fmt: skip
     ap.add_argument("--replan-solver", choices=REPLAN_SOLVERS, default=REPLAN_SOLVERS[0],
-                    help="how each re-plan is solved: ipopt (the full MPCC, default) or realtime "
+                    help="how each re-plan is solved: ipopt (the full MPCC, default), realtime "
                     "(the contact mode held, FATROP; the full MPCC when the mode must change; "
-                    "experimental)")  # fmt: skip
+                    "experimental) or interior (the toolkit's interior-point iterations on the "
+                    "same NLP, the full MPCC when they fail; experimental)")  # fmt: skip
 
 
 def replan_options(options: Any, rate_hz: float, solver: str = REPLAN_SOLVERS[0]) -> Any:

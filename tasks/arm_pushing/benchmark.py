@@ -42,7 +42,8 @@ def one(sc, closed: bool = True, budgets=(DEFAULT,), rate_hz: float = 10.0,
     One closed loop per re-plan time budget in ``budgets`` (None: unlimited, deterministic;
     :data:`DEFAULT`: the rate's, 0.14 s at 10 Hz, 35 ms at 25 Hz); the first is reported as
     ``closed_loop``, the others as ``closed_loop_budget_<b>``. ``rate_hz``: re-plans per
-    second; ``replan_solver``: "ipopt" or "realtime" (:class:`toolkit.control.Replanning`).
+    second; ``replan_solver``: "ipopt", "realtime" or "interior"
+    (:class:`toolkit.control.Replanning`).
     """
     row = {"scenario": sc.name, "goal": list(sc.absolute_goal())}
     try:

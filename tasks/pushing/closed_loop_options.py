@@ -174,7 +174,8 @@ class ClosedLoopOptions:
         Returns:
             control_rate_hz, horizon_intervals, fewest_intervals, pose_noise [m, rad], latency_s,
             seed, late_policy, time_budget_s, warm_start, replan_rate_hz (re-plans per second,
-            the same figure as control_rate_hz) and replan_solver ("ipopt" or "realtime").
+            the same figure as control_rate_hz) and replan_solver ("ipopt", "realtime" or
+            "interior").
         """
         g = self.grid
         return {

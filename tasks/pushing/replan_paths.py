@@ -116,7 +116,7 @@ def side_by_side_sections(res: dict) -> list[tuple[str, str]]:
             "Ipopt with the re-plans' settings), the real-time path (contact mode held, FATROP on "
             "the stage-wise NLP, Ipopt's MPCC as fallback), the held-mode solve alone, the "
             "interior-point path (the same NLP as Ipopt's, the toolkit's interior-point "
-            "iterations in compiled calls, Ipopt's MPCC as fallback), its iterations alone and "
+            "iterations, six per casadi call, Ipopt's MPCC as fallback), its iterations alone and "
             "Ipopt with the toolkit's class defaults instead of the re-plans' settings "
             "(`ipopt_class_defaults`: MUMPS's scaling pass on). CPU "
             "time is this process's (`time.process_time`) on a shared machine. Cost: the "

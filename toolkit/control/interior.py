@@ -1,4 +1,4 @@
-"""The interior-point re-plan path: the task's own NLP, a few iterations per compiled call.
+"""The interior-point re-plan path: the task's own NLP, a few iterations per casadi call.
 
 A warm-started re-plan converges in 10-20 interior-point iterations; Ipopt spends ~1.5 ms on
 each at the pushing re-plan's size (its adaptive barrier update, MUMPS, per-call overhead),

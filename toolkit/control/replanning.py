@@ -120,7 +120,7 @@ class Replanning:
             :class:`~toolkit.solve.Solver` solves it), "realtime" (the contact mode of the
             warm start held, FATROP on the stage-wise NLP, the full MPCC as fallback:
             :mod:`toolkit.control.realtime`) or "interior" (the same NLP as Ipopt's by the
-            toolkit's interior-point iterations in compiled calls, the full MPCC as fallback:
+            toolkit's interior-point iterations in casadi calls, the full MPCC as fallback:
             :mod:`toolkit.control.interior`).
         realtime: settings of the real-time path (:class:`~toolkit.control.realtime.RealTime`).
         interior: settings of the interior-point path
