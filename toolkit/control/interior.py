@@ -371,7 +371,7 @@ class InteriorSolver(FallbackSolver):
                                                           lam_g, lam_x)  # fmt: skip
         wall = time.perf_counter() - t0
         stats = {"iterations": res.iterations, "homotopy_steps": 0, "homotopy_log": [],
-                 "solve_time_s": wall, "final_delta": delta, "replan_solver": "interior",
+                 "solve_time_s": wall, "final_delta": delta, "replan_solver": self.path,
                  "realtime_status": "solved" if res.converged else "not converged",
                  "interior_error": res.error, "ipopt_status": None}  # fmt: skip
         stats["objective"] = self._objective(res.w, pv)

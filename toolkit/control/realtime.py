@@ -186,7 +186,7 @@ class RealTimeSolver(FallbackSolver):
         ok = ok and not switch
         stats = {"objective": float(sol["f"]), "iterations": int(st.get("iter_count", 0)),
                  "homotopy_steps": 0, "homotopy_log": [], "solve_time_s": wall,
-                 "final_delta": delta, "replan_solver": "realtime", "realtime_status": verdict,
+                 "final_delta": delta, "replan_solver": self.path, "realtime_status": verdict,
                  "realtime_mode_switches": int(switch), "ipopt_status": None}  # fmt: skip
         return full.point_plan(w, None, None, pv, lbx, ubx, "solved" if ok else "not_converged",
                                stats)  # fmt: skip
