@@ -16,6 +16,7 @@ from toolkit.control.interior import InteriorError, InteriorSolver
 from toolkit.control.realtime import RealTimeSolver
 from toolkit.control.stagewise import StagewiseError
 from toolkit.errors import ProblemError
+from toolkit.solve import Solver
 
 AT_25_HZ = closed_loop_defaults().at_rate(25).changed(time_budget_s=None)
 """The point pusher's closed loop re-planning at 25 Hz, without a wall budget (deterministic)."""
@@ -90,13 +91,15 @@ def test_the_real_time_path_refuses_a_problem_it_cannot_state(name, why):
         RealTimeSolver(prob, mpc_solve_options())
 
 
-def test_the_interior_path_takes_the_pushing_problems_the_held_mode_path_cannot_state():
-    for name in ("mode_sequence", "min_time"):  # several phases, a free duration
-        task = scenario(name)
-        prob, _ = build_problem(task, load_model(task).params)
-        solver = InteriorSolver(prob, mpc_solve_options())
-        solver.prepare()
-        assert solver.path == "interior" and solver._instances
+def test_the_interior_path_re_solves_a_multi_phase_push_the_held_mode_path_cannot_state():
+    task = scenario("mode_sequence")  # two phases: the held-mode path refuses it (above)
+    prob, _ = build_problem(task, load_model(task).params)
+    ref = Solver(prob, mpc_solve_options()).solve()
+    assert ref.success, ref.summary()
+    again = InteriorSolver(prob, mpc_solve_options()).attempt(guess=ref)
+    assert again.success and again.stats["replan_solver"] == "interior"
+    assert again.stats["iterations"] <= 15  # measured: 8 from Ipopt's solution
+    assert again.stats["objective"] == pytest.approx(ref.stats["objective"], rel=1e-5)
     assert issubclass(InteriorError, ProblemError)
 
 
