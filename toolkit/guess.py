@@ -89,17 +89,30 @@ def _resample(guess, frac: np.ndarray, n: int, name: str) -> np.ndarray:
 
 
 def initial_point(
-    tr: Transcribed, signature: str, guess: Plan | dict | np.ndarray | None
+    tr: Transcribed,
+    signature: str,
+    guess: Plan | dict | np.ndarray | None,
+    duals: tuple | None = None,
 ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
     """Initial point ``(w0, lam_x, lam_g)`` from a guess (see :meth:`Solver.solve`).
 
     A plan of the same NLP (same ``signature``) gives its vectors and multipliers; a plan of
     another structure or a dict gives trajectories written over the default guess; a vector
-    is taken as is.
+    is taken as is. Without multipliers from the guess, ``duals`` (lam_x, lam_g) of the same
+    NLP give them (ignored when their sizes are another NLP's).
 
     Raises:
         ProblemError: a guess vector of the wrong size or with NaN or inf.
     """
+    w0, lam_x, lam_g = _point(tr, signature, guess)
+    if duals is not None and lam_x is None:
+        lx, lg = (np.asarray(d, dtype=float).ravel() for d in duals)
+        if lx.size == tr.layout.size and lg.size == tr.lbg.size:
+            lam_x, lam_g = lx, lg
+    return w0, lam_x, lam_g
+
+
+def _point(tr: Transcribed, signature: str, guess) -> tuple:
     if guess is None:
         return default_guess(tr), None, None
     if isinstance(guess, Plan):

@@ -105,11 +105,7 @@ class Solver:
         """
         tr, opts = self.tr, self.options
         lbx, ubx = tr.bounds(initial)
-        w0, lam_x, lam_g = initial_point(tr, self.signature, guess)
-        if duals is not None and lam_x is None:
-            lx, lg = (np.asarray(d, dtype=float).ravel() for d in duals)
-            if lx.size == tr.layout.size and lg.size == tr.lbg.size:
-                lam_x, lam_g = lx, lg
+        w0, lam_x, lam_g = initial_point(tr, self.signature, guess, duals)
         w0 = np.clip(w0, lbx, ubx)
         deltas = self._deltas(guess, delta_start)
         pv_base = tr.parameters(constants, signals)  # validated once, penalty set per step

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
@@ -25,11 +25,13 @@ from tasks.arm_pushing.scenarios import Scenario
 from tasks.arm_pushing.sim import ArmCommand
 from tasks.pushing import (
     PUSHER_GEOM,
+    REPLAN_IPOPT_CAP,
     TABLE_GEOM,
     ClosedLoopOptions,
     PushMPC,
     SimState,
     footprint_distance,
+    mpc_solve_options,
     square,
 )
 from tasks.pushing import Scenario as PushScenario
@@ -61,10 +63,9 @@ def closed_loop_defaults() -> ClosedLoopOptions:
     point pusher's :data:`tasks.pushing.closed_loop_options.REPLAN_IPOPT`) 3 of the corridor's
     96 re-plans failed, untimed, where the defaults fail none.
     """
-    base = pushing_closed_loop_defaults()
-    cap = {"max_iter": base.replanning.solve_options.ipopt["max_iter"]}
-    solve = replace(base.replanning.solve_options, ipopt=cap)
-    return base.changed(N=30, fewest_intervals=30, warm_start="shifted", solve_options=solve)
+    solve = mpc_solve_options(ipopt=REPLAN_IPOPT_CAP)
+    return pushing_closed_loop_defaults().changed(N=30, fewest_intervals=30, warm_start="shifted",
+                                                  solve_options=solve)  # fmt: skip
 
 
 class OpenLoop:

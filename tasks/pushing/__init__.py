@@ -16,6 +16,8 @@ model (:mod:`tasks.arm_pushing` imports only the names in ``__all__``):
   friction and mass against the planner's);
 - the closed loop: :class:`ClosedLoopOptions` (parts :class:`ReplanGrid`, :class:`Sensing`,
   :class:`Execution` and the toolkit's ``Replanning``), :func:`closed_loop_defaults`,
+  :func:`mpc_solve_options` (the re-plans' solve options; Ipopt's cap alone:
+  :data:`REPLAN_IPOPT_CAP`),
   :class:`PushMPC` (its public seams: ``records``, ``reference``, ``reference_t0``,
   ``deadline``, ``options``);
 - runner pieces: :class:`ClosedLoopBar`, :func:`add_condition_flags`, :func:`check_conditions`,
@@ -25,7 +27,13 @@ model (:mod:`tasks.arm_pushing` imports only the names in ``__all__``):
 from tasks.pushing.calibration import Calibration, calibrate
 from tasks.pushing.cli import print_conditions
 from tasks.pushing.closed_loop import ClosedLoopOptions, PushMPC, run_closed_loop
-from tasks.pushing.closed_loop_options import Execution, ReplanGrid, closed_loop_defaults
+from tasks.pushing.closed_loop_options import (
+    REPLAN_IPOPT_CAP,
+    Execution,
+    ReplanGrid,
+    closed_loop_defaults,
+    mpc_solve_options,
+)
 from tasks.pushing.estimation import Sensing
 from tasks.pushing.geometry import FACES, face, footprint_distance, square, squares
 from tasks.pushing.model import (
@@ -73,6 +81,7 @@ __all__ = [
     "ClosedLoopOptions",
     "Execution",
     "Mismatch",
+    "REPLAN_IPOPT_CAP",
     "PushMPC",
     "ReplanGrid",
     "Sensing",
@@ -89,6 +98,7 @@ __all__ = [
     "conditions",
     "face",
     "footprint_distance",
+    "mpc_solve_options",
     "plan_with",
     "print_conditions",
     "pusher_reference",

@@ -84,7 +84,11 @@ class Execution:
                 raise ProblemError(f"{name} must be a finite number >= 0, got {v}")
 
 
-REPLAN_IPOPT = {"max_iter": 200, "mumps_permuting_scaling": 0, "mumps_scaling": 0}
+REPLAN_IPOPT_CAP = {"max_iter": 200}
+"""Ipopt's iteration cap of every re-plan (the only change from the toolkit's class defaults
+that the arm's re-plans keep)."""
+
+REPLAN_IPOPT = {**REPLAN_IPOPT_CAP, "mumps_permuting_scaling": 0, "mumps_scaling": 0}
 """Ipopt options of the re-plans, chosen on recorded re-plan problems (docs/realtime_replan.md,
 "Second session"): MUMPS without its scaling pass, the same iteration counts and costs on
 recorded re-plans at ~10 % less CPU on these small KKT systems (closed loops drift apart in
@@ -93,17 +97,17 @@ the last digits, as any change of rounding makes them). Stopping at tol 1e-6 / f
 end 2.4 cm off: not kept."""
 
 
-def mpc_solve_options(reformulation: str = "penalty") -> SolveOptions:
+def mpc_solve_options(reformulation: str = "penalty", ipopt: dict | None = None) -> SolveOptions:
     """Solve options of the re-plans: warm duals, the penalty form resumed per solve.
 
     The penalty reformulation is the default: on the built-in scenarios and random goals it
     needed fewer fallbacks than the per-pair relaxation (``scripts/benchmark_closed_loop.py``).
-    Ipopt runs with :data:`REPLAN_IPOPT`.
+    Ipopt runs with ``ipopt`` (None: :data:`REPLAN_IPOPT`).
     """
     return SolveOptions(
         reformulation=reformulation,
         warm_start_duals=True,
-        ipopt=dict(REPLAN_IPOPT),
+        ipopt=dict(REPLAN_IPOPT if ipopt is None else ipopt),
         homotopy=Homotopy(),
     )
 

@@ -7,12 +7,11 @@ problems (:func:`tasks.pushing.run_closed_loop` with ``record=True``), and
 
 from __future__ import annotations
 
-from dataclasses import replace
 from pathlib import Path
 
 from tasks.pushing.closed_loop import run_closed_loop
 from tasks.pushing.closed_loop_options import (
-    REPLAN_IPOPT,
+    REPLAN_IPOPT_CAP,
     closed_loop_defaults,
     mpc_solve_options,
 )
@@ -37,8 +36,7 @@ def ipopt_variants() -> dict:
     closed_loop_options.REPLAN_IPOPT` (only its iteration cap), so the side-by-side shows
     what those settings change.
     """
-    cap = {"max_iter": REPLAN_IPOPT["max_iter"]}
-    return {"ipopt_class_defaults": replace(mpc_solve_options(), ipopt=cap)}
+    return {"ipopt_class_defaults": mpc_solve_options(ipopt=REPLAN_IPOPT_CAP)}
 
 
 def run_side_by_side(random_goals: int, rate_hz: float, every: int, conditions: dict,

@@ -124,25 +124,17 @@ def test_the_rate_sets_the_period_a_35_ms_budget_and_20_intervals_at_25_hz_and_l
 
 
 @pytest.mark.slow
-def test_the_corridor_at_25_hz_on_the_real_time_path_ends_within_the_targets():
+@pytest.mark.parametrize(
+    ("path", "fewest_solved"),
+    [("realtime", 1), ("interior", 0.7 * 242)],  # interior measured: 200 of 242 (untimed)
+)
+def test_the_corridor_at_25_hz_on_a_fast_path_ends_within_the_targets(path, fewest_solved):
     task = scenario("corridor")
     model = load_model(task)
     nominal = plan(task, model)
-    _, rep, _ = run_closed_loop(task, model, nominal, AT_25_HZ.changed(replan_solver="realtime"))
-    assert rep["replan_solver"] == "realtime" and rep["realtime_solved"] > 0
-    assert rep["final_position_error_m"] <= 0.015
-    assert np.degrees(rep["final_heading_error_rad"]) <= 4.0
-    assert rep["max_penetration_m"] == 0.0
-
-
-@pytest.mark.slow
-def test_the_corridor_at_25_hz_on_the_interior_point_path_ends_within_the_targets():
-    task = scenario("corridor")
-    model = load_model(task)
-    nominal = plan(task, model)
-    _, rep, _ = run_closed_loop(task, model, nominal, AT_25_HZ.changed(replan_solver="interior"))
-    assert rep["replan_solver"] == "interior"
-    assert rep["realtime_solved"] >= 0.7 * rep["replans"]  # measured: 200 of 242 (untimed)
+    _, rep, _ = run_closed_loop(task, model, nominal, AT_25_HZ.changed(replan_solver=path))
+    assert rep["replan_solver"] == path and rep["replans"] == 242
+    assert rep["realtime_solved"] >= fewest_solved
     assert rep["final_position_error_m"] <= 0.015
     assert np.degrees(rep["final_heading_error_rad"]) <= 4.0
     assert rep["max_penetration_m"] == 0.0 and rep["late_commands"] == 0

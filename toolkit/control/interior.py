@@ -358,11 +358,7 @@ class InteriorSolver(FallbackSolver):
         """The interior-point path alone (no fallback): its audited Plan, solved or not."""
         tr, full = self.tr, self.full
         lbx, ubx = tr.bounds(initial)
-        w0, lam_x, lam_g = initial_point(tr, self.signature, guess)
-        if lam_x is None and duals is not None:
-            lx, lg = (np.asarray(d, dtype=float).ravel() for d in duals)
-            if lx.size == tr.layout.size and lg.size == tr.lbg.size:
-                lam_x, lam_g = lx, lg
+        w0, lam_x, lam_g = initial_point(tr, self.signature, guess, duals)
         w0 = np.clip(w0, lbx, ubx)
         delta = full._deltas(guess, delta_start)[0]  # the homotopy's first step, as Ipopt's
         pv, ubg = full._step_data(delta, tr.parameters(constants, signals))
