@@ -12,7 +12,7 @@ from tasks.pushing.replan_paths import ipopt_variants
 from tasks.pushing.scenarios import scenario
 from tasks.pushing.solve import plan
 from toolkit.control.compare import replay_recorded, side_by_side
-from toolkit.control.interior import InteriorError, InteriorSolver
+from toolkit.control.interior import Interior, InteriorError, InteriorSolver
 from toolkit.control.realtime import RealTimeSolver
 from toolkit.control.stagewise import StagewiseError
 from toolkit.errors import ProblemError
@@ -45,9 +45,9 @@ def test_the_corridor_closed_loop_at_25_hz_without_a_budget_ends_within_the_targ
     assert rep["replan_cpu_time_p95_s"] == pytest.approx(np.percentile(cpu, 95))
 
 
-def test_the_fast_paths_reach_ipopts_solution_on_recorded_re_plans(corridor_25hz):
+def test_the_fast_paths_reach_ipopts_solution_on_recorded_re_plans(corridor_25hz, monkeypatch):
     _, _, ctrl = corridor_25hz
-    ctrl.rh.recorded = ctrl.rh.recorded[-12:]  # the last re-plans: 10 intervals
+    monkeypatch.setattr(ctrl.rh, "recorded", ctrl.rh.recorded[-12:])  # the last: 10 intervals
     rows = replay_recorded(ctrl.rh, variants=ipopt_variants())
     alone = [(r["realtime_alone"], r["ipopt"]) for r in rows]
     converged = [(a, b) for a, b in alone if a["status"] == "solved"]
@@ -79,6 +79,40 @@ def test_the_fast_paths_reach_ipopts_solution_on_recorded_re_plans(corridor_25hz
     assert summ["ipopt_class_defaults"]["solved"] == len(rows)
     with pytest.raises(ProblemError, match="taken"):
         replay_recorded(ctrl.rh, variants={"ipopt": mpc_solve_options()})
+
+
+def _interior_and_ipopt(ctrl, index: int, interior: Interior | None = None):
+    key, kw = ctrl.rh.recorded[index]
+    ip = ctrl.rh.solvers[key]
+    args = {k: v for k, v in kw.items() if k != "time_budget_s"}
+    return InteriorSolver(ip.problem, ip.options, interior).attempt(**args), ip.solve(**args)
+
+
+def test_the_interior_path_takes_the_homotopys_steps_a_re_plan_resumes(corridor_25hz):
+    _, _, ctrl = corridor_25hz
+    # the second re-plan resumes the first one's δ = 0.1 (measured: two steps, 0.1 and 0.01)
+    plan_, ref = _interior_and_ipopt(ctrl, 1)
+    deltas = [e["delta"] for e in plan_.stats["homotopy_log"]]
+    assert ref.success and plan_.success and plan_.stats["replan_solver"] == "interior"
+    assert len(deltas) >= 2 and deltas == sorted(deltas, reverse=True)
+    assert plan_.stats["final_delta"] == deltas[-1] == pytest.approx(ref.stats["final_delta"])
+    assert plan_.stats["max_complementarity_residual"] <= mpc_solve_options().homotopy.tol
+    assert plan_.stats["objective"] == pytest.approx(ref.stats["objective"], rel=1e-5)
+
+
+def test_a_failed_interior_step_is_retried_with_a_larger_barrier_parameter(corridor_25hz):
+    _, _, ctrl = corridor_25hz
+    # measured: re-plans 129 and 210 of 242 fail from μ = 1e-4 and are solved from 1e-2
+    retried = []
+    for index in range(120, 135):
+        plan_, ref = _interior_and_ipopt(ctrl, index)
+        if plan_.stats["interior_retries"] and plan_.success:
+            retried.append(index)
+            assert plan_.stats["objective"] == pytest.approx(ref.stats["objective"], rel=1e-5)
+            assert plan_.stats["max_dynamics_defect"] <= 1e-8
+    assert retried
+    once, _ = _interior_and_ipopt(ctrl, retried[0], Interior(interior_retry_mu=None))
+    assert not once.success and once.stats["interior_retries"] == 0
 
 
 @pytest.mark.parametrize(

@@ -62,9 +62,13 @@ def test_a_failed_attempt_falls_back_to_ipopt_and_says_so(short_move):
     one = Interior(interior_iterations=1, interior_per_call=1)
     plan = InteriorSolver(solver.problem, REPLAN, one).solve(guess=nominal, initial=initial)
     assert plan.success and plan.stats["replan_solver"] == "ipopt"
+    # the attempt and its retry with the larger barrier parameter: one iteration each
     assert (
-        plan.stats["realtime_status"] == "not_converged" and plan.stats["realtime_iterations"] == 1
+        plan.stats["realtime_status"] == "not_converged" and plan.stats["realtime_iterations"] == 2
     )
+    once = Interior(interior_iterations=1, interior_per_call=1, interior_retry_mu=None)
+    plan = InteriorSolver(solver.problem, REPLAN, once).solve(guess=nominal, initial=initial)
+    assert plan.success and plan.stats["realtime_iterations"] == 1
     alone = Interior(interior_iterations=1, interior_per_call=1, interior_fallback=False)
     failed = InteriorSolver(solver.problem, REPLAN, alone).solve(guess=nominal, initial=initial)
     assert not failed.success and failed.stats["replan_solver"] == "interior"
@@ -91,6 +95,8 @@ def test_the_interior_path_refuses_external_functions():
         {"interior_tol": 0.0},
         {"interior_mu_init": float("nan")},
         {"interior_bound_push": 1.5},
+        {"interior_retry_mu": 0.0},
+        {"interior_retry_mu": "1e-2"},
     ],
 )
 def test_interior_settings_refuse_values_that_make_no_sense(bad):

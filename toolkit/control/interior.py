@@ -61,6 +61,8 @@ class Interior:
             solution) [-].
         interior_bound_push: how far a warm start on a bound is moved inside it, relative to
             max(1, |bound|) [-].
+        interior_retry_mu: a failed attempt is tried once more from the same start with
+            this larger initial barrier parameter, before the fallback (None: no retry) [-].
         interior_fallback: solve the full MPCC with Ipopt when the path fails; without it the
             failed plan is returned (and not followed).
     """
@@ -70,6 +72,7 @@ class Interior:
     interior_tol: float = 1e-8
     interior_mu_init: float = 1e-4
     interior_bound_push: float = 1e-9
+    interior_retry_mu: float | None = 1e-2
     interior_fallback: bool = True
 
     def __post_init__(self) -> None:
@@ -77,8 +80,11 @@ class Interior:
             v = getattr(self, name)
             if not (isinstance(v, int) and not isinstance(v, bool) and v >= 1):
                 raise ProblemError(f"{name} must be an integer >= 1, got {v!r}")
-        for name in ("interior_tol", "interior_mu_init", "interior_bound_push"):
+        for name in ("interior_tol", "interior_mu_init", "interior_bound_push",
+                     "interior_retry_mu"):  # fmt: skip
             v = getattr(self, name)
+            if name == "interior_retry_mu" and v is None:
+                continue
             if not (isinstance(v, int | float) and math.isfinite(v) and 0 < v < 1):
                 raise ProblemError(f"{name} must be a number in (0, 1), got {v!r}")
 
@@ -237,7 +243,8 @@ class InteriorPoint:
         return ca.Function("interior_run", [x, lam, zl, zu, mu, flag, p, xl, xu],
                            [*state, ca.vertcat(*flags)])  # fmt: skip
 
-    def solve(self, w0, lbx, ubx, pv, lbg, ubg, lam_g0=None, lam_x0=None) -> InteriorResult:
+    def solve(self, w0, lbx, ubx, pv, lbg, ubg, lam_g0=None, lam_x0=None,
+              mu_init: float | None = None) -> InteriorResult:  # fmt: skip
         """Iterate from ``w0`` (multipliers ``lam_g0``/``lam_x0`` if given, casadi's signs).
 
         Args:
@@ -249,6 +256,7 @@ class InteriorPoint:
             ubg: upper row bounds.
             lam_g0: warm constraint multipliers.
             lam_x0: warm bound multipliers.
+            mu_init: the initial barrier parameter (None: ``interior_mu_init``) [-].
         """
         st, iI, iL, iU, nw = self.settings, self.iI, self.iL, self.iU, self.nw
         g0 = np.array(self.fg(w0, pv)[1]).ravel()
@@ -267,7 +275,7 @@ class InteriorPoint:
             zx[nw:] = lam_g0[iI]  # an inequality row's multiplier sits on its slack's bound
         if lam_x0 is not None:
             zx[:nw] = lam_x0
-        mu = st.interior_mu_init
+        mu = st.interior_mu_init if mu_init is None else float(mu_init)
         zl = np.maximum(np.maximum(-zx[iL], 0.0), mu / (x[iL] - xl))
         zu = np.maximum(np.maximum(zx[iU], 0.0), mu / (xu - x[iU]))
         state, its, singular = (x, lam, zl, zu, mu, 0.0), 0, False
@@ -355,23 +363,41 @@ class InteriorSolver(FallbackSolver):
 
     def attempt(self, guess=None, initial=None, constants=None, signals=None,
                 delta_start=None, duals=None) -> Plan:  # fmt: skip
-        """The interior-point path alone (no fallback): its audited Plan, solved or not."""
+        """The interior-point path alone (no fallback): its audited Plan, solved or not.
+
+        It takes the homotopy's steps as Ipopt would (one step for a re-plan that resumes its
+        warm plan's δ), each from the last, and stops once the pairs meet the homotopy's
+        tolerance; a step that does not converge is tried once more with
+        ``interior_retry_mu``, and a second failure ends the attempt.
+        """
         tr, full = self.tr, self.full
         lbx, ubx = tr.bounds(initial)
-        w0, lam_x, lam_g = initial_point(tr, self.signature, guess, duals)
-        w0 = np.clip(w0, lbx, ubx)
-        delta = full._deltas(guess, delta_start)[0]  # the homotopy's first step, as Ipopt's
-        pv, ubg = full._step_data(delta, tr.parameters(constants, signals))
-        t0 = time.perf_counter()
-        res = self._instance(tr.lbg, ubg, lbx, ubx).solve(w0, lbx, ubx, pv, tr.lbg, ubg,
-                                                          lam_g, lam_x)  # fmt: skip
+        w, lam_x, lam_g = initial_point(tr, self.signature, guess, duals)
+        w = np.clip(w, lbx, ubx)
+        base, tol = tr.parameters(constants, signals), full.options.homotopy.tol
+        t0, its, retries, log = time.perf_counter(), 0, 0, []
+        for delta in full._deltas(guess, delta_start):
+            pv, ubg = full._step_data(delta, base)
+            inst = self._instance(tr.lbg, ubg, lbx, ubx)
+            res = inst.solve(w, lbx, ubx, pv, tr.lbg, ubg, lam_g, lam_x)
+            if not res.converged and self.interior.interior_retry_mu is not None:
+                retries, its = retries + 1, its + res.iterations
+                res = inst.solve(w, lbx, ubx, pv, tr.lbg, ubg, lam_g, lam_x,
+                                 self.interior.interior_retry_mu)  # fmt: skip
+            its += res.iterations
+            log.append({"delta": delta, "iterations": res.iterations,
+                        "status": "solved" if res.converged else "not_converged"})  # fmt: skip
+            w, lam_x, lam_g = res.w, res.lam_x, res.lam_g
+            if not res.converged or not tr.n_pairs or full._comp_residual(w, pv)["residual"] <= tol:
+                break
         wall = time.perf_counter() - t0
-        stats = {"iterations": res.iterations, "homotopy_steps": 0, "homotopy_log": [],
+        stats = {"iterations": its, "homotopy_steps": len(log), "homotopy_log": log,
                  "solve_time_s": wall, "final_delta": delta, "replan_solver": self.path,
                  "realtime_status": "solved" if res.converged else "not converged",
-                 "interior_error": res.error, "ipopt_status": None}  # fmt: skip
-        stats["objective"] = self._objective(res.w, pv)
-        return full.point_plan(res.w, res.lam_x, res.lam_g, pv, lbx, ubx,
+                 "interior_error": res.error, "interior_retries": retries,
+                 "ipopt_status": None}  # fmt: skip
+        stats["objective"] = self._objective(w, pv)
+        return full.point_plan(w, lam_x, lam_g, pv, lbx, ubx,
                                "solved" if res.converged else "not_converged", stats)  # fmt: skip
 
 
