@@ -4,7 +4,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from toolkit.control.interior import Interior, InteriorError, InteriorSolver
+from toolkit.control.interior import Interior, InteriorError, InteriorPoint, InteriorSolver
 from toolkit.control.replanning import Replanning
 from toolkit.errors import ProblemError
 from toolkit.problem import Problem
@@ -109,3 +109,21 @@ def test_the_iterations_run_in_whole_calls():
     assert Interior(interior_iterations=7, interior_per_call=3).calls() == 3
     with pytest.raises(ProblemError, match="Interior"):
         Replanning(interior={"interior_iterations": 5})
+
+
+def _double_well():
+    """(a² - 1)² + b² under -10 <= a + b <= 10: minima at a = ±1, a saddle at a = 0."""
+    w, p = ca.SX.sym("w", 2), ca.SX.sym("p", 0)
+    nlp = {"x": w, "p": p, "f": (w[0] ** 2 - 1) ** 2 + w[1] ** 2, "g": w[0] + w[1]}
+    bounds = (np.array([-10.0]), np.array([10.0]), np.full(2, -5.0), np.full(2, 5.0))
+    return InteriorPoint(nlp, *bounds, Interior(), 1e-10), bounds
+
+
+@pytest.mark.parametrize(("start", "saddle"), [(0.8, 0), (-1.3, 0), (0.0, 1)])
+def test_a_kkt_point_that_is_not_a_minimum_is_not_called_converged(start, saddle):
+    ipm, (lbg, ubg, lbx, ubx) = _double_well()
+    res = ipm.solve(np.array([start, 0.2]), lbx, ubx, np.zeros(0), lbg, ubg)
+    assert res.error <= 1e-8  # a KKT point in each case (Newton's method stays at a = 0)
+    assert res.saddle == saddle and res.converged == (saddle == 0)
+    assert abs(res.w[0]) == pytest.approx(0.0 if saddle else 1.0, abs=1e-6)
+    assert abs(res.w[1]) <= 1e-6

@@ -8,12 +8,18 @@ restated by hand) in Ipopt's form (a slack per inequality row, the bounds under 
 barrier) and runs a primal-dual interior-point method whose iterations are casadi graphs:
 the KKT matrix and residuals of the NLP's own derivatives, casadi's ``ldl`` for the step, the
 fraction-to-the-boundary rule, and Fiacco-McCormick's monotone barrier update (μ ←
-max(tol/10, min(μ/5, μ^1.5)) once the barrier problem is solved to 10μ). ``interior_per_call``
-iterations are one casadi Function call; an iterate that meets the tolerances is held
-unchanged by the remaining iterations of its call, and no further call is made.
+max(tol/10, min(μ/5, μ^1.5)) once the barrier problem is solved to 10μ).
+``interior_per_call`` iterations are one casadi Function call, each iteration a conditional
+(casadi's Switch): an iterate that meets the tolerances is held by the remaining iterations of
+its call at the cost of a copy, and no further call is made.
 
-It has no line search and no inertia correction (a call cannot branch on the factorisation),
-so it is a fast path only: its point is judged by the toolkit's audit
+A re-plan resumes its warm plan's homotopy step (δ) and takes the later steps Ipopt would, each
+from the last, until the pairs meet the homotopy's tolerance. A step that does not converge is
+tried once more from the same start with a larger initial barrier parameter
+(``interior_retry_mu``): a warm start near the bounds is often too far off-centre for μ = 1e-4.
+
+It has no line search and no inertia correction (casadi's ``ldl`` does not report the
+inertia), so it is a fast path only: its point is judged by the toolkit's audit
 (:meth:`toolkit.solve.Solver.point_plan`), and a re-plan it does not solve goes to the full
 MPCC (:class:`~toolkit.control.fallback.FallbackSolver`). Measured against Ipopt:
 ``scripts/benchmark_closed_loop.py --side-by-side``.
@@ -103,9 +109,13 @@ class InteriorResult:
         lam_x: bound multipliers (casadi's sign: positive at an upper bound).
         iterations: steps taken until the tolerances were met (or all that ran; a step that
             broke down, NaN or overflow, ends them).
-        converged: whether the scaled KKT error met ``interior_tol`` and the rows the
-            feasibility tolerance.
+        converged: whether the scaled KKT error met ``interior_tol``, the rows the
+            feasibility tolerance, and the KKT matrix had a minimum's inertia.
         error: the scaled KKT error at the returned point [-].
+        saddle: negative eigenvalues of the KKT matrix at the returned point beyond one per
+            row (0 at a local minimum; a KKT point with more is a saddle or a maximum,
+            which Newton's method reaches as readily as a minimum; None: not checked, the
+            point had not met the tolerances).
     """
 
     w: np.ndarray
@@ -114,6 +124,7 @@ class InteriorResult:
     iterations: int
     converged: bool
     error: float
+    saddle: int | None = None
 
 
 class InteriorPoint:
@@ -168,7 +179,8 @@ class InteriorPoint:
         s = ca.SX.sym("s", len(iI))
         f, g = fg(w, p)
         x = ca.vertcat(w, s)
-        c = ca.vertcat(g[iE] - ca.DM(rhs_eq), g[iI] - s)
+        rows = ([g[iE] - ca.DM(rhs_eq)] if iE else []) + ([g[iI] - s] if iI else [])
+        c = ca.vertcat(*rows) if rows else ca.SX(0, 1)
         nx, m = x.numel(), c.numel()
         self.nx, self.m = nx, m
         lam = ca.SX.sym("lam", m)
@@ -201,9 +213,29 @@ class InteriorPoint:
         self.residual = ca.Function("residual", ins, [err, prim, ca.gradient(lag, x)]).expand()
         point = ca.Function("point", ins, [kkt, grad, c, err, err_mu, prim, dl, du]).expand()
         self.run = self._fold(point)
+        self.kkt = ca.Function("kkt", ins, [kkt]).expand()
+        self._inertia = ca.Linsol("interior_inertia", "ldl", kkt.sparsity())
+
+    def saddle(self, x, pv, lam, zl, zu, xl, xu, mu) -> int:
+        """Negative eigenvalues of the KKT matrix at a point beyond one per row (0: a minimum).
+
+        The KKT matrix's inertia (casadi's ``ldl``) is (``nx``, ``m``) exactly when the
+        Hessian of the Lagrangian, with the barrier terms of the active bounds, is positive
+        definite on the rows' null space: the second-order test of a minimum.
+        """
+        k = self.kkt(x, pv, lam, zl, zu, xl, xu, mu)
+        with contextlib.redirect_stderr(io.StringIO()):
+            self._inertia.sfact(k)
+            self._inertia.nfact(k)
+            return int(self._inertia.neig(k)) - self.m
 
     def _fold(self, point: ca.Function) -> ca.Function:
-        """``interior_per_call`` iterations as one Function (MX: ldl steps between SX parts)."""
+        """``interior_per_call`` iterations as one Function; a converged iterate is held.
+
+        Each iteration is a conditional (casadi's Switch): once an iterate has converged or a
+        step broke down, the remaining iterations of the call only copy the state, so a call
+        costs the iterations it takes (not ``interior_per_call``).
+        """
         st, iL, iU = self.settings, self.iL.tolist(), self.iU.tolist()
         tol = st.interior_tol
         x, p, lam = (
@@ -214,34 +246,36 @@ class InteriorPoint:
         zl, zu = ca.MX.sym("zl", len(iL)), ca.MX.sym("zu", len(iU))
         xl, xu = ca.MX.sym("xl", len(iL)), ca.MX.sym("xu", len(iU))
         mu, flag = ca.MX.sym("mu"), ca.MX.sym("flag")
-        state, flags = [x, lam, zl, zu, mu, flag], []
         free = ca.DM((~self.fixed).astype(float))
+        kkt, grad, c, err, err_mu, prim, dl, du = point(x, p, lam, zl, zu, xl, xu, mu)
+        ok = ca.logic_and(err <= tol, prim <= self.feas_tol)
+        mu1 = ca.if_else(err_mu <= 10 * mu, ca.fmax(tol / 10, ca.fmin(0.2 * mu, mu**1.5)), mu)
+        bar = ca.MX.zeros(self.nx)
+        bar[iL] = bar[iL] - mu1 / dl
+        bar[iU] = bar[iU] + mu1 / du
+        step = ca.solve(kkt, -ca.vertcat(grad + bar * free, c), "ldl")
+        dx, dlam = step[: self.nx], step[self.nx :]
+        dzl = (mu1 - zl * dl - zl * dx[iL]) / dl
+        dzu = (mu1 - zu * du + zu * dx[iU]) / du
+        tau = ca.fmax(0.99, 1 - mu1)
+        ap = ca.fmin(_boundary(dl, dx[iL], tau), _boundary(du, -dx[iU], tau))
+        ad = ca.fmin(_boundary(zl, dzl, tau), _boundary(zu, dzu, tau))
+        total = ca.sum1(dx) + ca.sum1(dlam) + ca.sum1(dzl) + ca.sum1(dzu) + ap + ad
+        broke = ca.logic_or(total != total, ca.fabs(total) > 1e200)  # NaN or overflow
+        # 0: iterating; 1: converged at this iterate; 2: the step broke down (kept out)
+        new_flag = ca.if_else(ok, 1, ca.if_else(broke, 2, 0))
+        go = new_flag == 0
+        ins = [x, lam, zl, zu, mu, flag, p, xl, xu]
+        take = ca.Function("interior_iteration", ins,
+                           [x + go * ap * dx, lam + go * ap * dlam, zl + go * ad * dzl,
+                            zu + go * ad * dzu, ca.if_else(go, mu1, mu), new_flag])  # fmt: skip
+        hold = ca.Function("interior_hold", ins, [x, lam, zl, zu, mu, flag])
+        iteration = ca.Function.if_else("interior_step", take, hold)
+        state, flags = [x, lam, zl, zu, mu, flag], []
         for _ in range(st.interior_per_call):
-            X, LAM, ZL, ZU, MU0, FLAG = state
-            kkt, grad, c, err, err_mu, prim, dl, du = point(X, p, LAM, ZL, ZU, xl, xu, MU0)
-            ok = ca.logic_and(err <= tol, prim <= self.feas_tol)
-            MU = ca.if_else(err_mu <= 10 * MU0, ca.fmax(tol / 10, ca.fmin(0.2 * MU0, MU0**1.5)),
-                            MU0)  # fmt: skip
-            bar = ca.MX.zeros(self.nx)
-            bar[iL] = bar[iL] - MU / dl
-            bar[iU] = bar[iU] + MU / du
-            step = ca.solve(kkt, -ca.vertcat(grad + bar * free, c), "ldl")
-            dx, dlam = step[: self.nx], step[self.nx :]
-            dzl = (MU - ZL * dl - ZL * dx[iL]) / dl
-            dzu = (MU - ZU * du + ZU * dx[iU]) / du
-            tau = ca.fmax(0.99, 1 - MU)
-            ap = ca.fmin(_boundary(dl, dx[iL], tau), _boundary(du, -dx[iU], tau))
-            ad = ca.fmin(_boundary(ZL, dzl, tau), _boundary(ZU, dzu, tau))
-            total = ca.sum1(dx) + ca.sum1(dlam) + ca.sum1(dzl) + ca.sum1(dzu) + ap + ad
-            broke = ca.logic_or(total != total, ca.fabs(total) > 1e200)  # NaN or overflow
-            # 0: iterating; 1: converged at this iterate; 2: the step broke down (kept out)
-            FLAG = ca.if_else(FLAG > 0, FLAG, ca.if_else(ok, 1, ca.if_else(broke, 2, 0)))
-            go = FLAG == 0
-            state = [X + go * ap * dx, LAM + go * ap * dlam, ZL + go * ad * dzl,
-                     ZU + go * ad * dzu, ca.if_else(go, MU, MU0), FLAG]  # fmt: skip
-            flags.append(FLAG)
-        return ca.Function("interior_run", [x, lam, zl, zu, mu, flag, p, xl, xu],
-                           [*state, ca.vertcat(*flags)])  # fmt: skip
+            state = list(iteration(state[5] == 0, *state, p, xl, xu))
+            flags.append(state[5])
+        return ca.Function("interior_run", ins, [*state, ca.vertcat(*flags)])
 
     def solve(self, w0, lbx, ubx, pv, lbg, ubg, lam_g0=None, lam_x0=None,
               mu_init: float | None = None) -> InteriorResult:  # fmt: skip
@@ -293,10 +327,12 @@ class InteriorPoint:
         finite = bool(np.all(np.isfinite(x)) and np.isfinite(err)) and not singular
         # converged at an iterate, or by the last step of the last call
         done = finite and err <= st.interior_tol and prim <= self.feas_tol
+        saddle = self.saddle(x, pv, lam, zl, zu, xl, xu, state[4]) if done else None
         lam_x = self._lam_x(zl, zu)
         fixed = self.fixed[:nw]
         lam_x[fixed] = -np.array(grad).ravel()[:nw][fixed]  # stationarity at a fixed variable
-        return InteriorResult(x[:nw], self._lam_g(lam, lbg.size), lam_x, its, done, err)
+        return InteriorResult(x[:nw], self._lam_g(lam, lbg.size), lam_x, its,
+                              done and saddle == 0, err, saddle)  # fmt: skip
 
     def _lam_g(self, lam: np.ndarray, m: int) -> np.ndarray:
         out = np.zeros(m)
@@ -393,12 +429,19 @@ class InteriorSolver(FallbackSolver):
         wall = time.perf_counter() - t0
         stats = {"iterations": its, "homotopy_steps": len(log), "homotopy_log": log,
                  "solve_time_s": wall, "final_delta": delta, "replan_solver": self.path,
-                 "realtime_status": "solved" if res.converged else "not converged",
-                 "interior_error": res.error, "interior_retries": retries,
+                 "realtime_status": _verdict(res), "interior_error": res.error,
+                 "interior_saddle": res.saddle, "interior_retries": retries,
                  "ipopt_status": None}  # fmt: skip
         stats["objective"] = self._objective(w, pv)
         return full.point_plan(w, lam_x, lam_g, pv, lbx, ubx,
                                "solved" if res.converged else "not_converged", stats)  # fmt: skip
+
+
+def _verdict(res: InteriorResult) -> str:
+    """The attempt's verdict: "solved", "saddle point" (a KKT point, not a minimum) or not."""
+    if res.converged:
+        return "solved"
+    return "saddle point" if res.saddle else "not converged"
 
 
 def _fixed(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
