@@ -215,6 +215,7 @@ class InteriorPoint:
         self.run = self._fold(point)
         self.kkt = ca.Function("kkt", ins, [kkt]).expand()
         self._inertia = ca.Linsol("interior_inertia", "ldl", kkt.sparsity())
+        self._analysed = False
 
     def saddle(self, x, pv, lam, zl, zu, xl, xu, mu) -> int:
         """Negative eigenvalues of the KKT matrix at a point beyond one per row (0: a minimum).
@@ -225,7 +226,9 @@ class InteriorPoint:
         """
         k = self.kkt(x, pv, lam, zl, zu, xl, xu, mu)
         with contextlib.redirect_stderr(io.StringIO()):
-            self._inertia.sfact(k)
+            if not self._analysed:  # the pattern is the instance's: analysed once
+                self._inertia.sfact(k)
+                self._analysed = True
             self._inertia.nfact(k)
             return int(self._inertia.neig(k)) - self.m
 
