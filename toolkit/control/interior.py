@@ -2,24 +2,15 @@
 
 A warm-started re-plan converges in 10-20 interior-point iterations; Ipopt spends ~1.5 ms on
 each at the pushing re-plan's size (its adaptive barrier update, MUMPS, per-call overhead),
-where one sparse LDLᵀ of the KKT matrix takes ~0.04 ms (docs/realtime_replan.md). This path
-states the same NLP as Ipopt gets (:attr:`toolkit.transcription.Transcription.nlp`, nothing
-restated by hand) in Ipopt's form (a slack per inequality row, the bounds under a log
-barrier) and runs a primal-dual interior-point method whose iterations are casadi graphs:
-the KKT matrix and residuals of the NLP's own derivatives, casadi's ``ldl`` for the step, the
-fraction-to-the-boundary rule, and Fiacco-McCormick's monotone barrier update (μ ←
-max(tol/10, min(μ/5, μ^1.5)) once the barrier problem is solved to 10μ).
-``interior_per_call`` iterations are one casadi Function call, each iteration a conditional
-(casadi's Switch): an iterate that meets the tolerances is held by the remaining iterations of
-its call at the cost of a copy, and no further call is made.
+where one sparse LDLᵀ of the KKT matrix takes ~0.04 ms (docs/realtime_replan.md). The
+iterations (:mod:`toolkit.control.interior_point`) work on the same NLP as Ipopt gets.
 
 A re-plan resumes its warm plan's homotopy step (δ) and takes the later steps Ipopt would, each
 from the last, until the pairs meet the homotopy's tolerance. A step that does not converge is
 tried once more from the same start with a larger initial barrier parameter
 (``interior_retry_mu``): a warm start near the bounds is often too far off-centre for μ = 1e-4.
 
-It has no line search and no inertia correction (casadi's ``ldl`` does not report the
-inertia), so it is a fast path only: its point is judged by the toolkit's audit
+Without a line search it is a fast path only: its point is judged by the toolkit's audit
 (:meth:`toolkit.solve.Solver.point_plan`), and a re-plan it does not solve goes to the full
 MPCC (:class:`~toolkit.control.fallback.FallbackSolver`). Measured against Ipopt:
 ``scripts/benchmark_closed_loop.py --side-by-side``.
@@ -27,326 +18,17 @@ MPCC (:class:`~toolkit.control.fallback.FallbackSolver`). Measured against Ipopt
 
 from __future__ import annotations
 
-import contextlib
-import io
-import math
-import re
-import sys
 import time
-from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
 from toolkit.control.fallback import FallbackSolver
-from toolkit.errors import ProblemError
+from toolkit.control.interior_point import Interior, InteriorError, InteriorPoint, InteriorResult
 from toolkit.guess import initial_point
 from toolkit.options import SolveOptions
 from toolkit.plan import Plan
 from toolkit.problem import Problem
-
-_LDL_ZERO = "LDL factorization has zeros in D"
-"""casadi's warning (on sys.stderr) when a KKT matrix was singular: that attempt has failed."""
-_LDL_WARNING = re.compile(r"[^\n]*" + re.escape(_LDL_ZERO) + r"[^\n]*\n?")
-
-
-class InteriorError(ProblemError):
-    """A problem the interior-point path cannot take."""
-
-
-@dataclass(frozen=True)
-class Interior:
-    """Settings of the interior-point path (``Replanning(replan_solver="interior")``).
-
-    Attributes:
-        interior_iterations: iterations before the re-plan falls back to the full MPCC.
-        interior_per_call: iterations per casadi call (the loop checks convergence between
-            calls; more per call: less overhead, more iterations run past convergence).
-        interior_tol: tolerance of the scaled KKT error (Ipopt's ``tol`` measure) [-].
-        interior_mu_init: the initial barrier parameter (the warm start is near a
-            solution) [-].
-        interior_bound_push: how far a warm start on a bound is moved inside it, relative to
-            max(1, |bound|) [-].
-        interior_retry_mu: a failed attempt is tried once more from the same start with
-            this larger initial barrier parameter, before the fallback (None: no retry) [-].
-        interior_fallback: solve the full MPCC with Ipopt when the path fails; without it the
-            failed plan is returned (and not followed).
-    """
-
-    interior_iterations: int = 30
-    interior_per_call: int = 6
-    interior_tol: float = 1e-8
-    interior_mu_init: float = 1e-4
-    interior_bound_push: float = 1e-9
-    interior_retry_mu: float | None = 1e-2
-    interior_fallback: bool = True
-
-    def __post_init__(self) -> None:
-        for name in ("interior_iterations", "interior_per_call"):
-            v = getattr(self, name)
-            if not (isinstance(v, int) and not isinstance(v, bool) and v >= 1):
-                raise ProblemError(f"{name} must be an integer >= 1, got {v!r}")
-        for name in ("interior_tol", "interior_mu_init", "interior_bound_push",
-                     "interior_retry_mu"):  # fmt: skip
-            v = getattr(self, name)
-            if name == "interior_retry_mu" and v is None:
-                continue
-            if not (isinstance(v, int | float) and math.isfinite(v) and 0 < v < 1):
-                raise ProblemError(f"{name} must be a number in (0, 1), got {v!r}")
-
-    def calls(self) -> int:
-        """Casadi calls at most: ``interior_iterations`` rounded up to whole calls."""
-        return -(-self.interior_iterations // self.interior_per_call)
-
-
-@dataclass
-class InteriorResult:
-    """What :meth:`InteriorPoint.solve` found.
-
-    Attributes:
-        w: the decision vector.
-        lam_g: constraint multipliers (casadi's sign convention).
-        lam_x: bound multipliers (casadi's sign: positive at an upper bound).
-        iterations: steps taken until the tolerances were met (or all that ran; a step that
-            broke down, NaN or overflow, ends them).
-        converged: whether the scaled KKT error met ``interior_tol``, the rows the
-            feasibility tolerance, and the KKT matrix had a minimum's inertia.
-        error: the scaled KKT error at the returned point [-].
-        saddle: negative eigenvalues of the KKT matrix at the returned point beyond one per
-            row (0 at a local minimum; a KKT point with more is a saddle or a maximum,
-            which Newton's method reaches as readily as a minimum; None: not checked, the
-            point had not met the tolerances).
-    """
-
-    w: np.ndarray
-    lam_g: np.ndarray
-    lam_x: np.ndarray
-    iterations: int
-    converged: bool
-    error: float
-    saddle: int | None = None
-
-
-class InteriorPoint:
-    """The interior-point iterations for one NLP and one pattern of bounds (module notes).
-
-    Args:
-        nlp: casadi NLP ``{x, p, f, g}`` (MX or SX; expanded to SX).
-        lbg: lower row bounds; rows with ``lbg == ubg`` are equalities, the others get a
-            slack.
-        ubg: upper row bounds.
-        lbx: lower variable bounds (which are finite, and which variables are fixed,
-            is the pattern this instance is for).
-        ubx: upper variable bounds.
-        settings: the path's settings.
-        feas_tol: the largest row violation of a converged point.
-
-    Raises:
-        InteriorError: an NLP that cannot be expanded to SX (external functions).
-    """
-
-    def __init__(self, nlp: dict, lbg, ubg, lbx, ubx, settings: Interior, feas_tol: float):
-        self.settings, self.feas_tol = settings, float(feas_tol)
-        try:
-            fg = ca.Function("fg", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"]]).expand()
-        except RuntimeError as exc:
-            msg = f"the interior-point path expands the NLP to SX, which failed: {str(exc)[:200]}"
-            raise InteriorError(msg) from exc
-        self.fg = fg
-        lbg, ubg = np.asarray(lbg, dtype=float), np.asarray(ubg, dtype=float)
-        eq = lbg == ubg
-        self.iE, self.iI = np.where(eq)[0], np.where(~eq)[0]
-        self.nw = nlp["x"].numel()
-        xl0 = np.concatenate([lbx, lbg[self.iI]])
-        xu0 = np.concatenate([ubx, ubg[self.iI]])
-        self.fixed = _fixed(xl0, xu0)
-        self.iL = np.where(np.isfinite(xl0) & ~self.fixed)[0]
-        self.iU = np.where(np.isfinite(xu0) & ~self.fixed)[0]
-        self._build(fg, nlp["p"].numel(), lbg[eq])
-
-    @staticmethod
-    def pattern(lbg, ubg, lbx, ubx) -> bytes:
-        """The key of the bounds pattern an instance is built for."""
-        lbg, ubg = np.asarray(lbg), np.asarray(ubg)
-        iI = lbg != ubg
-        xl0, xu0 = np.concatenate([lbx, lbg[iI]]), np.concatenate([ubx, ubg[iI]])
-        parts = (lbg == ubg, np.isfinite(xl0), np.isfinite(xu0), _fixed(xl0, xu0))
-        return b"".join(np.packbits(p).tobytes() for p in parts)
-
-    def _build(self, fg: ca.Function, n_p: int, rhs_eq: np.ndarray) -> None:
-        iE, iI, iL, iU = (v.tolist() for v in (self.iE, self.iI, self.iL, self.iU))
-        w, p = ca.SX.sym("w", self.nw), ca.SX.sym("p", n_p)
-        s = ca.SX.sym("s", len(iI))
-        f, g = fg(w, p)
-        x = ca.vertcat(w, s)
-        rows = ([g[iE] - ca.DM(rhs_eq)] if iE else []) + ([g[iI] - s] if iI else [])
-        c = ca.vertcat(*rows) if rows else ca.SX(0, 1)
-        nx, m = x.numel(), c.numel()
-        self.nx, self.m = nx, m
-        lam = ca.SX.sym("lam", m)
-        zl, zu = ca.SX.sym("zl", len(iL)), ca.SX.sym("zu", len(iU))
-        xl, xu = ca.SX.sym("xl", len(iL)), ca.SX.sym("xu", len(iU))
-        mu = ca.SX.sym("mu")
-        lag = f + ca.dot(lam, c)
-        keep = ca.DM(np.where(self.fixed, 0.0, 1.0))
-        grad = ca.gradient(lag, x) * keep  # a fixed variable's row is the identity
-        dl, du = x[iL] - xl, xu - x[iU]
-        sig = ca.SX(ca.DM(np.where(self.fixed, 1e14, 0.0)))
-        sig[iL] = sig[iL] + zl / dl
-        sig[iU] = sig[iU] + zu / du
-        kkt = ca.blockcat([[ca.hessian(lag, x)[0] + ca.diag(sig + 1e-8), ca.jacobian(c, x).T],
-                           [ca.jacobian(c, x), -1e-8 * mu**0.25 * ca.DM.eye(m)]])  # fmt: skip
-        gz = ca.SX(grad)
-        gz[iL] = gz[iL] - zl
-        gz[iU] = gz[iU] + zu
-        n = len(iL) + len(iU)
-        sd = ca.fmax(100.0, (ca.sum1(ca.fabs(lam)) + ca.sum1(zl) + ca.sum1(zu)) / max(m + n, 1))
-        sd = sd / 100.0
-        dual, prim = ca.mmax(ca.fabs(gz)) / sd, ca.mmax(ca.fabs(c))
-        compl = ca.fmax(ca.mmax(dl * zl), ca.mmax(du * zu)) / sd
-        err = ca.fmax(ca.fmax(dual, prim), compl)
-        err_mu = ca.fmax(
-            ca.fmax(dual, prim),
-            ca.fmax(ca.mmax(ca.fabs(dl * zl - mu)), ca.mmax(ca.fabs(du * zu - mu))) / sd,
-        )
-        ins = [x, p, lam, zl, zu, xl, xu, mu]
-        self.residual = ca.Function("residual", ins, [err, prim, ca.gradient(lag, x)]).expand()
-        point = ca.Function("point", ins, [kkt, grad, c, err, err_mu, prim, dl, du]).expand()
-        self.run = self._fold(point)
-        self.kkt = ca.Function("kkt", ins, [kkt]).expand()
-        self._inertia = ca.Linsol("interior_inertia", "ldl", kkt.sparsity())
-        self._analysed = False
-
-    def saddle(self, x, pv, lam, zl, zu, xl, xu, mu) -> int:
-        """Negative eigenvalues of the KKT matrix at a point beyond one per row (0: a minimum).
-
-        The KKT matrix's inertia (casadi's ``ldl``) is (``nx``, ``m``) exactly when the
-        Hessian of the Lagrangian, with the barrier terms of the active bounds, is positive
-        definite on the rows' null space: the second-order test of a minimum.
-        """
-        k = self.kkt(x, pv, lam, zl, zu, xl, xu, mu)
-        with contextlib.redirect_stderr(io.StringIO()):
-            if not self._analysed:  # the pattern is the instance's: analysed once
-                self._inertia.sfact(k)
-                self._analysed = True
-            self._inertia.nfact(k)
-            return int(self._inertia.neig(k)) - self.m
-
-    def _fold(self, point: ca.Function) -> ca.Function:
-        """``interior_per_call`` iterations as one Function; a converged iterate is held.
-
-        Each iteration is a conditional (casadi's Switch): once an iterate has converged or a
-        step broke down, the remaining iterations of the call only copy the state, so a call
-        costs the iterations it takes (not ``interior_per_call``).
-        """
-        st, iL, iU = self.settings, self.iL.tolist(), self.iU.tolist()
-        tol = st.interior_tol
-        x, p, lam = (
-            ca.MX.sym("x", self.nx),
-            ca.MX.sym("p", point.size1_in(1)),
-            ca.MX.sym("lam", self.m),
-        )
-        zl, zu = ca.MX.sym("zl", len(iL)), ca.MX.sym("zu", len(iU))
-        xl, xu = ca.MX.sym("xl", len(iL)), ca.MX.sym("xu", len(iU))
-        mu, flag = ca.MX.sym("mu"), ca.MX.sym("flag")
-        free = ca.DM((~self.fixed).astype(float))
-        kkt, grad, c, err, err_mu, prim, dl, du = point(x, p, lam, zl, zu, xl, xu, mu)
-        ok = ca.logic_and(err <= tol, prim <= self.feas_tol)
-        mu1 = ca.if_else(err_mu <= 10 * mu, ca.fmax(tol / 10, ca.fmin(0.2 * mu, mu**1.5)), mu)
-        bar = ca.MX.zeros(self.nx)
-        bar[iL] = bar[iL] - mu1 / dl
-        bar[iU] = bar[iU] + mu1 / du
-        step = ca.solve(kkt, -ca.vertcat(grad + bar * free, c), "ldl")
-        dx, dlam = step[: self.nx], step[self.nx :]
-        dzl = (mu1 - zl * dl - zl * dx[iL]) / dl
-        dzu = (mu1 - zu * du + zu * dx[iU]) / du
-        tau = ca.fmax(0.99, 1 - mu1)
-        ap = ca.fmin(_boundary(dl, dx[iL], tau), _boundary(du, -dx[iU], tau))
-        ad = ca.fmin(_boundary(zl, dzl, tau), _boundary(zu, dzu, tau))
-        total = ca.sum1(dx) + ca.sum1(dlam) + ca.sum1(dzl) + ca.sum1(dzu) + ap + ad
-        broke = ca.logic_or(total != total, ca.fabs(total) > 1e200)  # NaN or overflow
-        # 0: iterating; 1: converged at this iterate; 2: the step broke down (kept out)
-        new_flag = ca.if_else(ok, 1, ca.if_else(broke, 2, 0))
-        go = new_flag == 0
-        ins = [x, lam, zl, zu, mu, flag, p, xl, xu]
-        take = ca.Function("interior_iteration", ins,
-                           [x + go * ap * dx, lam + go * ap * dlam, zl + go * ad * dzl,
-                            zu + go * ad * dzu, ca.if_else(go, mu1, mu), new_flag])  # fmt: skip
-        hold = ca.Function("interior_hold", ins, [x, lam, zl, zu, mu, flag])
-        iteration = ca.Function.if_else("interior_step", take, hold)
-        state, flags = [x, lam, zl, zu, mu, flag], []
-        for _ in range(st.interior_per_call):
-            state = list(iteration(state[5] == 0, *state, p, xl, xu))
-            flags.append(state[5])
-        return ca.Function("interior_run", ins, [*state, ca.vertcat(*flags)])
-
-    def solve(self, w0, lbx, ubx, pv, lbg, ubg, lam_g0=None, lam_x0=None,
-              mu_init: float | None = None) -> InteriorResult:  # fmt: skip
-        """Iterate from ``w0`` (multipliers ``lam_g0``/``lam_x0`` if given, casadi's signs).
-
-        Args:
-            w0: the warm start (the transcription's decision vector).
-            lbx: lower variable bounds, of this instance's pattern.
-            ubx: upper variable bounds.
-            pv: NLP parameter values.
-            lbg: lower row bounds (the equality rows' values are this instance's).
-            ubg: upper row bounds.
-            lam_g0: warm constraint multipliers.
-            lam_x0: warm bound multipliers.
-            mu_init: the initial barrier parameter (None: ``interior_mu_init``) [-].
-        """
-        st, iI, iL, iU, nw = self.settings, self.iI, self.iL, self.iU, self.nw
-        g0 = np.array(self.fg(w0, pv)[1]).ravel()
-        x = np.concatenate([w0, g0[iI]])
-        xl0, xu0 = np.concatenate([lbx, lbg[iI]]), np.concatenate([ubx, ubg[iI]])
-        x[self.fixed] = xl0[self.fixed]
-        # Ipopt's relaxation of the bounds (bound_relax_factor 1e-8), then the warm push
-        xl = xl0[iL] - 1e-8 * np.maximum(1.0, np.abs(xl0[iL]))
-        xu = xu0[iU] + 1e-8 * np.maximum(1.0, np.abs(xu0[iU]))
-        push = st.interior_bound_push
-        x[iL] = np.maximum(x[iL], xl + push * np.maximum(1.0, np.abs(xl)))
-        x[iU] = np.minimum(x[iU], xu - push * np.maximum(1.0, np.abs(xu)))
-        lam, zx = np.zeros(self.m), np.zeros(self.nx)
-        if lam_g0 is not None:
-            lam = np.concatenate([lam_g0[self.iE], lam_g0[iI]])
-            zx[nw:] = lam_g0[iI]  # an inequality row's multiplier sits on its slack's bound
-        if lam_x0 is not None:
-            zx[:nw] = lam_x0
-        mu = st.interior_mu_init if mu_init is None else float(mu_init)
-        zl = np.maximum(np.maximum(-zx[iL], 0.0), mu / (x[iL] - xl))
-        zu = np.maximum(np.maximum(zx[iU], 0.0), mu / (xu - x[iU]))
-        state, its, singular = (x, lam, zl, zu, mu, 0.0), 0, False
-        for _ in range(st.calls()):
-            with contextlib.redirect_stderr(io.StringIO()) as said:  # casadi warns there
-                *state, flags = self.run(*state, pv, xl, xu)
-            its += int(np.sum(np.array(flags).ravel() == 0))
-            singular = _LDL_ZERO in said.getvalue()
-            sys.stderr.write(_LDL_WARNING.sub("", said.getvalue()))
-            if float(state[5]) or singular:
-                break
-        x, lam, zl, zu = (np.array(v).ravel() for v in state[:4])
-        err, prim, grad = self.residual(x, pv, lam, zl, zu, xl, xu, state[4])
-        err, prim = float(err), float(prim)
-        finite = bool(np.all(np.isfinite(x)) and np.isfinite(err)) and not singular
-        # converged at an iterate, or by the last step of the last call
-        done = finite and err <= st.interior_tol and prim <= self.feas_tol
-        saddle = self.saddle(x, pv, lam, zl, zu, xl, xu, state[4]) if done else None
-        lam_x = self._lam_x(zl, zu)
-        fixed = self.fixed[:nw]
-        lam_x[fixed] = -np.array(grad).ravel()[:nw][fixed]  # stationarity at a fixed variable
-        return InteriorResult(x[:nw], self._lam_g(lam, lbg.size), lam_x, its,
-                              done and saddle == 0, err, saddle)  # fmt: skip
-
-    def _lam_g(self, lam: np.ndarray, m: int) -> np.ndarray:
-        out = np.zeros(m)
-        out[self.iE], out[self.iI] = lam[: self.iE.size], lam[self.iE.size :]
-        return out
-
-    def _lam_x(self, zl: np.ndarray, zu: np.ndarray) -> np.ndarray:
-        z = np.zeros(self.nx)
-        z[self.iL] -= zl
-        z[self.iU] += zu
-        return z[: self.nw]
 
 
 class InteriorSolver(FallbackSolver):
@@ -445,18 +127,6 @@ def _verdict(res: InteriorResult) -> str:
     if res.converged:
         return "solved"
     return "saddle point" if res.saddle else "not converged"
-
-
-def _fixed(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """Variables whose bounds coincide (to 1e-12 relative)."""
-    both = np.isfinite(lo) & np.isfinite(hi)
-    return both & (np.abs(np.where(both, hi - lo, 1.0)) <= 1e-12 * np.maximum(1.0, np.abs(lo)))
-
-
-def _boundary(v, dv, tau):
-    """The fraction-to-the-boundary step: the largest a <= 1 with v + a·dv >= (1 - tau)·v."""
-    ratio = ca.if_else(dv < 0, -tau * v / ca.fmin(dv, -1e-300), 1.0)
-    return ca.fmin(1.0, ca.mmin(ca.vertcat(ratio, 1.0)))
 
 
 __all__ = ["Interior", "InteriorError", "InteriorPoint", "InteriorResult", "InteriorSolver"]
