@@ -147,9 +147,8 @@ class Solver:
         pv = self._step_data(best.delta, pv_base)[0]
         stats = self._diagnostics(best.w, pv, lbx, ubx)
         status, audit = self._audit(run.status, stats, res)
-        if tr.reformulation == "penalty" and tr.n_pairs and np.isfinite(fval):
-            a, b = tr.comp_fun(best.w, pv)
-            fval -= float(pv[tr.p_index["penalty"]] * np.sum(np.array(a) * np.array(b)))
+        if np.isfinite(fval):
+            fval = self.cost(fval, best.w, pv)
         t_total, t_eval = run.t_total, run.t_eval
         stats.update(
             objective=fval,
@@ -176,6 +175,18 @@ class Solver:
             ipopt_options={k: dict(v) for k, v in self.instance_options.items()},
         )
         return self._plan(best.w, best.lam_x, best.lam_g, status, stats, pv)
+
+    def cost(self, f: float, w: np.ndarray, pv: np.ndarray) -> float:
+        """The plan's reported cost: the NLP's objective f at w without the penalty's pair term.
+
+        The pair term is zero at a complementary point; without it, costs of the penalty and
+        the relaxed forms compare.
+        """
+        tr = self.tr
+        if tr.reformulation == "penalty" and tr.n_pairs:
+            a, b = tr.comp_fun(w, pv)
+            f -= float(pv[tr.p_index["penalty"]] * np.sum(np.array(a) * np.array(b)))
+        return f
 
     def point_plan(self, w, lam_x, lam_g, pv, lbx, ubx, step_status: str, stats: dict) -> Plan:
         """The audited Plan of a point another solver found for this NLP (e.g. a real-time one).

@@ -58,15 +58,6 @@ class InteriorSolver(FallbackSolver):
         nlp = self.tr.nlp
         self._f = ca.Function("f", [nlp["x"], nlp["p"]], [nlp["f"]])
 
-    def _objective(self, w: np.ndarray, pv: np.ndarray) -> float:
-        """The cost at w without the penalty form's pair term (as the Solver reports it)."""
-        tr = self.tr
-        f = float(self._f(w, pv))
-        if tr.reformulation == "penalty" and tr.n_pairs:
-            a, b = tr.comp_fun(w, pv)
-            f -= float(pv[tr.p_index["penalty"]] * np.sum(np.array(a) * np.array(b)))
-        return f
-
     def _instance(self, lbg, ubg, lbx, ubx) -> InteriorPoint:
         key = InteriorPoint.pattern(lbg, ubg, lbx, ubx)
         if key not in self._instances:
@@ -117,7 +108,7 @@ class InteriorSolver(FallbackSolver):
                  "realtime_status": _verdict(res), "interior_error": res.error,
                  "interior_saddle": res.saddle, "interior_retries": retries,
                  "ipopt_status": None}  # fmt: skip
-        stats["objective"] = self._objective(w, pv)
+        stats["objective"] = full.cost(float(self._f(w, pv)), w, pv)
         return full.point_plan(w, lam_x, lam_g, pv, lbx, ubx,
                                "solved" if res.converged else "not_converged", stats)  # fmt: skip
 
