@@ -170,13 +170,17 @@ class InteriorPoint:
         mu = ca.SX.sym("mu")
         lag = f + ca.dot(lam, c)
         keep = ca.DM(np.where(self.fixed, 0.0, 1.0))
-        grad = ca.gradient(lag, x) * keep  # a fixed variable's row is the identity
+        grad_lag = ca.gradient(lag, x)
+        # the Hessian as the Jacobian of that gradient: one reverse sweep serves both
+        hess = ca.jacobian(grad_lag, x, {"symmetric": True})
+        grad = grad_lag * keep  # a fixed variable's row is the identity
+        jac = ca.jacobian(c, x)
         dl, du = x[iL] - xl, xu - x[iU]
         sig = ca.SX(ca.DM(np.where(self.fixed, 1e14, 0.0)))
         sig[iL] = sig[iL] + zl / dl
         sig[iU] = sig[iU] + zu / du
-        kkt = ca.blockcat([[ca.hessian(lag, x)[0] + ca.diag(sig + 1e-8), ca.jacobian(c, x).T],
-                           [ca.jacobian(c, x), -1e-8 * mu**0.25 * ca.DM.eye(m)]])  # fmt: skip
+        kkt = ca.blockcat([[hess + ca.diag(sig + 1e-8), jac.T],
+                           [jac, -1e-8 * mu**0.25 * ca.DM.eye(m)]])  # fmt: skip
         gz = ca.SX(grad)
         gz[iL] = gz[iL] - zl
         gz[iU] = gz[iU] + zu
@@ -191,21 +195,23 @@ class InteriorPoint:
             ca.fmax(ca.mmax(ca.fabs(dl * zl - mu)), ca.mmax(ca.fabs(du * zu - mu))) / sd,
         )
         ins = [x, p, lam, zl, zu, xl, xu, mu]
-        self.residual = ca.Function("residual", ins, [err, prim, ca.gradient(lag, x)]).expand()
-        point = ca.Function("point", ins, [kkt, grad, c, err, err_mu, prim, dl, du]).expand()
+        cse = {"cse": True}  # common subexpressions evaluated once (~half the instructions)
+        self.residual = ca.Function("residual", ins, [err, prim, grad_lag], cse)
+        point = ca.Function("point", ins,
+                            [kkt, grad, c, err, err_mu, prim, dl, du, grad_lag], cse)  # fmt: skip
+        self.kkt = ca.Function("kkt", ins, [kkt], cse)
+        self.kkt_sparsity = kkt.sparsity()
         self.run = self._fold(point)
-        self.kkt = ca.Function("kkt", ins, [kkt]).expand()
-        self._inertia = ca.Linsol("interior_inertia", "ldl", kkt.sparsity())
+        self._inertia = ca.Linsol("interior_inertia", "ldl", self.kkt_sparsity)
         self._analysed = False
 
-    def saddle(self, x, pv, lam, zl, zu, xl, xu, mu) -> int:
-        """Negative eigenvalues of the KKT matrix at a point beyond one per row (0: a minimum).
+    def saddle(self, k: ca.DM) -> int:
+        """Negative eigenvalues of a KKT matrix ``k`` beyond one per row (0: a minimum).
 
         The KKT matrix's inertia (casadi's ``ldl``) is (``nx``, ``m``) exactly when the
         Hessian of the Lagrangian, with the barrier terms of the active bounds, is positive
         definite on the rows' null space: the second-order test of a minimum.
         """
-        k = self.kkt(x, pv, lam, zl, zu, xl, xu, mu)
         with contextlib.redirect_stderr(io.StringIO()):
             if not self._analysed:  # the pattern is the instance's: analysed once
                 self._inertia.sfact(k)
@@ -218,7 +224,9 @@ class InteriorPoint:
 
         Each iteration is a conditional (casadi's Switch): once an iterate has converged or a
         step broke down, the remaining iterations of the call only copy the state, so a call
-        costs the iterations it takes (not ``interior_per_call``).
+        costs the iterations it takes (not ``interior_per_call``). The state carries the last
+        evaluated iterate's KKT error, row violation, Lagrangian gradient and KKT matrix: at a
+        converged iterate, those of the point returned.
         """
         st, iL, iU = self.settings, self.iL.tolist(), self.iU.tolist()
         tol = st.interior_tol
@@ -230,8 +238,10 @@ class InteriorPoint:
         zl, zu = ca.MX.sym("zl", len(iL)), ca.MX.sym("zu", len(iU))
         xl, xu = ca.MX.sym("xl", len(iL)), ca.MX.sym("xu", len(iU))
         mu, flag = ca.MX.sym("mu"), ca.MX.sym("flag")
+        seen = [ca.MX.sym("err"), ca.MX.sym("prim"), ca.MX.sym("grad_lag", self.nx),
+                ca.MX.sym("kkt", self.kkt_sparsity)]  # fmt: skip
         free = ca.DM((~self.fixed).astype(float))
-        kkt, grad, c, err, err_mu, prim, dl, du = point(x, p, lam, zl, zu, xl, xu, mu)
+        kkt, grad, c, err, err_mu, prim, dl, du, grad_lag = point(x, p, lam, zl, zu, xl, xu, mu)
         ok = ca.logic_and(err <= tol, prim <= self.feas_tol)
         mu1 = ca.if_else(err_mu <= 10 * mu, ca.fmax(tol / 10, ca.fmin(0.2 * mu, mu**1.5)), mu)
         bar = ca.MX.zeros(self.nx)
@@ -249,13 +259,14 @@ class InteriorPoint:
         # 0: iterating; 1: converged at this iterate; 2: the step broke down (kept out)
         new_flag = ca.if_else(ok, 1, ca.if_else(broke, 2, 0))
         go = new_flag == 0
-        ins = [x, lam, zl, zu, mu, flag, p, xl, xu]
+        ins = [x, lam, zl, zu, mu, flag, *seen, p, xl, xu]
         take = ca.Function("interior_iteration", ins,
                            [x + go * ap * dx, lam + go * ap * dlam, zl + go * ad * dzl,
-                            zu + go * ad * dzu, ca.if_else(go, mu1, mu), new_flag])  # fmt: skip
-        hold = ca.Function("interior_hold", ins, [x, lam, zl, zu, mu, flag])
+                            zu + go * ad * dzu, ca.if_else(go, mu1, mu), new_flag,
+                            err, prim, grad_lag, kkt])  # fmt: skip
+        hold = ca.Function("interior_hold", ins, [x, lam, zl, zu, mu, flag, *seen])
         iteration = ca.Function.if_else("interior_step", take, hold)
-        state, flags = [x, lam, zl, zu, mu, flag], []
+        state, flags = [x, lam, zl, zu, mu, flag, *seen], []
         for _ in range(st.interior_per_call):
             state = list(iteration(state[5] == 0, *state, p, xl, xu))
             flags.append(state[5])
@@ -296,7 +307,8 @@ class InteriorPoint:
         mu = st.interior_mu_init if mu_init is None else float(mu_init)
         zl = np.maximum(np.maximum(-zx[iL], 0.0), mu / (x[iL] - xl))
         zu = np.maximum(np.maximum(zx[iU], 0.0), mu / (xu - x[iU]))
-        state, its, singular = (x, lam, zl, zu, mu, 0.0), 0, False
+        seen = (0.0, 0.0, np.zeros(self.nx), ca.DM(self.kkt_sparsity, 0.0))
+        state, its, singular = (x, lam, zl, zu, mu, 0.0, *seen), 0, False
         for _ in range(st.calls()):
             with contextlib.redirect_stderr(io.StringIO()) as said:  # casadi warns there
                 *state, flags = self.run(*state, pv, xl, xu)
@@ -306,12 +318,17 @@ class InteriorPoint:
             if float(state[5]) or singular:
                 break
         x, lam, zl, zu = (np.array(v).ravel() for v in state[:4])
-        err, prim, grad = self.residual(x, pv, lam, zl, zu, xl, xu, state[4])
+        if float(state[5]) == 1:  # converged at an iterate: its error, gradient and KKT matrix
+            err, prim, grad, kkt = state[6:10]
+        else:  # the last step of the last call may have converged: evaluated once more
+            err, prim, grad = self.residual(x, pv, lam, zl, zu, xl, xu, state[4])
+            kkt = None
         err, prim = float(err), float(prim)
         finite = bool(np.all(np.isfinite(x)) and np.isfinite(err)) and not singular
-        # converged at an iterate, or by the last step of the last call
         done = finite and err <= st.interior_tol and prim <= self.feas_tol
-        saddle = self.saddle(x, pv, lam, zl, zu, xl, xu, state[4]) if done else None
+        if done and kkt is None:
+            kkt = self.kkt(x, pv, lam, zl, zu, xl, xu, state[4])
+        saddle = self.saddle(kkt) if done else None
         lam_x = self._lam_x(zl, zu)
         fixed = self.fixed[:nw]
         lam_x[fixed] = -np.array(grad).ravel()[:nw][fixed]  # stationarity at a fixed variable
