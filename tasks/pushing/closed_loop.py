@@ -179,11 +179,14 @@ class PushMPC:
             delta_start=delta,
         )
 
-    def _prepare(self) -> None:
-        """Build the Solver of every level of the first stage ahead of the timed re-plans."""
+    def _prepare(self, state: dict) -> None:
+        """Build the Solver of every level of the first stage ahead of the timed re-plans.
+
+        ``state`` is the measured start state: the re-plans fix what it fixes.
+        """
         if self.stages[0].horizon_constant:
             for n in self.levels:
-                self.rh.prepare((0, n), partial(self._problem, 0, n))
+                self.rh.prepare((0, n), partial(self._problem, 0, n), state)
 
     def _problem(self, stage: int, n: int):
         prob, _ = build_problem(replace(self.stages[stage], N=n), self.params)
@@ -270,8 +273,9 @@ class PushMPC:
         if not self._primed:
             # one untimed solve on the re-planning grid before the loop starts
             self._primed = True
-            self._prepare()
-            plan = self.rh.prime(t, self.measured_state(st))
+            start = self.measured_state(st)
+            self._prepare(start)
+            plan = self.rh.prime(t, start)
             if plan.success:
                 self._follow(plan, self.stages[0], t)
         last = self.stage == len(self.stages) - 1

@@ -115,6 +115,24 @@ def test_a_failed_interior_step_is_retried_with_a_larger_barrier_parameter(corri
     assert not once.success and once.stats["interior_retries"] == 0
 
 
+def test_the_iterations_prepared_from_the_measured_start_are_the_ones_the_re_plans_use(
+    corridor_25hz,
+):
+    _, _, ctrl = corridor_25hz
+    key, first = ctrl.rh.recorded[0]
+    ip = ctrl.rh.solvers[key]
+    prepared = InteriorSolver(ip.problem, ip.options)
+    prepared.prepare(first["initial"])  # what the closed loop does before its timed re-plans
+    declared = InteriorSolver(ip.problem, ip.options)
+    declared.prepare()  # the declared start leaves the contact coordinate free
+    assert set(prepared._instances) != set(declared._instances)
+    later = [kw for k, kw in ctrl.rh.recorded[:40] if k == key]
+    for kw in later[:: max(1, len(later) // 4)]:
+        plan_ = prepared.attempt(**{k: v for k, v in kw.items() if k != "time_budget_s"})
+        assert plan_.stats["replan_solver"] == "interior"
+    assert len(prepared._instances) == 1  # no iterations built during the re-plans
+
+
 @pytest.mark.parametrize(
     ("name", "why"), [("mode_sequence", "phase"), ("min_time", "free duration")]
 )
@@ -166,8 +184,10 @@ def test_the_corridor_at_25_hz_on_a_fast_path_ends_within_the_targets(path, fewe
     task = scenario("corridor")
     model = load_model(task)
     nominal = plan(task, model)
-    _, rep, _ = run_closed_loop(task, model, nominal, AT_25_HZ.changed(replan_solver=path))
+    _, rep, ctrl = run_closed_loop(task, model, nominal, AT_25_HZ.changed(replan_solver=path))
     assert rep["replan_solver"] == path and rep["replans"] == 242
+    if path == "interior":  # each level's iterations were prepared from the measured start
+        assert [len(s._instances) for s in ctrl.rh.solvers.values()] == [1] * len(ctrl.levels)
     assert rep["realtime_solved"] >= fewest_solved
     assert rep["final_position_error_m"] <= 0.015
     assert np.degrees(rep["final_heading_error_rad"]) <= 4.0

@@ -168,19 +168,21 @@ class RecedingHorizon:
                 out.append(opts)
         return out
 
-    def prepare(self, key: Hashable, problem: Callable) -> None:
+    def prepare(self, key: Hashable, problem: Callable, initial: dict | None = None) -> None:
         """Build the Solver of a problem structure now, outside the timed re-plans.
 
-        A real-time path also builds its own statement for the problem's declared initial
-        state (its ``prepare``).
+        A real-time path also builds its own statement (its ``prepare``) for the initial
+        state given, or the problem's declared one: which state entries are fixed is part of
+        that statement, so a state as the re-plans will measure it prepares theirs.
 
         Args:
             key: the structure's key (as a :class:`HorizonRequest` would name it).
             problem: callable returning its Problem.
+            initial: an initial state as the re-plans will give it (None: the declared one).
         """
         solver = self._solver(HorizonRequest(key=key, problem=problem, initial={}))
         if isinstance(solver, FallbackSolver):
-            solver.prepare()
+            solver.prepare(initial)
 
     def set_plan(self, plan: Plan, t0: float = 0.0, key: Hashable | None = None) -> None:
         """Install a plan (e.g. the nominal one) to follow and to warm start from."""
