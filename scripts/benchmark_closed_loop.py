@@ -318,6 +318,7 @@ def write_closed_loop_page(
     name += "_untimed" if args.conditions and args.untimed else ""
     name += f"_{args.replan_rate:g}hz" if args.replan_rate != DEFAULT_RATE_HZ else ""
     name += f"_{args.replan_solver}" if args.replan_solver != "ipopt" else ""
+    name += "_compiled" if args.compile else ""
     name = "closed_loop_side_by_side" if args.side_by_side else name
     if args.side_by_side:
         secs = side_by_side_sections(result)
@@ -363,6 +364,9 @@ if __name__ == "__main__":
                     "controller's 0.14 s budget)")  # fmt: skip
     ap.add_argument("--replan-solver", choices=REPLAN_SOLVERS, default="ipopt",
                     help="how re-plans are solved (default ipopt, the full MPCC)")  # fmt: skip
+    ap.add_argument("--compile", action="store_true",
+                    help="with --replan-solver interior: compile its iterations with gcc "
+                    "(interior_compile; seconds per structure, before each run)")  # fmt: skip
     ap.add_argument("--side-by-side", action="store_true",
                     help="replay recorded re-plans with each path (the target conditions, or "
                     "--only)")  # fmt: skip
@@ -376,6 +380,8 @@ if __name__ == "__main__":
     started = machine()
     if not (args.replan_rate > 0 and args.every >= 1):
         ap.error("--replan-rate must be > 0 and --every >= 1")
+    if args.compile and (args.side_by_side or args.replan_solver != "interior"):
+        ap.error("--compile needs --replan-solver interior (and --conditions)")
     if args.side_by_side:
         names = args.only or list(TARGET_CONDITIONS)
         conds = {k: CONDITIONS[k] for k in names}
@@ -391,6 +397,8 @@ if __name__ == "__main__":
         controller = {k: v for k, v in picked.items() if v is not None}
         if args.replan_solver != "ipopt":
             controller["replan_solver"] = args.replan_solver
+        if args.compile:
+            controller["interior_compile"] = True
         if "N" in controller:  # a coarser start never coarsens below its own N
             fewest = ps.closed_loop_defaults().grid.fewest_intervals
             controller["fewest_intervals"] = min(fewest, controller["N"])

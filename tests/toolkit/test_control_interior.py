@@ -4,6 +4,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from toolkit.control import compiled
 from toolkit.control.interior import Interior, InteriorError, InteriorPoint, InteriorSolver
 from toolkit.control.replanning import Replanning
 from toolkit.errors import ProblemError
@@ -97,6 +98,8 @@ def test_the_interior_path_refuses_external_functions():
         {"interior_bound_push": 1.5},
         {"interior_retry_mu": 0.0},
         {"interior_retry_mu": "1e-2"},
+        {"interior_compile": 1},
+        {"interior_fallback": "yes"},
     ],
 )
 def test_interior_settings_refuse_values_that_make_no_sense(bad):
@@ -127,3 +130,34 @@ def test_a_kkt_point_that_is_not_a_minimum_is_not_called_converged(start, saddle
     assert res.saddle == saddle and res.converged == (saddle == 0)
     assert abs(res.w[0]) == pytest.approx(0.0 if saddle else 1.0, abs=1e-6)
     assert abs(res.w[1]) <= 1e-6
+
+
+def test_compiled_iterations_take_the_same_steps_as_casadis_virtual_machine(short_move):
+    solver, nominal = short_move
+    initial = {"x": [0.05], "v": [0.1]}
+    vm = InteriorSolver(solver.problem, REPLAN).attempt(guess=nominal, initial=initial)
+    path = InteriorSolver(solver.problem, REPLAN, Interior(interior_compile=True))
+    path.prepare(initial)  # waits for gcc
+    native = path.attempt(guess=nominal, initial=initial)
+    assert native.stats["interior_compiled"] and not vm.stats["interior_compiled"]
+    assert native.success and native.stats["iterations"] == vm.stats["iterations"]
+    assert np.abs(native.w - vm.w).max() <= 1e-12
+    assert np.abs(native.lam_g - vm.lam_g).max() <= 1e-9
+
+
+def test_compiling_without_gcc_is_refused_and_a_failed_compile_keeps_the_virtual_machine(
+    short_move, monkeypatch
+):
+    solver, nominal = short_move
+    initial = {"x": [0.02], "v": [0.05]}
+    with monkeypatch.context() as m:
+        m.setattr(compiled.shutil, "which", lambda name: None)
+        with pytest.raises(compiled.CompileError, match="gcc"):
+            InteriorSolver(solver.problem, REPLAN, Interior(interior_compile=True)).prepare()
+    monkeypatch.setattr(compiled, "FLAGS", ("-fPIC", "-shared", "--no-such-flag"))
+    monkeypatch.setattr(compiled, "_DONE", {})  # not the library the test before compiled
+    path = InteriorSolver(solver.problem, REPLAN, Interior(interior_compile=True))
+    with pytest.warns(UserWarning, match="gcc failed.*virtual machine"):
+        path.prepare(initial)
+    plan = path.attempt(guess=nominal, initial=initial)
+    assert plan.success and not plan.stats["interior_compiled"]

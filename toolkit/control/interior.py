@@ -67,11 +67,14 @@ class InteriorSolver(FallbackSolver):
         return self._instances[key]
 
     def prepare(self, initial: dict | None = None) -> None:
-        """Build the iterations for the bounds ``initial`` gives (outside the timed re-plans)."""
+        """Build the iterations for the bounds ``initial`` gives (outside the timed re-plans).
+
+        With ``interior_compile`` it waits until they are compiled.
+        """
         lbx, ubx = self.tr.bounds(initial)
         delta = self.full._deltas(None, None)[0]
         _, ubg = self.full._step_data(delta, self.tr.parameters())
-        self._instance(self.tr.lbg, ubg, lbx, ubx)
+        self._instance(self.tr.lbg, ubg, lbx, ubx).wait_compiled()
 
     def attempt(self, guess=None, initial=None, constants=None, signals=None,
                 delta_start=None, duals=None) -> Plan:  # fmt: skip
@@ -107,6 +110,7 @@ class InteriorSolver(FallbackSolver):
                  "solve_time_s": wall, "final_delta": delta, "replan_solver": self.path,
                  "realtime_status": _verdict(res), "interior_error": res.error,
                  "interior_saddle": res.saddle, "interior_retries": retries,
+                 "interior_compiled": inst.native,
                  "ipopt_status": None}  # fmt: skip
         stats["objective"] = full.cost(float(self._f(w, pv)), w, pv)
         return full.point_plan(w, lam_x, lam_g, pv, lbx, ubx,

@@ -19,11 +19,13 @@ import io
 import math
 import re
 import sys
+import warnings
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
+from toolkit.control.compiled import Compiled
 from toolkit.errors import ProblemError
 
 _LDL_ZERO = "LDL factorization has zeros in D"
@@ -52,6 +54,10 @@ class Interior:
             this larger initial barrier parameter, before the fallback (None: no retry) [-].
         interior_fallback: solve the full MPCC with Ipopt when the path fails; without it the
             failed plan is returned (and not followed).
+        interior_compile: compile the iterations' KKT evaluation with gcc
+            (:mod:`toolkit.control.compiled`): ~2-3x faster iterations once compiled, after
+            seconds of compiling per problem structure in a thread (iterations run on casadi's
+            virtual machine until then; ``prepare`` waits for it). Needs gcc on the PATH.
     """
 
     interior_iterations: int = 30
@@ -61,8 +67,12 @@ class Interior:
     interior_bound_push: float = 1e-9
     interior_retry_mu: float | None = 1e-2
     interior_fallback: bool = True
+    interior_compile: bool = False
 
     def __post_init__(self) -> None:
+        for name in ("interior_fallback", "interior_compile"):
+            if not isinstance(getattr(self, name), bool):
+                raise ProblemError(f"{name} must be True or False, got {getattr(self, name)!r}")
         for name in ("interior_iterations", "interior_per_call"):
             v = getattr(self, name)
             if not (isinstance(v, int) and not isinstance(v, bool) and v >= 1):
@@ -197,11 +207,15 @@ class InteriorPoint:
         ins = [x, p, lam, zl, zu, xl, xu, mu]
         cse = {"cse": True}  # common subexpressions evaluated once (~half the instructions)
         self.residual = ca.Function("residual", ins, [err, prim, grad_lag], cse)
-        point = ca.Function("point", ins,
+        point = ca.Function("interior_point", ins,
                             [kkt, grad, c, err, err_mu, prim, dl, du, grad_lag], cse)  # fmt: skip
         self.kkt = ca.Function("kkt", ins, [kkt], cse)
         self.kkt_sparsity = kkt.sparsity()
         self.run = self._fold(point)
+        self.compiled: Compiled | None = None
+        self.native = False  # whether self.run is the compiled one
+        if self.settings.interior_compile:  # the same graph, compiled in a thread
+            self.compiled = Compiled(point, self._fold)
         self._inertia = ca.Linsol("interior_inertia", "ldl", self.kkt_sparsity)
         self._analysed = False
 
@@ -218,6 +232,24 @@ class InteriorPoint:
                 self._analysed = True
             self._inertia.nfact(k)
             return int(self._inertia.neig(k)) - self.m
+
+    def iterations(self) -> ca.Function:
+        """The folded iterations to call now: the compiled ones once they are ready."""
+        job = self.compiled
+        if job is not None and job.ready():
+            self.compiled = None
+            if job.result is not None:
+                self.run, self.native = job.result, True
+            else:
+                warnings.warn(f"interior_compile: {job.error}; the iterations stay on casadi's "
+                              "virtual machine", stacklevel=3)  # fmt: skip
+        return self.run
+
+    def wait_compiled(self) -> None:
+        """Wait until the compiled iterations are ready (no-op without ``interior_compile``)."""
+        if self.compiled is not None:
+            self.compiled.wait()
+            self.iterations()
 
     def _fold(self, point: ca.Function) -> ca.Function:
         """``interior_per_call`` iterations as one Function; a converged iterate is held.
@@ -308,10 +340,10 @@ class InteriorPoint:
         zl = np.maximum(np.maximum(-zx[iL], 0.0), mu / (x[iL] - xl))
         zu = np.maximum(np.maximum(zx[iU], 0.0), mu / (xu - x[iU]))
         seen = (0.0, 0.0, np.zeros(self.nx), ca.DM(self.kkt_sparsity, 0.0))
-        state, its, singular = (x, lam, zl, zu, mu, 0.0, *seen), 0, False
+        state, its, singular, run = (x, lam, zl, zu, mu, 0.0, *seen), 0, False, self.iterations()
         for _ in range(st.calls()):
             with contextlib.redirect_stderr(io.StringIO()) as said:  # casadi warns there
-                *state, flags = self.run(*state, pv, xl, xu)
+                *state, flags = run(*state, pv, xl, xu)
             its += int(np.sum(np.array(flags).ravel() == 0))
             singular = _LDL_ZERO in said.getvalue()
             sys.stderr.write(_LDL_WARNING.sub("", said.getvalue()))
