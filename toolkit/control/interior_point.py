@@ -9,7 +9,8 @@ problem is solved to 10μ). ``interior_per_call`` iterations are one casadi Func
 iteration a conditional (casadi's Switch): an iterate that meets the tolerances is held by the
 remaining iterations of its call at the cost of a copy, and no further call is made. A
 converged point is tested for a minimum by the KKT matrix's inertia (a saddle is not
-converged). There is no line search and no inertia correction during the iterations.
+converged). There is no line search and no inertia correction during the iterations. The KKT
+evaluation runs on casadi's virtual machine, or compiled (``interior_compile``).
 """
 
 from __future__ import annotations
@@ -55,9 +56,10 @@ class Interior:
         interior_fallback: solve the full MPCC with Ipopt when the path fails; without it the
             failed plan is returned (and not followed).
         interior_compile: compile the iterations' KKT evaluation with gcc
-            (:mod:`toolkit.control.compiled`): ~2-3x faster iterations once compiled, after
-            seconds of compiling per problem structure in a thread (iterations run on casadi's
-            virtual machine until then; ``prepare`` waits for it). Needs gcc on the PATH.
+            (:mod:`toolkit.control.compiled`): ~3x faster to evaluate (a re-plan's CPU ~0.7x)
+            after 5-20 s of compiling per problem structure, in a thread (iterations run on
+            casadi's virtual machine until then; ``prepare`` waits for it). Needs gcc on the
+            PATH.
     """
 
     interior_iterations: int = 30
@@ -205,7 +207,7 @@ class InteriorPoint:
             ca.fmax(ca.mmax(ca.fabs(dl * zl - mu)), ca.mmax(ca.fabs(du * zu - mu))) / sd,
         )
         ins = [x, p, lam, zl, zu, xl, xu, mu]
-        cse = {"cse": True}  # common subexpressions evaluated once (~half the instructions)
+        cse = {"cse": True}  # common subexpressions evaluated once (36k operations, not 48k)
         self.residual = ca.Function("residual", ins, [err, prim, grad_lag], cse)
         point = ca.Function("interior_point", ins,
                             [kkt, grad, c, err, err_mu, prim, dl, du, grad_lag], cse)  # fmt: skip
