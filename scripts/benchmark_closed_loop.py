@@ -13,7 +13,6 @@ table (rows also in out/benchmark_closed_loop_conditions.json, written after eve
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import time
@@ -26,6 +25,7 @@ from tasks.pushing.closed_loop_options import DEFAULT_RATE_HZ
 from tasks.pushing.replan_paths import SIDE_BY_SIDE_FILE, run_side_by_side, side_by_side_sections
 from tasks.pushing.summary import HEADING_TOL_DEG as HEAD_TOL_DEG
 from tasks.pushing.summary import POSITION_TOL as POS_TOL
+from toolkit.cli import ArgParser, RequestError
 from toolkit.control.realtime import REPLAN_SOLVERS
 from toolkit.control.replanning import WARM_STARTS
 from toolkit.fileio import write_json
@@ -330,8 +330,9 @@ def write_closed_loop_page(
                program="python scripts/benchmark_closed_loop.py", started=started)  # fmt: skip
 
 
-if __name__ == "__main__":
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def _parser() -> ArgParser:
+    """The command line (errors raise RequestError: one line, no usage dump)."""
+    ap = ArgParser(description=__doc__.splitlines()[0])
     ap.add_argument("--conditions", action="store_true", help="the real-cell section")
     ap.add_argument("--random-goals", type=int, default=RANDOM_GOALS)
     ap.add_argument("--seed", type=int, default=0, help="seed of the measurement noise")
@@ -376,19 +377,30 @@ if __name__ == "__main__":
     ap.add_argument("--page", type=Path, default=None, help="Markdown page of the figures "
                     "(default docs/benchmarks/closed_loop[_conditions[_untimed]].md)")  # fmt: skip
     ap.add_argument("--no-page", action="store_true", help="do not write the page")
-    args = ap.parse_args()
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the benchmark; 0 when done, 2 for bad arguments (one ``error:`` line)."""
+    ap = _parser()
+    try:
+        args = ap.parse_args(argv)
+        if not (args.replan_rate > 0 and args.every >= 1):
+            raise RequestError("--replan-rate must be > 0 and --every >= 1", "command line")
+        if args.compile and (args.side_by_side or args.replan_solver != "interior"):
+            raise RequestError("--compile needs --replan-solver interior (and --conditions)",
+                               "command line")  # fmt: skip
+    except RequestError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     started = machine()
-    if not (args.replan_rate > 0 and args.every >= 1):
-        ap.error("--replan-rate must be > 0 and --every >= 1")
-    if args.compile and (args.side_by_side or args.replan_solver != "interior"):
-        ap.error("--compile needs --replan-solver interior (and --conditions)")
     if args.side_by_side:
         names = args.only or list(TARGET_CONDITIONS)
         conds = {k: CONDITIONS[k] for k in names}
         res = run_side_by_side(args.random_goals, args.replan_rate, args.every, conds,
                                args.seed, args.out or SIDE_BY_SIDE_FILE)  # fmt: skip
         print(res["table"])
-        write_closed_loop_page(args, res, started, sys.argv[1:])
+        write_closed_loop_page(args, res, started, sys.argv[1:] if argv is None else argv)
     elif args.conditions:
         conds = {k: CONDITIONS[k] for k in args.only} if args.only else None
         budget = None if args.untimed else "default"
@@ -410,3 +422,8 @@ if __name__ == "__main__":
         result = run(args.random_goals, args.replan_rate)
         print(json.dumps({k: v for k, v in result.items() if k not in ("scenarios", "random")}))
         write_closed_loop_page(args, result, started)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -24,6 +24,9 @@ def script(name: str):
         ("benchmark_pushing", ["--seed", "a"], "argument --seed: invalid int value: 'a'"),
         ("benchmark_rbd", ["--n", "0"], "--n and --repeats must be >= 1"),
         ("benchmark_rbd", ["--repeats", "x"], "argument --repeats: invalid int value: 'x'"),
+        ("benchmark_closed_loop", ["--compile"], "--compile needs --replan-solver interior"),
+        ("benchmark_closed_loop", ["--replan-rate", "0"], "--replan-rate must be > 0"),
+        ("benchmark_closed_loop", ["--every", "x"], "argument --every: invalid int value: 'x'"),
     ],
 )
 def test_bad_benchmark_arguments_are_one_line_and_exit_2(capsys, name, args, words):
