@@ -28,6 +28,8 @@ from toolkit.errors import ProblemError
 
 FLAGS = ("-O1", "-fPIC", "-shared")
 """gcc's flags: -O1 gains most of -O3's speed here at a third of its compile time."""
+TIMEOUT_S = 600.0
+"""A gcc run that takes longer is stopped (the Function stays on the virtual machine) [s]."""
 
 _DONE: dict[str, ca.Function] = {}
 """Compiled Functions of this process, by the sha256 of their generated source."""
@@ -88,8 +90,8 @@ class Compiled:
     def _work(self, gcc: str, name: str, source: str, then) -> None:
         try:
             self.result = then(_compile(gcc, name, source, self.key))
-        except (CompileError, RuntimeError, OSError) as exc:
-            self.error = str(exc)
+        except Exception as exc:  # reported by the caller (a thread must not die with a traceback)
+            self.error = str(exc) or type(exc).__name__
 
 
 def _lowest_priority() -> list[str]:
@@ -108,8 +110,11 @@ def _compile(gcc: str, name: str, source: str, key: str) -> ca.Function:
         with open(src, "w") as fh:
             fh.write(source)
         with _ONE_AT_A_TIME:
-            run = subprocess.run([*_lowest_priority(), gcc, *FLAGS, src, "-o", lib],
-                                 capture_output=True, text=True)  # fmt: skip
+            try:
+                run = subprocess.run([*_lowest_priority(), gcc, *FLAGS, src, "-o", lib],
+                                     capture_output=True, text=True, timeout=TIMEOUT_S)  # fmt: skip
+            except subprocess.TimeoutExpired as exc:
+                raise CompileError(f"gcc took over {TIMEOUT_S:g} s on {name}") from exc
         if run.returncode != 0:
             raise CompileError(f"gcc failed on {name}: {run.stderr.strip()[:300]}")
         fn = ca.external(name, lib)  # loaded now; the file can go
@@ -119,4 +124,4 @@ def _compile(gcc: str, name: str, source: str, key: str) -> ca.Function:
         return _DONE.setdefault(key, fn)
 
 
-__all__ = ["FLAGS", "CompileError", "Compiled", "compiler"]
+__all__ = ["FLAGS", "TIMEOUT_S", "CompileError", "Compiled", "compiler"]
