@@ -208,10 +208,9 @@ class InteriorPoint:
         )
         ins = [x, p, lam, zl, zu, xl, xu, mu]
         cse = {"cse": True}  # common subexpressions evaluated once (36k operations, not 48k)
-        self.residual = ca.Function("residual", ins, [err, prim, grad_lag], cse)
         point = ca.Function("interior_point", ins,
                             [kkt, grad, c, err, err_mu, prim, dl, du, grad_lag], cse)  # fmt: skip
-        self.kkt = ca.Function("kkt", ins, [kkt], cse)
+        self.point = point  # also the evaluation of a point the iterations stepped to last
         self.kkt_sparsity = kkt.sparsity()
         self.run = self._fold(point)
         self.compiled: Compiled | None = None
@@ -355,13 +354,10 @@ class InteriorPoint:
         if float(state[5]) == 1:  # converged at an iterate: its error, gradient and KKT matrix
             err, prim, grad, kkt = state[6:10]
         else:  # the last step of the last call may have converged: evaluated once more
-            err, prim, grad = self.residual(x, pv, lam, zl, zu, xl, xu, state[4])
-            kkt = None
+            kkt, _, _, err, _, prim, _, _, grad = self.point(x, pv, lam, zl, zu, xl, xu, state[4])
         err, prim = float(err), float(prim)
         finite = bool(np.all(np.isfinite(x)) and np.isfinite(err)) and not singular
         done = finite and err <= st.interior_tol and prim <= self.feas_tol
-        if done and kkt is None:
-            kkt = self.kkt(x, pv, lam, zl, zu, xl, xu, state[4])
         saddle = self.saddle(kkt) if done else None
         lam_x = self._lam_x(zl, zu)
         fixed = self.fixed[:nw]
